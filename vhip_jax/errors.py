@@ -1,0 +1,17 @@
+"""Exceptions raised by vhip_jax. Every message says what was wrong and how to fix it."""
+
+
+class VhipError(Exception):
+    """Base class of every error vhip_jax raises on purpose."""
+
+
+class ConfigError(VhipError):
+    """A sweep configuration (TOML) is invalid."""
+
+
+class ResultFileError(VhipError):
+    """A result file is missing, unreadable, or lacks what was asked of it."""
+
+
+class UsageError(VhipError):
+    """A command-line argument is invalid."""

@@ -1,0 +1,38 @@
+"""The 2D variable-height inverted pendulum (VHIP), equation (3) of Koolen et al. 2016.
+
+State ``s = (x, z, xd, zd)``: centre-of-mass (CoM) position relative to the point foot [m]
+and its velocity [m/s]. The input ``u`` [1/s^2] scales the leg force ``m q u``, so
+``xdd = x u`` and ``zdd = -g + z u``.
+"""
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+STATE_NAMES = ("x", "z", "xd", "zd")
+STATE_UNITS = ("m", "m", "m/s", "m/s")
+
+
+class ControlParameters(NamedTuple):
+    """What every controller may depend on besides the state.
+
+    Attributes:
+        g: gravitational acceleration [m/s^2], > 0.
+        z_final: desired final CoM height [m], > 0.
+        z_initial: CoM height of the initial state [m] (the LIP keeps it).
+    """
+
+    g: jnp.ndarray
+    z_final: jnp.ndarray
+    z_initial: jnp.ndarray
+
+
+def vhip_acceleration(state, u, g):
+    """Equation (3): CoM acceleration ``(xdd, zdd)`` [m/s^2] under input ``u`` [1/s^2]."""
+    x, z = state[0], state[1]
+    return x * u, -g + z * u
+
+
+def normalized_leg_force(state, u, g):
+    """Leg force divided by the weight, ``u |q| / g`` [-] (Figs 3 and 4 of the paper)."""
+    return u * jnp.hypot(state[0], state[1]) / g
