@@ -47,7 +47,8 @@ OUTCOME_MEANINGS = {
     ),
     Outcome.PASSED_FOOT: (
         "x xd >= 0 with x != 0 after crossing to the other side of the foot: it overshot "
-        "and, with u >= 0, can never come back"
+        "and, with u >= 0, can never come back; also a state reaching x = 0 unconverged "
+        "under a controller defined there (the LIP), which then crosses"
     ),
     Outcome.FELL: "z <= 0: the CoM reached the ground",
     Outcome.SINGULAR: (
@@ -80,7 +81,15 @@ class BalanceTolerances(NamedTuple):
 
 
 def classify_state(
-    state, u, z_target, x_initial, margin, margin_initial, allow_pulling: bool, tolerances
+    state,
+    u,
+    z_target,
+    x_initial,
+    margin,
+    margin_initial,
+    defined_at_foot,
+    allow_pulling: bool,
+    tolerances,
 ):
     """Outcome code of a state, or UNDECIDED, from the state and the input ``u`` there.
 
@@ -91,6 +100,8 @@ def classify_state(
         x_initial: initial horizontal position [m], to tell DIVERGED from PASSED_FOOT.
         margin, margin_initial: the controller's singularity margin [-] at the state and
             at the initial state.
+        defined_at_foot: whether the controller's input is finite at ``x = 0`` here (then
+            reaching the foot unconverged is passing over it, not a singularity).
         allow_pulling: whether ``u < 0`` is applied rather than a failure (static).
         tolerances: :class:`BalanceTolerances`.
     """
@@ -115,7 +126,7 @@ def classify_state(
             Outcome.SINGULAR,
         ),
         (jnp.bool_(not allow_pulling) & (u < 0), Outcome.PULLED),
-        (jnp.abs(x) <= tolerances.foot_distance, Outcome.SINGULAR),
+        (jnp.abs(x) <= tolerances.foot_distance, jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR)),
         (moving_away & (x * x_initial < 0), Outcome.PASSED_FOOT),
         (moving_away, Outcome.DIVERGED),
     ]

@@ -112,9 +112,10 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
         u = controller.command(state, args.params)
         z_target = controller.balance_height(args.params)
         margin = controller.singularity_margin(state, args.params)
+        at_foot = jnp.isfinite(controller.command(state.at[0].set(0.0), args.params))
         return classify_state(
-            state, u, z_target, args.x_initial, margin, args.margin_initial, pulling,
-            settings.tolerances,
+            state, u, z_target, args.x_initial, margin, args.margin_initial, at_foot,
+            pulling, settings.tolerances,
         )
 
     return vector_field, measure, decide
@@ -256,8 +257,13 @@ def simulate_trajectory(
     controller_name: str,
     allow_pulling: bool = False,
     settings: SolverSettings = SolverSettings(),
+    max_points: int = 20_000,
 ) -> Trajectory:
-    """Simulate one initial state ``(x0, z0, xd0, zd0)`` and keep every accepted step."""
+    """Simulate one initial state ``(x0, z0, xd0, zd0)`` and keep every accepted step.
+
+    ``max_points`` bounds the saved steps (and the step budget) of this one solve.
+    """
+    settings = dataclasses.replace(settings, max_steps=max_points)
     get_controller(controller_name)  # a clear KeyError before tracing
     state0 = jnp.asarray(initial_state, dtype=float)
     result = _trajectory_arrays(

@@ -1,0 +1,178 @@
+"""Command-line interface: ``vhip-roa`` (also ``python -m vhip_jax``)."""
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from vhip_jax.errors import UsageError, VhipError
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return value
+
+
+def cmd_sweep(args) -> int:
+    from vhip_jax.config import load_config
+    from vhip_jax.sweep import run_sweep
+
+    if args.force and args.resume:
+        raise UsageError("--force and --resume exclude each other: pick one")
+    config = load_config(args.config)
+    try:
+        path = run_sweep(
+            config, args.output, force=args.force, resume=args.resume, progress=not args.quiet
+        )
+    except KeyboardInterrupt:
+        print(
+            f"\ninterrupted: finished chunks are kept in {args.output}; continue with\n"
+            f"  vhip-roa sweep {args.config} -o {args.output} --resume",
+            file=sys.stderr,
+        )
+        return 130
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_info(args) -> int:
+    from vhip_jax.info import describe
+
+    print(describe(args.result))
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from vhip_jax.controllers import get_controller
+    from vhip_jax.simulation import SolverSettings, simulate_trajectory
+    from vhip_jax.trajectory_io import write_trajectory
+
+    try:
+        get_controller(args.controller)
+    except KeyError as error:
+        raise UsageError(error.args[0]) from None
+    settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
+    state = (args.x0, args.z0, args.xd0, args.zd0)
+    trajectory = simulate_trajectory(
+        state,
+        args.g,
+        args.z_final,
+        controller_name=args.controller,
+        allow_pulling=args.allow_pulling,
+        settings=settings,
+        max_points=args.max_points,
+    )
+    final = trajectory.state[-1]
+    print(
+        f"{args.controller} from (x0, z0, xd0, zd0) = {state}: {trajectory.outcome.name}\n"
+        f"  {trajectory.outcome.meaning}\n"
+        f"  t_end = {trajectory.t[-1]:.4g} s after {len(trajectory.t) - 1} accepted steps; "
+        f"final state = ({', '.join(f'{v:.4g}' for v in final)})\n"
+        f"  min u = {trajectory.u.min():.4g} 1/s^2, max leg force = "
+        f"{trajectory.leg_force.max():.4g} g, max z = {trajectory.state[:, 1].max():.4g} m"
+    )
+    if args.output:
+        metadata = {
+            "controller": args.controller,
+            "x0": args.x0, "z0": args.z0, "xd0": args.xd0, "zd0": args.zd0,
+            "g": args.g, "z_final": args.z_final, "allow_pulling": args.allow_pulling,
+            "outcome": trajectory.outcome.name,
+        }
+        print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="vhip-roa",
+        description=(
+            "Region-of-attraction maps of the variable-height inverted pendulum "
+            "(Koolen, Posa, Tedrake, Humanoids 2016), by simulating every initial state."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sweep = sub.add_parser(
+        "sweep",
+        help="simulate every state of a grid for each controller into one HDF5 file",
+        description=(
+            "Simulate each controller of CONFIG from every initial state of its grid and "
+            "write outcomes, extrema and the closed-form conditions to one HDF5 file. "
+            "Chunks are written as they finish; an interrupted sweep can be resumed."
+        ),
+    )
+    sweep.add_argument("config", type=Path, help="TOML sweep configuration (see configs/)")
+    sweep.add_argument("-o", "--output", type=Path, required=True, help="output .h5 file")
+    sweep.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    sweep.add_argument(
+        "--resume", action="store_true", help="continue an interrupted sweep of the same config"
+    )
+    sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(run=cmd_sweep)
+
+    info = sub.add_parser(
+        "info",
+        help="summarize a result file",
+        description="Grid, controllers, outcome counts and agreement with the closed forms.",
+    )
+    info.add_argument("result", type=Path, help="result .h5 file from 'vhip-roa sweep'")
+    info.set_defaults(run=cmd_info)
+
+    sim = sub.add_parser(
+        "simulate",
+        help="simulate one initial state and print its outcome",
+        description=(
+            "Simulate one initial state under one controller, print the outcome and "
+            "optionally write the time series (t, x, z, xd, zd, u, leg force)."
+        ),
+    )
+    sim.add_argument("--x0", type=_finite_float, required=True, help="initial x [m]")
+    sim.add_argument("--z0", type=_finite_float, required=True, help="initial z [m]")
+    sim.add_argument("--xd0", type=_finite_float, required=True, help="initial xd [m/s]")
+    sim.add_argument("--zd0", type=_finite_float, default=0.0, help="initial zd [m/s] (0)")
+    sim.add_argument(
+        "-c", "--controller", default="orbital_energy",
+        help="orbital_energy (default), clipped or lip",
+    )
+    sim.add_argument("--g", type=_positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
+    sim.add_argument(
+        "--z-final", type=_positive_float, default=1.0, help="desired final height [m] (1.0)"
+    )
+    sim.add_argument(
+        "--allow-pulling", action="store_true", help="apply u < 0 instead of failing (PULLED)"
+    )
+    sim.add_argument("--rtol", type=_positive_float, default=1e-8, help="relative tolerance")
+    sim.add_argument("--atol", type=_positive_float, default=1e-10, help="absolute tolerance")
+    sim.add_argument("--t-max", type=_positive_float, default=200.0, help="horizon [s] (200)")
+    sim.add_argument(
+        "--max-points", type=int, default=20_000, help="most accepted steps kept (20000)"
+    )
+    sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
+    sim.set_defaults(run=cmd_simulate)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except VhipError as error:
+        print(f"vhip-roa {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
