@@ -40,3 +40,21 @@ def agreement(balanced: np.ndarray, closed_form: np.ndarray) -> dict:
         "agreement": float((sim == ref).mean()) if sim.size else float("nan"),
         "iou": both / either if either else 1.0,
     }
+
+
+def closed_form_threshold_xd0(region: str, x0, z0, zd0, g: float, z_final: float):
+    """Closed-form boundary ``xd0*`` [m/s] on the xd0 ray through each ``(x0, z0, zd0)``.
+
+    Both regions depend on ``(x0, xd0)`` only through ``a0 = xd0 / x0``, and by the
+    dilation property each ray crosses the boundary once, at ``xd0* = a0* x0``.
+    """
+    from vhip_jax.closed_forms import RATIO_THRESHOLDS
+
+    return RATIO_THRESHOLDS[region](z0, zd0, g, z_final) * x0
+
+
+def relative_boundary_distance(region: str, x0, z0, xd0, zd0, g: float, z_final: float):
+    """``|xd0 - xd0*| / |xd0*|`` [-]: how far along its xd0 ray a state is from the boundary."""
+    threshold = closed_form_threshold_xd0(region, x0, z0, zd0, g, z_final)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.abs(xd0 - threshold) / np.abs(threshold)

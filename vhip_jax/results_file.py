@@ -52,13 +52,16 @@ PROGRESS_GROUP = "sweep_progress"
 def _attach_scales(dataset, root):
     for dim, name in enumerate(AXIS_NAMES):
         dataset.dims[dim].attach_scale(root[name])
+        dataset.dims[dim].label = name
 
 
 def _new_variable(group, name, spec, shape, root):
     dtype, units, long_name = spec
     chunks = tuple(min(n, 64) for n in shape)
     fill = -1 if dtype == "i1" else 0
-    dataset = group.create_dataset(name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill)
+    dataset = group.create_dataset(
+        name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill, compression="gzip"
+    )
     dataset.attrs["units"] = units
     dataset.attrs["long_name"] = long_name
     _attach_scales(dataset, root)

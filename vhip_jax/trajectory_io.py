@@ -25,9 +25,9 @@ def write_trajectory(path, trajectory, metadata: dict) -> Path:
     table = trajectory_table(trajectory)
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        header = ",".join(f"{c} [{u}]" for c, u in zip(COLUMNS, UNITS))
-        comments = "".join(f"# {k} = {v}\n" for k, v in metadata.items())
-        np.savetxt(path, table, delimiter=",", header=header, comments=comments + "")
+        lines = [f"{k} = {v}" for k, v in metadata.items()]
+        lines.append(",".join(f"{c} [{u}]" for c, u in zip(COLUMNS, UNITS)))
+        np.savetxt(path, table, delimiter=",", header="\n".join(lines), comments="# ")
     elif suffix in (".h5", ".hdf5"):
         with h5py.File(path, "w") as f:
             for column, unit, values in zip(COLUMNS, UNITS, table.T):
