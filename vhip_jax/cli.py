@@ -161,6 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
     sim.set_defaults(run=cmd_simulate)
+
+    from vhip_jax.analysis_cli import add_analysis_commands
+    from vhip_jax.plot_cli import add_plot_commands
+
+    add_plot_commands(sub)
+    add_analysis_commands(sub)
     return parser
 
 
