@@ -58,3 +58,83 @@ def relative_boundary_distance(region: str, x0, z0, xd0, zd0, g: float, z_final:
     threshold = closed_form_threshold_xd0(region, x0, z0, zd0, g, z_final)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.abs(xd0 - threshold) / np.abs(threshold)
+
+
+def compare_result(result) -> dict:
+    """Every comparison number of a result file under stable keys (``vhip-roa compare --json``).
+
+    Keys: ``file``, ``complete``, ``grid_shape``, ``g``, ``z_final``, ``allow_pulling`` and
+    ``controllers``: per controller ``closed_form`` (region name or None), ``states``,
+    ``outcome_counts`` (by outcome name) and, where a closed form applies, ``confusion``
+    (``both``, ``simulated_only``, ``closed_form_only``, ``neither``), ``agreement`` and
+    ``iou`` (fractions), ``disagreements`` (count) and ``boundary_distance`` (``max`` and
+    ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none).
+    """
+    g, z_final = float(result.attrs["g"]), float(result.attrs["z_final"])
+    pulling = bool(result.attrs["allow_pulling"])
+    x0, z0, xd0, zd0 = np.meshgrid(*result.grid.axes.values(), indexing="ij")
+    report = {
+        "file": str(result.path),
+        "complete": result.complete,
+        "grid_shape": list(result.grid.shape),
+        "g": g,
+        "z_final": z_final,
+        "allow_pulling": pulling,
+        "controllers": {},
+    }
+    for name, data in result.controllers.items():
+        entry = {
+            "closed_form": closed_form_name(name, pulling),
+            "states": int(data["outcome"].size),
+            "outcome_counts": outcome_counts(data["outcome"]),
+        }
+        region = entry["closed_form"]
+        if region is not None:
+            stats = agreement(data["balanced"], result.closed_form[region])
+            disagree = data["balanced"].astype(bool) != result.closed_form[region].astype(bool)
+            distance = relative_boundary_distance(
+                region, x0[disagree], z0[disagree], xd0[disagree], zd0[disagree], g, z_final
+            )
+            entry["confusion"] = {k: stats[k] for k in ("both", "simulated_only", "closed_form_only", "neither")}
+            entry["agreement"] = stats["agreement"]
+            entry["iou"] = stats["iou"]
+            entry["disagreements"] = int(disagree.sum())
+            entry["boundary_distance"] = {
+                "max": float(np.max(distance)) if distance.size else None,
+                "median": float(np.median(distance)) if distance.size else None,
+            }
+        report["controllers"][name] = entry
+    return report
+
+
+def comparison_markdown(report: dict) -> str:
+    """The comparison report as a Markdown table (``vhip-roa compare --markdown``)."""
+    lines = [
+        f"Comparison for `{report['file']}` (grid {' x '.join(map(str, report['grid_shape']))}, "
+        f"g = {report['g']} m/s^2, z_final = {report['z_final']} m"
+        f"{', pulling allowed' if report['allow_pulling'] else ''})",
+        "",
+        "| controller | closed form | agreement | IoU | both | sim only | closed form only "
+        "| neither | max boundary dist | median boundary dist |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def fmt(v):
+        return "-" if v is None else f"{v:.3g}"
+
+    for name, e in report["controllers"].items():
+        if e["closed_form"] is None:
+            lines.append(f"| {name} | none | - | - | - | - | - | - | - | - |")
+            continue
+        c = e["confusion"]
+        lines.append(
+            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {e['iou']:.4f} | {c['both']} "
+            f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
+            f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
+        )
+    lines += ["", "| controller | " + " | ".join(o.name for o in Outcome) + " |",
+              "|---|" + "---|" * len(Outcome)]
+    for name, e in report["controllers"].items():
+        counts = e["outcome_counts"]
+        lines.append(f"| {name} | " + " | ".join(str(counts[o.name]) for o in Outcome) + " |")
+    return "\n".join(lines)
