@@ -18,7 +18,8 @@ from vhip_jax.grid import AXIS_NAMES, Grid
 from vhip_jax.outcomes import BalanceTolerances
 from vhip_jax.simulation import SOLVERS, SolverSettings
 
-DEFAULT_CHUNK_SIZE = 512
+DEFAULT_CHUNK_SIZE = 4096  # states per checkpointed chunk
+DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,7 +33,9 @@ class SweepConfig:
         allow_pulling: apply ``u < 0`` (as if pulling on the ground were possible).
         grid: the grid of initial states.
         settings: solver settings and convergence tolerances.
-        chunk_size: states per vmapped batch (memory and checkpoint unit).
+        chunk_size: states per chunk, the unit of work, of writing and of resuming.
+        batch_size: states per vmapped solve (one compile for this shape); at most
+            ``chunk_size``.
         text: the TOML text the config was read from (stored with the results).
     """
 
@@ -43,6 +46,7 @@ class SweepConfig:
     grid: Grid
     settings: SolverSettings
     chunk_size: int
+    batch_size: int
     text: str
 
 
@@ -148,7 +152,7 @@ def parse_config(text: str) -> SweepConfig:
     grid = Grid({name: _axis(grid_table, name) for name in AXIS_NAMES})
 
     solver = data.get("solver", {})
-    _check_keys(solver, "solver", ("method", "rtol", "atol", "t_max", "max_steps", "chunk_size"))
+    _check_keys(solver, "solver", ("method", "rtol", "atol", "t_max", "max_steps", "chunk_size", "batch_size"))
     defaults = SolverSettings()
     method = solver.get("method", defaults.solver)
     if method not in SOLVERS:
@@ -175,6 +179,9 @@ def parse_config(text: str) -> SweepConfig:
     chunk_size = int(
         _number(solver, "solver", "chunk_size", DEFAULT_CHUNK_SIZE, positive=True, integer=True)
     )
+    batch_size = int(
+        _number(solver, "solver", "batch_size", DEFAULT_BATCH_SIZE, positive=True, integer=True)
+    )
     return SweepConfig(
         g=g,
         z_final=z_final,
@@ -183,6 +190,7 @@ def parse_config(text: str) -> SweepConfig:
         grid=grid,
         settings=settings,
         chunk_size=chunk_size,
+        batch_size=min(batch_size, chunk_size),
         text=text,
     )
 

@@ -23,7 +23,7 @@ def describe(path) -> str:
     for controller, data in result.controllers.items():
         done = result.progress.get(controller)
         chunks = f"{int(done.sum())}/{len(done)} chunks" if done is not None else ""
-        seconds = data["attrs"].get("seconds")
+        seconds = data["seconds"]
         rate = f", {result.grid.size / seconds:,.0f} states/s" if seconds and result.complete else ""
         lines.append(f"{controller}: {chunks}{rate}")
         counts = outcome_counts(data["outcome"])

@@ -9,7 +9,8 @@ Layout:
   len(zd0))`` with the four scales attached;
 - ``/closed_form/necessary_7`` and ``/closed_form/orbital_energy_25`` (uint8) and
   ``/closed_form/capture_point_offset`` [m], same shape;
-- ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written;
+- ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written, and
+  ``/sweep_progress/seconds/<controller>``: the compute time of each chunk [s];
 - root attributes: ``g``, ``z_final``, ``allow_pulling``, ``config`` (the TOML text),
   ``vhip_jax_version``, the solver settings, ``chunk_size`` and ``complete``.
 """
@@ -47,6 +48,7 @@ CLOSED_FORM_VARIABLES = {
 }
 
 PROGRESS_GROUP = "sweep_progress"
+SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]
 
 
 def _attach_scales(dataset, root):
@@ -55,9 +57,24 @@ def _attach_scales(dataset, root):
         dataset.dims[dim].label = name
 
 
+def storage_chunks(shape, target: int = 1 << 15) -> tuple[int, ...]:
+    """HDF5 chunk shape of about ``target`` elements along the C-order flat index, so that
+    writing a contiguous range of states touches few HDF5 chunks."""
+    chunks = [1] * len(shape)
+    size = 1
+    for dim in reversed(range(len(shape))):
+        if size * shape[dim] <= target:
+            chunks[dim] = shape[dim]
+            size *= shape[dim]
+        else:
+            chunks[dim] = max(1, target // size)
+            break
+    return tuple(chunks)
+
+
 def _new_variable(group, name, spec, shape, root):
     dtype, units, long_name = spec
-    chunks = tuple(min(n, 64) for n in shape)
+    chunks = storage_chunks(shape)
     fill = -1 if dtype == "i1" else 0
     dataset = group.create_dataset(
         name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill, compression="gzip"
@@ -94,6 +111,10 @@ def create_result_file(path, config, num_chunks: int) -> None:
         progress = f.create_group(PROGRESS_GROUP)
         for controller_name in (*config.controllers, "closed_form"):
             progress.create_dataset(controller_name, shape=(num_chunks,), dtype="u1", fillvalue=0)
+        seconds = progress.create_group(SECONDS_GROUP)
+        for controller_name in config.controllers:
+            dataset = seconds.create_dataset(controller_name, shape=(num_chunks,), dtype="f8")
+            dataset.attrs["units"] = "s"
         attrs = f.attrs
         attrs["g"] = config.g
         attrs["z_final"] = config.z_final
@@ -109,6 +130,7 @@ def create_result_file(path, config, num_chunks: int) -> None:
         for key, value in settings.tolerances._asdict().items():
             attrs[f"tolerance_{key}"] = value
         attrs["chunk_size"] = config.chunk_size
+        attrs["batch_size"] = config.batch_size
         attrs["complete"] = False
 
 
@@ -163,7 +185,9 @@ def read_result_file(path) -> SweepResult:
         names = [str(n) for n in f.attrs["controllers"]]
         controllers = {n: {v: f[n][v][()] for v in STATE_VARIABLES} for n in names}
         closed = {v: f["closed_form"][v][()] for v in CLOSED_FORM_VARIABLES}
-        progress = {k: f[PROGRESS_GROUP][k][()] for k in f[PROGRESS_GROUP]}
+        group = f[PROGRESS_GROUP]
+        progress = {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
         for n in names:
             controllers[n]["attrs"] = dict(f[n].attrs)
+            controllers[n]["seconds"] = float(group[SECONDS_GROUP][n][()].sum())
     return SweepResult(path, grid, attrs, controllers, closed, progress)

@@ -231,6 +231,56 @@ def simulate_batch(
     return jax.vmap(one, in_axes=(0, None, None))(initial_states, g, z_final)
 
 
+def _initial_outcome_one(state0, g, z_final, controller, allow_pulling, settings):
+    _, _, decide = _problem(controller, allow_pulling, settings)
+    params = ControlParameters(g, z_final, state0[1])
+    args = _Args(params, state0[0], controller.singularity_margin(state0, params))
+    return decide(state0, args)
+
+
+@functools.partial(jax.jit, static_argnames=("controller_name", "allow_pulling", "settings"))
+def initial_outcomes(
+    initial_states,
+    g,
+    z_final,
+    *,
+    controller_name: str,
+    allow_pulling: bool = False,
+    settings: SolverSettings = SolverSettings(),
+):
+    """Outcome codes already decided at ``t = 0`` (int8, ``UNDECIDED`` = -1 elsewhere).
+
+    The same rule :func:`simulate_batch` applies before its first step, so a sweep can
+    leave these states out of the (costly) vmapped solves and fill them in directly.
+    """
+    controller = get_controller(controller_name)
+    one = functools.partial(
+        _initial_outcome_one, controller=controller, allow_pulling=allow_pulling,
+        settings=settings,
+    )
+    return jax.vmap(one, in_axes=(0, None, None))(initial_states, g, z_final)
+
+
+def decided_at_start(initial_states, g, z_final, controller_name: str, codes) -> BatchResult:
+    """The :class:`BatchResult` of states decided at ``t = 0`` (NumPy, no solve needed)."""
+    import numpy as np
+
+    controller = get_controller(controller_name)
+    states = np.asarray(initial_states)
+    columns = jnp.asarray(states.T)
+    params = ControlParameters(g, z_final, columns[1])
+    u = np.asarray(controller.command(columns, params))
+    return BatchResult(
+        outcome=np.asarray(codes, np.int8),
+        min_u=u,
+        max_leg_force=np.asarray(normalized_leg_force(columns, jnp.asarray(u), g)),
+        max_z=states[:, 1].copy(),
+        t_end=np.zeros(len(states)),
+        num_steps=np.zeros(len(states), np.int32),
+        final_state=states.copy(),
+    )
+
+
 class Trajectory(NamedTuple):
     """Time series of one simulation (accepted step ends).
 

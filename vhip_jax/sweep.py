@@ -1,26 +1,30 @@
 """Grid sweeps: every controller over every initial state, chunk by chunk, into HDF5.
 
-Each chunk is a fixed-size vmapped batch (the last one padded), so memory stays bounded
-whatever the grid size and every chunk reuses one compiled function. A chunk is written
-and its done flag set before the next one starts: an interrupted sweep keeps its finished
-chunks and ``resume=True`` recomputes only the others.
+A chunk (``chunk_size`` states) is the unit of work and of checkpointing. Each finished
+chunk is recorded in a crash-safe journal (see :mod:`vhip_jax.journal`), written to the
+HDF5 file and flagged done before its slot is reused, so memory stays bounded whatever
+the grid size. An interrupted sweep (Ctrl-C, ``kill -9``, power loss) is continued with
+``resume=True``: finished chunks are kept and only the others are computed. Chunks run in
+this process (on every local JAX device) or on a Dask cluster (``executor``).
 """
 
-import time
 from pathlib import Path
 
 import h5py
-import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
 from vhip_jax import closed_forms
+from vhip_jax.chunk_task import compute_chunk
 from vhip_jax.config import SweepConfig
 from vhip_jax.errors import ResultFileError
-from vhip_jax.grid import padded_chunk
-from vhip_jax.outcomes import Outcome
-from vhip_jax.results_file import PROGRESS_GROUP, create_result_file, write_flat_range
-from vhip_jax.simulation import simulate_batch
+from vhip_jax.journal import Journal
+from vhip_jax.results_file import (
+    PROGRESS_GROUP,
+    SECONDS_GROUP,
+    create_result_file,
+    write_flat_range,
+)
 
 
 def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
@@ -35,37 +39,75 @@ def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
     }
 
 
-def simulate_chunk(config: SweepConfig, controller_name: str, states: np.ndarray) -> dict:
-    """Simulate one (padded) chunk; returns the per-state arrays of a controller group."""
-    result = simulate_batch(
-        jnp.asarray(states),
-        jnp.asarray(config.g),
-        jnp.asarray(config.z_final),
-        controller_name=controller_name,
-        allow_pulling=config.allow_pulling,
-        settings=config.settings,
+class LocalExecutor:
+    """Runs chunk tasks one after the other in this process, on all local JAX devices."""
+
+    def __init__(self, num_devices: int | None = None):
+        self.num_devices = num_devices
+
+    def run(self, config_text: str, tasks):
+        """Yield ``(controller, chunk, arrays, seconds)`` for each ``(controller, chunk)``."""
+        for controller, chunk in tasks:
+            arrays, seconds = compute_chunk(config_text, controller, chunk, self.num_devices)
+            yield controller, chunk, arrays, seconds
+
+
+def _write_chunk(f, config: SweepConfig, controller: str, chunk: int, arrays: dict, seconds):
+    start, _ = config.grid.chunk_bounds(chunk, config.chunk_size)
+    for name, values in arrays.items():
+        write_flat_range(f[controller][name], start, values)
+    f[PROGRESS_GROUP][SECONDS_GROUP][controller][chunk] = seconds
+    f.flush()
+    f[PROGRESS_GROUP][controller][chunk] = 1
+    f.flush()
+
+
+def _stored_config(path: Path):
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("config"), bool(f.attrs.get("complete", False))
+    except OSError:
+        return None, False
+
+
+def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, resume: bool):
+    """Create, refuse, or rebuild the output file; returns a note for the user or None."""
+    num_chunks = config.grid.num_chunks(config.chunk_size)
+    different = (
+        f"cannot resume {str(path)!r}: it was made from a different config; use the same "
+        "config, or --force to start again"
     )
-    outcome = np.asarray(result.outcome)
-    return {
-        "outcome": outcome,
-        "balanced": (outcome == Outcome.BALANCED).astype("u1"),
-        "min_u": np.asarray(result.min_u),
-        "max_leg_force": np.asarray(result.max_leg_force),
-        "max_z": np.asarray(result.max_z),
-        "t_end": np.asarray(result.t_end),
-        "num_steps": np.asarray(result.num_steps),
-    }
-
-
-def _check_resumable(f, config: SweepConfig, path: Path):
-    stored = f.attrs.get("config")
-    if stored != config.text:
+    if resume and journal.exists():
+        if journal.config_text() != config.text:
+            raise ResultFileError(different)
+        # The HDF5 file may have been left half-written: rebuild it from the journal.
+        create_result_file(path, config, num_chunks)
+        with h5py.File(path, "r+") as f:
+            for controller in config.controllers:
+                for chunk in journal.chunks(controller):
+                    arrays = journal.load(controller, chunk)
+                    seconds = float(arrays.pop("_seconds"))
+                    _write_chunk(f, config, controller, chunk, arrays, seconds)
+        return "resumed from the journal"
+    if resume and path.exists():
+        stored, complete = _stored_config(path)
+        if stored is None:
+            raise ResultFileError(
+                f"cannot resume {str(path)!r}: it is unreadable and has no journal; use "
+                "--force to start again"
+            )
+        if stored != config.text:
+            raise ResultFileError(different)
+        journal.start(config.text)
+        return "already complete" if complete else "resumed from the result file"
+    if path.exists() and not force and not resume:
         raise ResultFileError(
-            f"cannot resume {str(path)!r}: it was made from a different config; use the "
-            "same config, or --force to start again"
+            f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
         )
-    if int(f.attrs["chunk_size"]) != config.chunk_size:
-        raise ResultFileError(f"cannot resume {str(path)!r}: its chunk size differs")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    journal.start(config.text)
+    create_result_file(path, config, num_chunks)
+    return None
 
 
 def run_sweep(
@@ -75,6 +117,7 @@ def run_sweep(
     force: bool = False,
     resume: bool = False,
     progress: bool = True,
+    executor=None,
 ) -> Path:
     """Run a sweep into the HDF5 file ``path``; returns the path.
 
@@ -84,63 +127,37 @@ def run_sweep(
         force: overwrite an existing file.
         resume: continue an interrupted sweep of the same config (finished chunks kept).
         progress: show a progress bar (states done, states per second, ETA).
+        executor: where chunks run: :class:`LocalExecutor` (default) or
+            :class:`vhip_jax.dask_executor.DaskExecutor`.
     """
     path = Path(path)
+    journal = Journal(path)
+    _prepare(config, path, journal, force, resume)
+    executor = executor or LocalExecutor()
     grid, chunk_size = config.grid, config.chunk_size
-    num_chunks = grid.num_chunks(chunk_size)
-    if path.exists() and resume:
-        try:
-            with h5py.File(path, "r") as f:
-                _check_resumable(f, config, path)
-        except OSError as error:
-            raise ResultFileError(
-                f"cannot resume {str(path)!r}: unreadable ({error}); use --force to start again"
-            ) from None
-    elif path.exists() and not force:
-        raise ResultFileError(
-            f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
-        )
-    else:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        create_result_file(path, config, num_chunks)
 
     with h5py.File(path, "r+") as f:
-        done = {name: f[PROGRESS_GROUP][name][()] for name in f[PROGRESS_GROUP]}
-        todo = sum(
-            grid.chunk_bounds(int(k), chunk_size)[1] - grid.chunk_bounds(int(k), chunk_size)[0]
-            for c in config.controllers
-            for k in np.flatnonzero(done[c] == 0)
-        )
-        bar = tqdm(
-            total=todo,
-            unit="state",
-            unit_scale=True,
-            disable=not progress,
-            desc="sweep",
-            dynamic_ncols=True,
-        )
-        with bar:
-            for chunk in np.flatnonzero(done["closed_form"] == 0):
-                states, count = padded_chunk(grid, int(chunk), chunk_size)
-                start, _ = grid.chunk_bounds(int(chunk), chunk_size)
-                for name, values in closed_form_chunk(states[:count], config.g, config.z_final).items():
-                    write_flat_range(f["closed_form"][name], start, values)
-                f[PROGRESS_GROUP]["closed_form"][chunk] = 1
-            f.flush()
-            for controller_name in config.controllers:
-                group = f[controller_name]
-                bar.set_description(controller_name)
-                started = time.perf_counter()
-                for chunk in np.flatnonzero(done[controller_name] == 0):
-                    states, count = padded_chunk(grid, int(chunk), chunk_size)
-                    start, _ = grid.chunk_bounds(int(chunk), chunk_size)
-                    for name, values in simulate_chunk(config, controller_name, states).items():
-                        write_flat_range(group[name], start, values[:count])
-                    f[PROGRESS_GROUP][controller_name][chunk] = 1
-                    f.flush()
-                    bar.update(count)
-                seconds = time.perf_counter() - started
-                group.attrs["seconds"] = seconds + float(group.attrs.get("seconds", 0.0))
-            complete = all(f[PROGRESS_GROUP][n][()].all() for n in f[PROGRESS_GROUP])
-            f.attrs["complete"] = bool(complete)
+        done = {name: f[PROGRESS_GROUP][name][()] for name in (*config.controllers, "closed_form")}
+        for chunk in np.flatnonzero(done["closed_form"] == 0):
+            start, stop = grid.chunk_bounds(int(chunk), chunk_size)
+            values = closed_form_chunk(grid.states(start, stop), config.g, config.z_final)
+            for name, array in values.items():
+                write_flat_range(f["closed_form"][name], start, array)
+            f[PROGRESS_GROUP]["closed_form"][chunk] = 1
+        f.flush()
+        tasks = [(c, int(k)) for c in config.controllers for k in np.flatnonzero(done[c] == 0)]
+        total = sum(np.subtract(*grid.chunk_bounds(k, chunk_size)[::-1]) for _, k in tasks)
+        with tqdm(
+            total=int(total), unit="state", unit_scale=True, disable=not progress,
+            desc="sweep", dynamic_ncols=True, smoothing=0.1,
+        ) as bar:
+            for controller, chunk, arrays, seconds in executor.run(config.text, tasks):
+                journal.record(controller, chunk, {**arrays, "_seconds": np.float64(seconds)})
+                _write_chunk(f, config, controller, chunk, arrays, seconds)
+                bar.set_description(controller)
+                bar.update(len(arrays["outcome"]))
+        complete = all(f[PROGRESS_GROUP][n][()].all() for n in done)
+        f.attrs["complete"] = bool(complete)
+    if complete:
+        journal.remove()
     return path

@@ -1,0 +1,50 @@
+"""One unit of sweep work: a controller on one chunk of the grid.
+
+A task is described by plain values (the config text, a controller name and a chunk
+number) so that it can run in this process, on another local device, or on a Dask
+worker on another machine, and always give the same numbers.
+"""
+
+import functools
+import time
+
+from vhip_jax.batch_runner import simulate_states
+from vhip_jax.config import SweepConfig, parse_config
+from vhip_jax.outcomes import Outcome
+
+#: Per-state arrays a chunk produces (the controller group's variables in the HDF5 file).
+CHUNK_VARIABLES = ("outcome", "balanced", "min_u", "max_leg_force", "max_z", "t_end", "num_steps")
+
+
+@functools.lru_cache(maxsize=8)
+def _config(config_text: str) -> SweepConfig:
+    return parse_config(config_text)
+
+
+def compute_chunk(
+    config_text: str, controller_name: str, chunk: int, num_devices: int | None = None
+) -> tuple[dict, float]:
+    """Simulate one chunk; returns its per-state arrays and the seconds it took."""
+    config = _config(config_text)
+    started = time.perf_counter()
+    start, stop = config.grid.chunk_bounds(chunk, config.chunk_size)
+    result = simulate_states(
+        config.grid.states(start, stop),
+        config.g,
+        config.z_final,
+        controller_name=controller_name,
+        allow_pulling=config.allow_pulling,
+        settings=config.settings,
+        batch_size=config.batch_size,
+        num_devices=num_devices,
+    )
+    arrays = {
+        "outcome": result.outcome.astype("i1"),
+        "balanced": (result.outcome == Outcome.BALANCED).astype("u1"),
+        "min_u": result.min_u,
+        "max_leg_force": result.max_leg_force,
+        "max_z": result.max_z,
+        "t_end": result.t_end,
+        "num_steps": result.num_steps.astype("i4"),
+    }
+    return arrays, time.perf_counter() - started

@@ -1,0 +1,77 @@
+"""A crash-safe record of finished chunks, beside the HDF5 result file.
+
+HDF5 files can be left unreadable by a process killed mid-write. Each finished chunk is
+therefore also saved as its own small file, written to a temporary name and renamed into
+place (atomic on POSIX), so a chunk is either fully recorded or absent. ``--resume``
+rebuilds the HDF5 file from the journal; a completed sweep deletes it.
+"""
+
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from vhip_jax.errors import ResultFileError
+
+
+def journal_dir(result_path) -> Path:
+    """The journal folder of a result file: ``OUT.h5.journal/``."""
+    result_path = Path(result_path)
+    return result_path.with_name(result_path.name + ".journal")
+
+
+class Journal:
+    """Finished chunks of one sweep, one ``.npz`` file each."""
+
+    def __init__(self, result_path):
+        self.path = journal_dir(result_path)
+
+    def start(self, config_text: str) -> None:
+        """Start an empty journal for a new sweep (an old one is removed)."""
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        self.path.mkdir(parents=True)
+        self._atomic_write(self.path / "config.toml", config_text.encode())
+
+    def exists(self) -> bool:
+        return (self.path / "config.toml").exists()
+
+    def config_text(self) -> str:
+        return (self.path / "config.toml").read_text()
+
+    def record(self, controller: str, chunk: int, arrays: dict) -> None:
+        """Save one finished chunk's arrays (atomically)."""
+        target = self._chunk_path(controller, chunk)
+        temporary = target.with_name(target.name + ".tmp")
+        with open(temporary, "wb") as handle:
+            np.savez(handle, **arrays)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, target)
+
+    def chunks(self, controller: str) -> list[int]:
+        """Chunk numbers recorded for ``controller``."""
+        prefix = f"{controller}-"
+        return sorted(
+            int(p.stem[len(prefix):]) for p in self.path.glob(f"{prefix}*.npz")
+        )
+
+    def load(self, controller: str, chunk: int) -> dict:
+        try:
+            with np.load(self._chunk_path(controller, chunk)) as data:
+                return {k: data[k] for k in data.files}
+        except (OSError, ValueError) as error:
+            raise ResultFileError(f"journal entry {controller} chunk {chunk} is unreadable: {error}") from None
+
+    def remove(self) -> None:
+        shutil.rmtree(self.path, ignore_errors=True)
+
+    def _chunk_path(self, controller: str, chunk: int) -> Path:
+        return self.path / f"{controller}-{chunk:07d}.npz"
+
+    @staticmethod
+    def _atomic_write(target: Path, data: bytes) -> None:
+        temporary = target.with_name(target.name + ".tmp")
+        temporary.write_bytes(data)
+        os.replace(temporary, target)
