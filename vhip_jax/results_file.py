@@ -88,7 +88,7 @@ def _new_variable(group, name, spec, shape, root):
 def create_result_file(path, config, num_chunks: int) -> None:
     """Create an empty, incomplete result file for ``config`` (a SweepConfig)."""
     grid, settings = config.grid, config.settings
-    with h5py.File(path, "w", libver="latest") as f:
+    with h5py.File(path, "w") as f:
         for name in AXIS_NAMES:
             axis = f.create_dataset(name, data=grid.axes[name])
             axis.make_scale(name)
