@@ -32,9 +32,15 @@ def cmd_sweep(args) -> int:
     if args.force and args.resume:
         raise UsageError("--force and --resume exclude each other: pick one")
     config = load_config(args.config)
+    executor = None
+    if args.scheduler or args.dask_workers:
+        from vhip_jax.dask_executor import DaskExecutor
+
+        executor = DaskExecutor(scheduler=args.scheduler, workers=args.dask_workers or 2)
     try:
         path = run_sweep(
-            config, args.output, force=args.force, resume=args.resume, progress=not args.quiet
+            config, args.output, force=args.force, resume=args.resume,
+            progress=not args.quiet, executor=executor,
         )
     except KeyboardInterrupt:
         print(
@@ -120,6 +126,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--resume", action="store_true", help="continue an interrupted sweep of the same config"
     )
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    cluster = sweep.add_mutually_exclusive_group()
+    cluster.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT",
+        help="run chunks on a Dask distributed cluster with this scheduler",
+    )
+    cluster.add_argument(
+        "--dask-workers", type=int, metavar="N",
+        help="run chunks on a local Dask cluster of N worker processes",
+    )
     sweep.set_defaults(run=cmd_sweep)
 
     info = sub.add_parser(
