@@ -189,5 +189,6 @@ def read_result_file(path) -> SweepResult:
         progress = {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
         for n in names:
             controllers[n]["attrs"] = dict(f[n].attrs)
-            controllers[n]["seconds"] = float(group[SECONDS_GROUP][n][()].sum())
+            seconds = group.get(f"{SECONDS_GROUP}/{n}")
+            controllers[n]["seconds"] = float(seconds[()].sum()) if seconds is not None else None
     return SweepResult(path, grid, attrs, controllers, closed, progress)
