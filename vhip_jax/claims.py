@@ -53,10 +53,10 @@ def slope_claims(settings: SolverSettings = SolverSettings()) -> list[dict]:
     return [
         _claim("(26) slope a0*/sqrt(g/z0), orbital energy controller, z0 = zf, zd0 = 0",
                -0.94, s26, oe, "-", rays_note + f"{oe_spread:.1e}"),
-        _claim("(26) velocity deficit vs LIP, 1 - |slope|", 6.0, 100 * (1 + s26), 100 * (1 + oe), "%"),
+        _claim("(26) velocity deficit vs LIP, 1 - abs(slope)", 6.0, 100 * (1 + s26), 100 * (1 + oe), "%"),
         _claim("(27) slope a0*/sqrt(g/z0), clipped controller = necessary condition (7)",
                -0.71, s27, cl, "-", rays_note + f"{cl_spread:.1e}"),
-        _claim("(27) velocity deficit vs LIP, 1 - |slope|", 39.0, 100 * (1 + s27), 100 * (1 + cl), "%",
+        _claim("(27) velocity deficit vs LIP, 1 - abs(slope)", 39.0, 100 * (1 + s27), 100 * (1 + cl), "%",
                "the paper's 39 % does not follow from (27): 1 - 1/sqrt(2) = 29.3 % "
                "(and 1/(1/sqrt(2)) - 1 = 41.4 %); both closed form and simulation give 29.3 %"),
         _claim("CoP shift equivalent at x0 = -0.4 m, orbital energy controller", 2.3,

@@ -100,6 +100,34 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_paper(args) -> int:
+    from vhip_jax.paper import reproduce_paper
+
+    reproduce_paper(
+        args.output, fig6_config=args.fig6_config, fig5_config=args.fig5_config,
+        dilation_rays=args.dilation_rays, quiet=args.quiet,
+    )
+    return 0
+
+
+def cmd_report(args) -> int:
+    from vhip_jax.report import write_report
+
+    print(f"wrote {write_report(args.inputs, args.output, quiet=args.quiet)}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    import runpy
+
+    script = Path(__file__).resolve().parent.parent / "experiments" / "bench_throughput.py"
+    if not script.exists():
+        raise UsageError(f"{script} not found: 'bench' runs from a source checkout")
+    sys.argv = [str(script), *args.bench_args]
+    runpy.run_path(str(script), run_name="__main__")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vhip-roa",
@@ -182,6 +210,47 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_plot_commands(sub)
     add_analysis_commands(sub)
+
+    paper = sub.add_parser(
+        "paper",
+        help="reproduce the paper: sweeps, Figs 3-6 and the claims table",
+        description=(
+            "Run (or reuse) the Fig 6 and Fig 5 sweeps, render Figs 3, 4, 5 and 6, and write "
+            "claims.md and claims.json: each quantitative claim of the paper with the "
+            "closed-form value and the value measured by simulation. A few minutes on 2 cores."
+        ),
+    )
+    paper.add_argument("-o", "--output", type=Path, default=Path("results/paper"),
+                       help="output folder (results/paper)")
+    paper.add_argument("--fig6-config", default="configs/fig6.toml", help="Fig 6 sweep config")
+    paper.add_argument("--fig5-config", default="configs/fig5.toml", help="Fig 5 sweep config")
+    paper.add_argument("--dilation-rays", type=int, default=2048,
+                       help="random rays for the dilation and double-cone checks (2048)")
+    paper.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    paper.set_defaults(run=cmd_paper)
+
+    report = sub.add_parser(
+        "report",
+        help="run or reuse several sweeps and write one comparison page",
+        description=(
+            "For each TOML config (swept into OUTPUT/data/, reused when complete) or HDF5 "
+            "result: agreement, IoU, boundary error, time and states per second per "
+            "controller, with a slice figure beside it, in OUTPUT/index.md and index.html."
+        ),
+    )
+    report.add_argument("inputs", nargs="+", help="TOML configs and/or .h5 result files")
+    report.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    report.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    report.set_defaults(run=cmd_report)
+
+    bench = sub.add_parser(
+        "bench",
+        help="throughput benchmark against scipy and a naive diffrax vmap",
+        description="Runs experiments/bench_throughput.py; arguments after 'bench' go to it.",
+        add_help=False,
+    )
+    bench.add_argument("bench_args", nargs=argparse.REMAINDER)
+    bench.set_defaults(run=cmd_bench)
     return parser
 
 

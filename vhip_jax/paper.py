@@ -1,0 +1,77 @@
+"""``vhip-roa paper``: reproduce the paper's figures and quantitative claims in one run.
+
+Runs (or reuses) the Fig 6 and Fig 5 sweeps, renders Figs 3, 4, 5 and 6, and writes
+``claims.md`` and ``claims.json`` with, for each claim, the paper's value, the closed-form
+value and the value measured by simulation.
+"""
+
+import json
+from pathlib import Path
+
+from vhip_jax.claims import (
+    claims_markdown,
+    dilation_claims,
+    figure_case_claims,
+    slope_claims,
+)
+from vhip_jax.comparison import compare_result, comparison_markdown
+from vhip_jax.config import load_config
+from vhip_jax.errors import UsageError
+from vhip_jax.plotting import plot_result, plot_trajectories
+from vhip_jax.results_file import read_result_file
+from vhip_jax.sweep import run_sweep
+
+FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
+FIG4_STATES = ((-0.3, 1.0, 0.8, 0.0),)
+
+
+def _say(message: str, quiet: bool):
+    if not quiet:
+        print(message, flush=True)
+
+
+def reproduce_paper(
+    output_dir,
+    *,
+    fig6_config="configs/fig6.toml",
+    fig5_config="configs/fig5.toml",
+    dilation_rays: int = 2048,
+    quiet: bool = False,
+) -> Path:
+    """Write the paper's figures and claims under ``output_dir``; returns ``claims.md``."""
+    output_dir = Path(output_dir)
+    data_dir = output_dir / "data"
+    data_dir.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for name, config_path in (("fig6", fig6_config), ("fig5", fig5_config)):
+        if not Path(config_path).exists():
+            raise UsageError(
+                f"{config_path} not found: run from the repository root or pass --{name}-config"
+            )
+        _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
+        path = run_sweep(load_config(config_path), data_dir / f"{name}.h5", resume=True,
+                         progress=not quiet)
+        results[name] = path
+    _say("[paper] figures", quiet)
+    plot_result(results["fig6"], "fig6", output_dir / "fig6.png")
+    plot_result(results["fig5"], "fig5", output_dir / "fig5.png")
+    plot_trajectories(FIG3_STATES, ["orbital_energy"], output_dir / "fig3.png", allow_pulling=True)
+    plot_trajectories(FIG4_STATES, ["clipped"], output_dir / "fig4.png")
+    _say("[paper] claims: bisection on simulated outcomes, Fig 3/4 cases, dilation, double cone", quiet)
+    claims = slope_claims() + figure_case_claims() + dilation_claims(dilation_rays)
+    comparisons = {name: compare_result(read_result_file(p)) for name, p in results.items()}
+    text = claims_markdown(claims)
+    text += "\n## Simulated maps against the closed forms\n"
+    for name, report in comparisons.items():
+        text += f"\n### {name}\n\n{comparison_markdown(report)}\n"
+    text += (
+        "\n## Figures\n\n![Fig 3](fig3.png)\n![Fig 4](fig4.png)\n![Fig 5](fig5.png)\n"
+        "![Fig 6](fig6.png)\n"
+    )
+    claims_path = output_dir / "claims.md"
+    claims_path.write_text(text)
+    (output_dir / "claims.json").write_text(
+        json.dumps({"claims": claims, "comparisons": comparisons}, indent=2) + "\n"
+    )
+    _say(f"[paper] wrote {claims_path} and {output_dir / 'claims.json'}", quiet)
+    return claims_path
