@@ -64,6 +64,15 @@ class _Args(NamedTuple):
     params: ControlParameters
     x_initial: jnp.ndarray
     margin_initial: jnp.ndarray
+    defined_at_foot: jnp.ndarray
+
+
+def _make_args(controller: Controller, state0, g, z_final) -> _Args:
+    """Per-trajectory constants: parameters and what the decision rule needs of the start."""
+    params = ControlParameters(g, z_final, state0[1])
+    # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once.
+    at_foot = jnp.isfinite(controller.command(state0.at[0].set(0.0), params))
+    return _Args(params, state0[0], controller.singularity_margin(state0, params), at_foot)
 
 
 class BatchResult(NamedTuple):
@@ -112,10 +121,9 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
         u = controller.command(state, args.params)
         z_target = controller.balance_height(args.params)
         margin = controller.singularity_margin(state, args.params)
-        at_foot = jnp.isfinite(controller.command(state.at[0].set(0.0), args.params))
         return classify_state(
-            state, u, z_target, args.x_initial, margin, args.margin_initial, at_foot,
-            pulling, settings.tolerances,
+            state, u, z_target, args.x_initial, margin, args.margin_initial,
+            args.defined_at_foot, pulling, settings.tolerances,
         )
 
     return vector_field, measure, decide
@@ -124,8 +132,8 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
 def _solve(state0, g, z_final, controller, allow_pulling, settings, saveat):
     """One diffrax solve from ``state0``; returns the solution and the initial decision."""
     vector_field, measure, decide = _problem(controller, allow_pulling, settings)
-    params = ControlParameters(g, z_final, state0[1])
-    args = _Args(params, state0[0], controller.singularity_margin(state0, params))
+    args = _make_args(controller, state0, g, z_final)
+    params = args.params
 
     # States decided before any step (at the foot, below ground, undefined input, ...) are
     # replaced by a benign converged state so that they cannot stall the batch.
@@ -233,9 +241,7 @@ def simulate_batch(
 
 def _initial_outcome_one(state0, g, z_final, controller, allow_pulling, settings):
     _, _, decide = _problem(controller, allow_pulling, settings)
-    params = ControlParameters(g, z_final, state0[1])
-    args = _Args(params, state0[0], controller.singularity_margin(state0, params))
-    return decide(state0, args)
+    return decide(state0, _make_args(controller, state0, g, z_final))
 
 
 @functools.partial(jax.jit, static_argnames=("controller_name", "allow_pulling", "settings"))
