@@ -11,7 +11,12 @@ import numpy as np
 
 from vhip_jax import closed_forms
 from vhip_jax.outcomes import Outcome
-from vhip_jax.simulation import SolverSettings, simulate_batch, simulate_trajectory
+from vhip_jax.simulation import (
+    TRAJECTORY_SETTINGS,
+    SolverSettings,
+    simulate_batch,
+    simulate_trajectory,
+)
 from vhip_jax.thresholds import empirical_ratio_threshold
 
 G = 9.8  # [m/s^2] the paper's gravity
@@ -35,7 +40,7 @@ def _claim(name, paper, closed_form, simulated, unit="", note=""):
     }
 
 
-def slope_claims(settings: SolverSettings = SolverSettings()) -> list[dict]:
+def slope_claims(settings: SolverSettings = TRAJECTORY_SETTINGS) -> list[dict]:
     """(26), (27), the 6 % and 39 % figures and the 2.3 cm / 11.7 cm CoP equivalents."""
     x0 = np.array(SLOPE_RAYS_X0)
     omega = math.sqrt(G / Z_FINAL)
@@ -68,7 +73,7 @@ def slope_claims(settings: SolverSettings = SolverSettings()) -> list[dict]:
     ]
 
 
-def figure_case_claims(settings: SolverSettings = SolverSettings()) -> list[dict]:
+def figure_case_claims(settings: SolverSettings = TRAJECTORY_SETTINGS) -> list[dict]:
     """Fig 3 (orbital energy from xd0 = 1.0, 0.9, 0.8) and Fig 4 (clipped from 0.8)."""
     claims = []
     cases = [

@@ -2,6 +2,7 @@
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -254,7 +255,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def use_every_cpu_core() -> None:
+    """Expose one XLA CPU device per core (XLA:CPU barely multithreads loop code), unless
+    the user chose a device count. Must run before JAX starts its backend."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" not in flags:
+        count = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count or 1}".strip()
+
+
 def main(argv=None) -> int:
+    use_every_cpu_core()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -41,8 +41,10 @@ class SolverSettings:
     """
 
     solver: str = "tsit5"
-    rtol: float = 1e-8
-    atol: float = 1e-10
+    # Chosen by measured step counts: on the Fig 6 slice rtol 1e-6 takes ~100 steps per
+    # state against ~210 at 1e-8, with no state classified differently (experiments/).
+    rtol: float = 1e-6
+    atol: float = 1e-8
     t_max: float = 200.0
     max_steps: int = 20_000
     tolerances: BalanceTolerances = BalanceTolerances()
@@ -58,6 +60,10 @@ def _finite_rms_norm(y):
     """
     norm = optx.rms_norm(y)
     return jnp.where(jnp.isnan(norm), jnp.inf, norm)
+
+
+#: Tighter settings for single trajectories (time series, plots, energy checks).
+TRAJECTORY_SETTINGS = SolverSettings(rtol=1e-8, atol=1e-10)
 
 
 class _Args(NamedTuple):
@@ -312,7 +318,7 @@ def simulate_trajectory(
     *,
     controller_name: str,
     allow_pulling: bool = False,
-    settings: SolverSettings = SolverSettings(),
+    settings: SolverSettings = TRAJECTORY_SETTINGS,
     max_points: int = 20_000,
 ) -> Trajectory:
     """Simulate one initial state ``(x0, z0, xd0, zd0)`` and keep every accepted step.

@@ -1,0 +1,541 @@
+"""Throughput benchmark: the project's sweep against a scipy loop and a naive diffrax vmap.
+
+For each problem and controller, on the same initial states and at the same tolerances:
+
+1. ``sweep``: :func:`vhip_jax.sweep.run_sweep` on a TOML config written to a temporary
+   directory (the real code path, HDF5 output included), after a warm-up run on a tiny grid
+   with the same chunk and batch sizes that pays the compile;
+2. ``scipy``: a plain loop of ``scipy.integrate.solve_ivp`` (RK45), one state at a time, on
+   a random subset of the states (see ``experiments/baselines.py``);
+3. ``naive``: one jitted ``jax.vmap`` of ``diffrax.diffeqsolve`` over all the states (Tsit5,
+   default PID controller, ``dt0=None``, no ``p = ln|x|``, no chunking), compiled ahead of
+   time so that compile and run are timed apart.
+
+Problems: ``fig6``, the paper's Fig 6 slice (``z0 = zf``, ``zd0 = 0``, ``x0`` in
+[-0.5, 0.5] m, ``xd0`` in [-1.5, 1.5] m/s), and ``grid4d``, a 4D grid with ``zd0 != 0`` and
+``z0 != zf``. ``--scaling`` adds the sweep's throughput on growing Fig 6 style slices.
+
+Example (small, about 20 s on 2 cores)::
+
+    python experiments/bench_throughput.py --fig6-size 21 --grid4d-shape 5 2 5 2 \
+        --scipy-states 30 --json /tmp/bench.json
+"""
+
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _host_devices_from_argv(argv) -> None:
+    """Apply ``--host-devices N`` before JAX is imported (it only acts at import time)."""
+    for i, arg in enumerate(argv):
+        value = arg.split("=", 1)[1] if arg.startswith("--host-devices=") else (
+            argv[i + 1] if arg == "--host-devices" and i + 1 < len(argv) else None)
+        if value is not None and "jax" not in sys.modules:
+            flag = f"--xla_force_host_platform_device_count={int(value)}"
+            os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
+
+
+if __name__ == "__main__":
+    _host_devices_from_argv(sys.argv[1:])
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import diffrax  # noqa: E402
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import scipy  # noqa: E402
+
+import vhip_jax  # noqa: E402  (turns on float64)
+from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
+from vhip_jax.config import parse_config  # noqa: E402
+from vhip_jax.outcomes import Outcome  # noqa: E402
+from vhip_jax.results_file import read_result_file  # noqa: E402
+from vhip_jax.simulation import SolverSettings  # noqa: E402
+from vhip_jax.sweep import run_sweep  # noqa: E402
+
+try:
+    import psutil
+except ImportError:  # pragma: no cover - optional
+    psutil = None
+
+G = 9.8  # [m/s^2]
+Z_FINAL = 1.0  # [m]
+AXES = ("x0", "z0", "xd0", "zd0")
+X0_RANGE = (-0.5, 0.5)  # [m]
+XD0_RANGE = (-1.5, 1.5)  # [m/s]
+Z0_RANGE = (0.8, 1.2)  # [m], grid4d
+ZD0_RANGE = (-0.3, 0.3)  # [m/s], grid4d
+# Warm-up grid: states that balance under both controllers (Fig 3 of the paper), so that
+# they are integrated and not decided at t = 0.
+WARMUP_AXES = {
+    "x0": {"value": -0.3},  # [m]
+    "z0": {"value": 1.0},  # [m]
+    "xd0": {"start": 1.0, "stop": 1.2, "num": 2},  # [m/s]
+    "zd0": {"value": 0.0},  # [m/s]
+}
+
+
+# ---------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    defaults = SolverSettings()
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--problems", nargs="+", choices=("fig6", "grid4d"),
+                   default=["fig6", "grid4d"], help="problems to run")
+    p.add_argument("--controllers", nargs="+", choices=PORTED_CONTROLLERS,
+                   default=list(PORTED_CONTROLLERS), help="controllers to run")
+    p.add_argument("--fig6-size", type=int, default=101,
+                   help="points per axis of the Fig 6 slice (x0 and xd0)")
+    p.add_argument("--grid4d-shape", type=int, nargs=4, default=[15, 4, 15, 3],
+                   metavar=("NX0", "NZ0", "NXD0", "NZD0"),
+                   help="points per axis of the 4D grid: x0 in [-0.5, 0.5] m, z0 in "
+                        "[0.8, 1.2] m, xd0 in [-1.5, 1.5] m/s, zd0 in [-0.3, 0.3] m/s")
+    p.add_argument("--scipy-states", type=int, default=200,
+                   help="random states per problem for the scipy loop")
+    p.add_argument("--scipy-max-seconds", type=float, default=10.0,
+                   help="wall-clock budget per scipy state [s] (then SOLVER_FAILED)")
+    p.add_argument("--scipy-max-evaluations", type=int, default=6 * defaults.max_steps,
+                   help="vector-field evaluations allowed per scipy state")
+    p.add_argument("--no-naive", action="store_true", help="skip the naive diffrax vmap")
+    p.add_argument("--sweep-repeats", type=int, default=1,
+                   help="timed sweep runs per problem; states/s is from the first, the "
+                        "best is reported beside it (the first also pays per-grid-shape "
+                        "compiles outside the batch solve)")
+    p.add_argument("--rtol", type=float, default=defaults.rtol, help="relative tolerance")
+    p.add_argument("--atol", type=float, default=defaults.atol, help="absolute tolerance")
+    p.add_argument("--t-max", type=float, default=defaults.t_max, help="horizon [s]")
+    p.add_argument("--scipy-max-step", type=float, default=math.inf,
+                   help="largest RK45 step [s] (inf: scipy's default; the ballistic phases "
+                        "of the clipped controller then grow the step past the switch)")
+    p.add_argument("--chunk-size", type=int, default=None,
+                   help="sweep [solver] chunk_size (default: the config's default)")
+    p.add_argument("--batch-size", type=int, default=None,
+                   help="sweep [solver] batch_size, states per vmapped solve "
+                        "(default: the config's default)")
+    p.add_argument("--host-devices", type=int, default=None,
+                   help="number of XLA CPU devices (--xla_force_host_platform_device_count); "
+                        "only when run as a script, applied before JAX is imported")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scipy subset")
+    p.add_argument("--scaling", action="store_true",
+                   help="also report the sweep's throughput on growing Fig 6 style slices")
+    p.add_argument("--scaling-sizes", type=float, nargs="+", default=[1e3, 1e4, 1e5],
+                   help="approximate numbers of states of the scaling slices")
+    p.add_argument("--scaling-controller", choices=PORTED_CONTROLLERS, default="clipped",
+                   help="controller of the scaling runs")
+    p.add_argument("--json", type=Path, default=None, metavar="PATH",
+                   help="write every figure to this JSON file")
+    return p
+
+
+# ---------------------------------------------------------------------------------------
+# Machine, memory
+# ---------------------------------------------------------------------------------------
+
+
+def cpu_model() -> str:
+    """CPU model name from ``lscpu`` (or /proc/cpuinfo), or the platform's processor."""
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout
+        for line in out.splitlines():
+            if line.strip().startswith("Model name:"):
+                return line.split(":", 1)[1].strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def machine_header() -> dict:
+    """Date, machine and library versions of this run."""
+    return {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "cpu_model": cpu_model(),
+        "jax_backend": jax.default_backend(),
+        "jax_devices": len(jax.devices()),
+        "versions": {
+            "jax": jax.__version__,
+            "jaxlib": _jaxlib_version(),
+            "diffrax": diffrax.__version__,
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+            "vhip_jax": vhip_jax.__version__,
+        },
+        "psutil": psutil is not None,
+    }
+
+
+def _jaxlib_version():
+    try:
+        import jaxlib
+
+        return jaxlib.__version__
+    except (ImportError, AttributeError):
+        return None
+
+
+def memory_mib() -> dict:
+    """Peak resident memory of the process so far and the current one [MiB]."""
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    scale = 1 / 1024 ** 2 if sys.platform == "darwin" else 1 / 1024  # bytes on macOS
+    info = {"peak_rss_mib": kib * scale}
+    if psutil is not None:
+        info["rss_mib"] = psutil.Process().memory_info().rss / 1024 ** 2
+    return info
+
+
+# ---------------------------------------------------------------------------------------
+# Problems and configs
+# ---------------------------------------------------------------------------------------
+
+
+def axis_spec(start: float, stop: float, num: int) -> dict:
+    """One grid axis as in the TOML ``[grid]`` section."""
+    if num == 1:
+        return {"value": 0.5 * (start + stop)}
+    return {"start": start, "stop": stop, "num": num}
+
+
+def fig6_axes(size: int) -> dict:
+    """Fig 6 slice: ``size`` x ``size`` states in (x0 [m], xd0 [m/s]) at z0 = zf, zd0 = 0."""
+    return {
+        "x0": axis_spec(*X0_RANGE, size),
+        "z0": {"value": Z_FINAL},
+        "xd0": axis_spec(*XD0_RANGE, size),
+        "zd0": {"value": 0.0},
+    }
+
+
+def grid4d_axes(shape) -> dict:
+    """4D grid with zd0 != 0 and z0 != zf; ``shape`` = points along (x0, z0, xd0, zd0)."""
+    ranges = (X0_RANGE, Z0_RANGE, XD0_RANGE, ZD0_RANGE)
+    return {name: axis_spec(*r, n) for name, r, n in zip(AXES, ranges, shape)}
+
+
+def _toml_value(spec: dict) -> str:
+    items = ", ".join(f"{k} = {v!r}" for k, v in spec.items())
+    return "{ " + items + " }"
+
+
+def config_text(axes: dict, controller: str, args) -> str:
+    """TOML text of a one-controller sweep over ``axes`` with the benchmark's settings."""
+    grid = "\n".join(f"{name} = {_toml_value(axes[name])}" for name in AXES)
+    return (
+        f"[model]\ng = {G!r}\nz_final = {Z_FINAL!r}\n\n"
+        f'[controllers]\nnames = ["{controller}"]\nallow_pulling = false\n\n'
+        f"[grid]\n{grid}\n\n"
+        f"[solver]\nrtol = {args.rtol!r}\natol = {args.atol!r}\nt_max = {args.t_max!r}\n"
+        + "".join(f"{key} = {value}\n" for key, value in solver_sizes(args).items())
+    )
+
+
+def solver_sizes(args) -> dict:
+    """The sweep's chunk_size and batch_size keys that were given on the command line."""
+    sizes = {"chunk_size": args.chunk_size, "batch_size": args.batch_size}
+    return {key: value for key, value in sizes.items() if value is not None}
+
+
+def problem_axes(name: str, args) -> dict:
+    return fig6_axes(args.fig6_size) if name == "fig6" else grid4d_axes(args.grid4d_shape)
+
+
+# ---------------------------------------------------------------------------------------
+# The three methods
+# ---------------------------------------------------------------------------------------
+
+
+def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> dict:
+    """Run the project's sweep once (compile assumed done); outcomes in grid C order."""
+    config = parse_config(config_text(axes, controller, args))
+    path = workdir / f"{tag}_{controller}.h5"
+    started = time.perf_counter()
+    run_sweep(config, path, force=True, progress=False)
+    seconds = time.perf_counter() - started
+    result = read_result_file(path).controllers[controller]
+    path.unlink()
+    n = config.grid.size
+    return {
+        "states": n,
+        "run_s": seconds,
+        "states_per_s": n / seconds,
+        "mean_steps": float(np.mean(result["num_steps"])),
+        "outcome": result["outcome"].reshape(-1),
+        "config": config,
+    }
+
+
+def sweep_warmup(controller: str, args, workdir: Path) -> float:
+    """Seconds of a sweep over a tiny grid (padded to the same batch shape): the compile."""
+    return timed_sweep(WARMUP_AXES, controller, args, workdir, "warmup")["run_s"]
+
+
+def timed_scipy(states: np.ndarray, controller: str, settings, args) -> dict:
+    """The scipy ``solve_ivp`` loop on ``states`` (N, 4)."""
+    started = time.perf_counter()
+    outcome, nfev, exceeded = scipy_outcomes(
+        states, controller, G, Z_FINAL, settings,
+        max_evaluations=args.scipy_max_evaluations, max_seconds=args.scipy_max_seconds,
+        max_step=args.scipy_max_step,
+    )
+    seconds = time.perf_counter() - started
+    return {
+        "states": len(states),
+        "run_s": seconds,
+        "states_per_s": len(states) / seconds,
+        "mean_steps": float(np.mean(nfev) / 6.0),  # RK45: 6 evaluations per step
+        "budget_exceeded": int(exceeded),
+        "outcome": outcome,
+    }
+
+
+def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
+    """The naive single vmap on all ``states`` (N, 4): compile and run timed apart."""
+    run = make_naive_vmap(controller, settings)
+    batch = jnp.asarray(states)
+    g, zf = jnp.asarray(G), jnp.asarray(Z_FINAL)
+    started = time.perf_counter()
+    compiled = run.lower(batch, g, zf).compile()
+    compile_s = time.perf_counter() - started
+    started = time.perf_counter()
+    outcome, steps = jax.block_until_ready(compiled(batch, g, zf))
+    seconds = time.perf_counter() - started
+    return {
+        "states": len(states),
+        "compile_s": compile_s,
+        "run_s": seconds,
+        "states_per_s": len(states) / seconds,
+        "mean_steps": float(np.mean(steps)),
+        "max_steps_taken": int(np.max(steps)),
+        "outcome": np.asarray(outcome),
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# Comparison
+# ---------------------------------------------------------------------------------------
+
+
+def agreement(*outcomes) -> dict:
+    """Fractions of states where all given outcome arrays agree: BALANCED or not, and code."""
+    first = outcomes[0]
+    balanced = np.ones(len(first), bool)
+    exact = np.ones(len(first), bool)
+    for other in outcomes[1:]:
+        balanced &= (first == Outcome.BALANCED) == (other == Outcome.BALANCED)
+        exact &= first == other
+    n = max(len(first), 1)
+    return {"states": len(first), "balanced": balanced.sum() / n, "exact": exact.sum() / n}
+
+
+def outcome_counts(outcome: np.ndarray) -> dict:
+    return {o.name: int(np.sum(outcome == o)) for o in Outcome if np.any(outcome == o)}
+
+
+def compare(sweep: dict, scipy_run: dict, naive: dict | None, subset: np.ndarray) -> dict:
+    """Agreement figures between the methods on their common states."""
+    s1, s2 = sweep["outcome"][subset], scipy_run["outcome"]
+    figures = {"sweep_vs_scipy": agreement(s1, s2)}
+    if naive is not None:
+        s3 = naive["outcome"][subset]
+        figures["sweep_vs_naive_subset"] = agreement(s1, s3)
+        figures["scipy_vs_naive"] = agreement(s2, s3)
+        figures["all_three"] = agreement(s1, s2, s3)
+        figures["sweep_vs_naive_all"] = agreement(sweep["outcome"], naive["outcome"])
+    return figures
+
+
+# ---------------------------------------------------------------------------------------
+# Driver
+# ---------------------------------------------------------------------------------------
+
+
+def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict) -> dict:
+    """All methods on one problem for one controller."""
+    axes = problem_axes(problem, args)
+    if controller not in warmups:
+        warmups[controller] = sweep_warmup(controller, args, workdir)
+    sweep = timed_sweep(axes, controller, args, workdir, problem)
+    reruns = [timed_sweep(axes, controller, args, workdir, problem)["run_s"]
+              for _ in range(args.sweep_repeats - 1)]
+    sweep["best_run_s"] = min([sweep["run_s"], *reruns])
+    sweep["best_states_per_s"] = sweep["states"] / sweep["best_run_s"]
+    sweep["compile_s"] = warmups[controller]
+    sweep["memory"] = memory_mib()
+    config = sweep.pop("config")
+    states = config.grid.states(0, config.grid.size)
+    rng = np.random.default_rng(args.seed)
+    subset = np.sort(rng.choice(len(states), size=min(args.scipy_states, len(states)),
+                                replace=False))
+    scipy_run = timed_scipy(states[subset], controller, config.settings, args)
+    scipy_run["memory"] = memory_mib()
+    naive = None
+    if not args.no_naive:
+        naive = timed_naive(states, controller, config.settings)
+        naive["memory"] = memory_mib()
+    ratios = {"sweep_over_scipy": sweep["states_per_s"] / scipy_run["states_per_s"]}
+    if naive is not None:
+        ratios["sweep_over_naive"] = sweep["states_per_s"] / naive["states_per_s"]
+    result = {
+        "problem": problem,
+        "controller": controller,
+        "grid_shape": list(config.grid.shape),
+        "sweep_sizes": {k: getattr(config, k, None) for k in ("chunk_size", "batch_size")},
+        "states": len(states),
+        "methods": {"sweep": sweep, "scipy": scipy_run, "naive": naive},
+        "ratios": ratios,
+        "agreement": compare(sweep, scipy_run, naive, subset),
+    }
+    print_result(result)
+    return result
+
+
+def bench_scaling(args, workdir: Path, warmups: dict) -> list:
+    """The sweep's throughput on Fig 6 style slices of about each requested size."""
+    controller = args.scaling_controller
+    if controller not in warmups:
+        warmups[controller] = sweep_warmup(controller, args, workdir)
+    rows = []
+    print(f"\n== scaling: sweep, {controller}, Fig 6 style slices ==")
+    print(f"{'states':>9} {'grid':>11} {'run [s]':>9} {'states/s':>10} {'steps/state':>12}"
+          f" {'peak RSS [MiB]':>15}")
+    for target in args.scaling_sizes:
+        side = max(2, math.ceil(math.sqrt(target)))
+        run = timed_sweep(fig6_axes(side), controller, args, workdir, f"scaling{side}")
+        run.pop("config")
+        run.pop("outcome")
+        run.update(side=side, memory=memory_mib(), compile_s=warmups[controller])
+        rows.append(run)
+        print(f"{run['states']:>9} {f'{side}x{side}':>11} {run['run_s']:>9.2f}"
+              f" {run['states_per_s']:>10.0f} {run['mean_steps']:>12.0f}"
+              f" {run['memory']['peak_rss_mib']:>15.0f}", flush=True)
+    return rows
+
+
+def _fmt(value, spec):
+    """``value`` formatted with ``spec``, or a right-aligned dash of the same width."""
+    if value is None:
+        width = "".join(c for c in spec.split(".")[0] if c.isdigit())
+        return "-".rjust(int(width or 1))
+    return format(value, spec)
+
+
+def print_header(header: dict, args) -> None:
+    v = header["versions"]
+    print(f"# bench_throughput {header['date']}")
+    print(f"# machine: {header['platform']}, {header['cpu_count']} CPUs, {header['cpu_model']}")
+    print(f"# python {header['python']}, jax {v['jax']} ({header['jax_backend']}, "
+          f"{header['jax_devices']} device(s)), jaxlib {v['jaxlib']}, diffrax {v['diffrax']}, "
+          f"numpy {v['numpy']}, scipy {v['scipy']}, vhip_jax {v['vhip_jax']}")
+    sizes = ", ".join(f"{k} {v}" for k, v in solver_sizes(args).items()) or "config defaults"
+    print(f"# rtol {args.rtol:g}, atol {args.atol:g}, t_max {args.t_max:g} s, sweep sizes: "
+          f"{sizes}; scipy subset {args.scipy_states} states (seed {args.seed}), "
+          f"max_step {args.scipy_max_step:g} s")
+    print("# peak RSS is the process high-water mark (ru_maxrss) after each method",
+          flush=True)
+
+
+def print_result(r: dict) -> None:
+    shape = " x ".join(str(n) for n in r["grid_shape"])
+    print(f"\n== {r['problem']} ({shape} = {r['states']} states), controller {r['controller']} ==")
+    print(f"{'method':<14} {'states':>7} {'compile [s]':>12} {'run [s]':>9} {'states/s':>10}"
+          f" {'steps/state':>12} {'peak RSS [MiB]':>15} {'RSS [MiB]':>10}")
+    labels = {"sweep": "1 sweep", "scipy": "2 scipy RK45", "naive": "3 naive vmap"}
+    for key, label in labels.items():
+        m = r["methods"][key]
+        if m is None:
+            continue
+        mem = m["memory"]
+        print(f"{label:<14} {m['states']:>7} {_fmt(m.get('compile_s'), '12.2f')}"
+              f" {m['run_s']:>9.2f} {m['states_per_s']:>10.0f} {m['mean_steps']:>12.0f}"
+              f" {mem['peak_rss_mib']:>15.0f} {_fmt(mem.get('rss_mib'), '10.0f')}")
+    sweep = r["methods"]["sweep"]
+    if sweep["best_run_s"] < sweep["run_s"]:
+        print(f"sweep best of repeats: {sweep['best_run_s']:.2f} s, "
+              f"{sweep['best_states_per_s']:.0f} states/s")
+    ratios = r["ratios"]
+    line = f"ratios: sweep/scipy {ratios['sweep_over_scipy']:.1f}x"
+    if "sweep_over_naive" in ratios:
+        line += f", sweep/naive {ratios['sweep_over_naive']:.2f}x"
+    print(line)
+    exceeded = r["methods"]["scipy"]["budget_exceeded"]
+    if exceeded:
+        print(f"scipy: {exceeded} state(s) ran out of their budget (counted SOLVER_FAILED)")
+    print(f"{'agreement':<24} {'states':>7} {'balanced':>9} {'exact code':>11}")
+    for key, a in r["agreement"].items():
+        print(f"{key:<24} {a['states']:>7} {a['balanced']:>9.4f} {a['exact']:>11.4f}")
+    for key in labels:
+        m = r["methods"][key]
+        if m is not None:
+            print(f"outcomes {key}: {outcome_counts(m['outcome'])}")
+    sys.stdout.flush()
+
+
+def to_json(value):
+    """JSON-ready copy of the figures (arrays become outcome counts)."""
+    if isinstance(value, dict):
+        return {k: to_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return outcome_counts(value)
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
+
+
+def main(argv=None) -> dict:
+    """Run the benchmark; prints a report and returns every figure (JSON-ready)."""
+    args = build_parser().parse_args(argv)
+    header = machine_header()
+    print_header(header, args)
+    warmups = {}
+    results = []
+    with tempfile.TemporaryDirectory(prefix="vhip_bench_") as tmp:
+        workdir = Path(tmp)
+        for problem in args.problems:
+            for controller in args.controllers:
+                results.append(bench_one(problem, controller, args, workdir, warmups))
+        scaling = bench_scaling(args, workdir, warmups) if args.scaling else None
+    report = to_json({
+        "header": header,
+        "arguments": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "sweep_warmup_s": warmups,
+        "results": results,
+        "scaling": scaling,
+        "final_memory": memory_mib(),
+    })
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2))
+        print(f"\nwrote {args.json}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
