@@ -1,9 +1,12 @@
 """Simulating a set of states in fixed-size vmapped batches, over every local JAX device.
 
-States decided at ``t = 0`` (moving away from the foot, at the foot, below ground, ...)
-are filled in directly; only the others go through the solver, packed into full batches
-of ``batch_size`` (the last one padded) so that every call reuses one compiled function.
-With several local devices, groups of batches run side by side through ``jax.pmap``.
+Under ``vmap`` a solve runs until its slowest lane is done, so the solve is cut into
+segments of ``segment_steps`` steps: after each, finished trajectories leave and the
+undecided ones are packed into full batches of ``batch_size`` (the last one padded) for
+the next segment. States decided at ``t = 0`` never enter a solve. Every call reuses one
+compiled function per batch shape; with several local devices, groups of batches run
+side by side through ``jax.pmap``. Each trajectory's path depends on its own state only,
+so results do not depend on the batch, the chunk or the device count.
 """
 
 import functools
@@ -15,78 +18,116 @@ import numpy as np
 from vhip_jax.outcomes import UNDECIDED
 from vhip_jax.simulation import (
     BatchResult,
+    Progress,
     SolverSettings,
-    decided_at_start,
-    initial_outcomes,
-    simulate_batch,
+    advance_batch,
+    batch_result,
+    start_batch,
 )
+
+DEFAULT_BATCH_SIZE = 512
 
 
 @functools.lru_cache(maxsize=None)
-def _device_parallel(controller_name, allow_pulling, settings, num_devices):
+def _device_parallel(function, controller_name, allow_pulling, settings, num_devices, in_axes):
     one = functools.partial(
-        simulate_batch, controller_name=controller_name, allow_pulling=allow_pulling,
+        function, controller_name=controller_name, allow_pulling=allow_pulling,
         settings=settings,
     )
-    return jax.pmap(one, in_axes=(0, None, None), devices=jax.local_devices()[:num_devices])
+    return jax.pmap(one, in_axes=in_axes, devices=jax.local_devices()[:num_devices])
 
 
-def _pad(states: np.ndarray, size: int) -> np.ndarray:
-    if len(states) == size:
-        return states
-    return np.concatenate([states, np.repeat(states[:1], size - len(states), axis=0)])
+def _pad(values: np.ndarray, size: int) -> np.ndarray:
+    if len(values) == size:
+        return values
+    return np.concatenate([values, np.repeat(values[:1], size - len(values), axis=0)])
 
 
-def _initial_codes(states, g, z_final, controller_name, allow_pulling, settings, batch_size):
-    codes = []
-    for start in range(0, len(states), batch_size):
-        part = states[start : start + batch_size]
-        padded = jnp.asarray(_pad(part, batch_size))
-        out = initial_outcomes(
-            padded, g, z_final, controller_name=controller_name,
-            allow_pulling=allow_pulling, settings=settings,
+def _tree_take(tree, index):
+    return jax.tree.map(lambda a: a[index], tree)
+
+
+def _tree_pad(tree, size):
+    return jax.tree.map(lambda a: _pad(a, size), tree)
+
+
+class _Batches:
+    """Runs a jitted batch function on groups of ``num_devices`` batches."""
+
+    def __init__(self, controller_name, allow_pulling, settings, batch_size, num_devices):
+        self.static = dict(
+            controller_name=controller_name, allow_pulling=allow_pulling, settings=settings
         )
-        codes.append(np.asarray(out)[: len(part)])
-    return np.concatenate(codes)
+        self.batch_size = batch_size
+        self.num_devices = num_devices
+        self.group = batch_size * num_devices
+
+    def __call__(self, function, in_axes, *arrays, g, z_final):
+        """Apply ``function`` to the leading-axis arrays (each a pytree of ``group`` rows)."""
+        if self.num_devices == 1:
+            out = function(*arrays, g, z_final, **self.static)
+            return jax.tree.map(np.asarray, out)
+        run = _device_parallel(function, *self.static.values(), self.num_devices, in_axes)
+        shaped = jax.tree.map(
+            lambda a: a.reshape((self.num_devices, self.batch_size) + a.shape[1:]), arrays
+        )
+        out = run(*shaped, g, z_final)
+        return jax.tree.map(lambda a: np.asarray(a).reshape((self.group,) + a.shape[2:]), out)
 
 
 def simulate_states(
-    states: np.ndarray,
+    states,
     g: float,
     z_final: float,
     *,
     controller_name: str,
-    allow_pulling: bool,
-    settings: SolverSettings,
-    batch_size: int,
+    allow_pulling: bool = False,
+    settings: SolverSettings = SolverSettings(),
+    batch_size: int = DEFAULT_BATCH_SIZE,
     num_devices: int | None = None,
 ) -> BatchResult:
-    """Simulate ``states`` (``(N, 4)``) and return NumPy per-state results.
+    """Simulate ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]).
 
     Args:
+        g: gravitational acceleration [m/s^2].
+        z_final: desired final height [m].
+        controller_name: a key of ``vhip_jax.controllers.CONTROLLERS``.
+        allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
+        settings: solver settings and tolerances.
         batch_size: states per vmapped solve (the compile shape).
         num_devices: local devices to use (default: all).
+
+    Returns:
+        NumPy per-state results.
     """
-    states = np.asarray(states, dtype=np.float64)
+    states = np.asarray(states, dtype=np.float64).reshape(-1, 4)
     num_devices = num_devices or jax.local_device_count()
+    batches = _Batches(controller_name, allow_pulling, settings, batch_size, num_devices)
     g_, zf_ = jnp.asarray(g, jnp.float64), jnp.asarray(z_final, jnp.float64)
-    codes = _initial_codes(states, g_, zf_, controller_name, allow_pulling, settings, batch_size)
-    result = {k: np.array(v) for k, v in decided_at_start(states, g_, zf_, controller_name, codes)._asdict().items()}
-    todo = np.flatnonzero(codes == UNDECIDED)
-    group = batch_size * num_devices
-    for start in range(0, len(todo), group):
-        index = todo[start : start + group]
-        padded = _pad(states[index], group)
-        if num_devices > 1:
-            run = _device_parallel(controller_name, allow_pulling, settings, num_devices)
-            out = run(jnp.asarray(padded.reshape(num_devices, batch_size, 4)), g_, zf_)
-            out = [np.asarray(v).reshape((group,) + v.shape[2:]) for v in out]
-        else:
-            out = simulate_batch(
-                jnp.asarray(padded), g_, zf_, controller_name=controller_name,
-                allow_pulling=allow_pulling, settings=settings,
+    group = batches.group
+
+    # Cheap, and always on one device: the same compiled code for every device count.
+    parts = []
+    for start in range(0, len(states), batch_size):
+        part = _pad(states[start : start + batch_size], batch_size)
+        out = start_batch(jnp.asarray(part), g_, zf_, **batches.static)
+        parts.append(_tree_take(out, slice(0, min(batch_size, len(states) - start))))
+    progress = jax.tree.map(lambda *a: np.concatenate(a), *parts)
+    progress = jax.tree.map(np.array, progress)  # writable copies
+
+    alive = np.flatnonzero(progress.outcome == UNDECIDED)
+    while alive.size:
+        for start in range(0, alive.size, group):
+            index = alive[start : start + group]
+            out = batches(
+                advance_batch, (0, 0, None, None),
+                _pad(states[index], group), _tree_pad(_tree_take(progress, index), group),
+                g=g_, z_final=zf_,
             )
-            out = [np.asarray(v) for v in out]
-        for name, values in zip(BatchResult._fields, out):
-            result[name][index] = values[: len(index)]
-    return BatchResult(**result)
+            for field, values in zip(Progress._fields, out):
+                jax.tree.map(
+                    lambda dst, src: dst.__setitem__(index, src[: index.size]),
+                    getattr(progress, field), values,
+                )
+        alive = alive[progress.outcome[alive] == UNDECIDED]
+    return batch_result(states, progress)

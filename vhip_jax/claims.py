@@ -6,7 +6,6 @@ direct trajectories); the closed forms are computed beside them for comparison.
 
 import math
 
-import jax.numpy as jnp
 import numpy as np
 
 from vhip_jax import closed_forms
@@ -14,9 +13,9 @@ from vhip_jax.outcomes import Outcome
 from vhip_jax.simulation import (
     TRAJECTORY_SETTINGS,
     SolverSettings,
-    simulate_batch,
     simulate_trajectory,
 )
+from vhip_jax.batch_runner import simulate_states
 from vhip_jax.thresholds import empirical_ratio_threshold
 
 G = 9.8  # [m/s^2] the paper's gravity
@@ -94,8 +93,7 @@ def figure_case_claims(settings: SolverSettings = TRAJECTORY_SETTINGS) -> list[d
 
 
 def _outcomes(controller, states, settings):
-    result = simulate_batch(jnp.asarray(states), jnp.asarray(G), jnp.asarray(Z_FINAL),
-                            controller_name=controller, settings=settings)
+    result = simulate_states(states, G, Z_FINAL, controller_name=controller, settings=settings)
     return np.asarray(result.outcome)
 
 

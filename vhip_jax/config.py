@@ -152,7 +152,10 @@ def parse_config(text: str) -> SweepConfig:
     grid = Grid({name: _axis(grid_table, name) for name in AXIS_NAMES})
 
     solver = data.get("solver", {})
-    _check_keys(solver, "solver", ("method", "rtol", "atol", "t_max", "max_steps", "chunk_size", "batch_size"))
+    _check_keys(solver, "solver", (
+            "method", "rtol", "atol", "t_max", "max_steps", "segment_steps", "chunk_size",
+            "batch_size",
+        ),)
     defaults = SolverSettings()
     method = solver.get("method", defaults.solver)
     if method not in SOLVERS:
@@ -173,6 +176,12 @@ def parse_config(text: str) -> SweepConfig:
         t_max=float(_number(solver, "solver", "t_max", defaults.t_max, positive=True)),
         max_steps=int(
             _number(solver, "solver", "max_steps", defaults.max_steps, positive=True, integer=True)
+        ),
+        segment_steps=int(
+            _number(
+                solver, "solver", "segment_steps", defaults.segment_steps, positive=True,
+                integer=True,
+            )
         ),
         tolerances=tolerances,
     )

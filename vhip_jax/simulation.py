@@ -23,7 +23,7 @@ import optimistix as optx
 from vhip_jax.controllers import Controller, get_controller
 from vhip_jax.model import ControlParameters, normalized_leg_force, vhip_acceleration
 from vhip_jax.outcomes import UNDECIDED, BalanceTolerances, Outcome, classify_state
-from vhip_jax.tracking_solver import ExtremaTrackingSolver
+from vhip_jax.tracking_solver import Extrema, ExtremaTrackingSolver
 
 SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
 
@@ -36,7 +36,10 @@ class SolverSettings:
         solver: explicit Runge-Kutta method, a key of ``SOLVERS``.
         rtol, atol: relative and absolute tolerances of the PID step-size controller.
         t_max: horizon [s]; a state still undecided then is TIMEOUT.
-        max_steps: step budget per trajectory (accepted and rejected); SOLVER_FAILED past it.
+        max_steps: step budget per trajectory (accepted and rejected); SOLVER_FAILED past it
+            (checked after each segment, so up to ``segment_steps`` more may be taken).
+        segment_steps: steps per solver segment of a sweep; between segments, finished
+            trajectories leave the batch and the others are packed together again.
         tolerances: convergence and decision thresholds.
     """
 
@@ -47,6 +50,9 @@ class SolverSettings:
     atol: float = 1e-8
     t_max: float = 200.0
     max_steps: int = 20_000
+    # One segment by default: re-packing every 64 steps measured no faster on the Fig 6
+    # and off-nominal grids (the restarts cost what the packing saves).
+    segment_steps: int = 20_000
     tolerances: BalanceTolerances = BalanceTolerances()
 
 
@@ -82,7 +88,7 @@ def _make_args(controller: Controller, state0, g, z_final) -> _Args:
 
 
 class BatchResult(NamedTuple):
-    """Per-state results of :func:`simulate_batch` (each of shape ``(N,)``, state ``(N, 4)``).
+    """Per-state results of a batch (:func:`vhip_jax.batch_runner.simulate_states`) (each of shape ``(N,)``, state ``(N, 4)``).
 
     Attributes:
         outcome: :class:`vhip_jax.outcomes.Outcome` code (int8).
@@ -135,23 +141,22 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
     return vector_field, measure, decide
 
 
-def _solve(state0, g, z_final, controller, allow_pulling, settings, saveat):
-    """One diffrax solve from ``state0``; returns the solution and the initial decision."""
-    vector_field, measure, decide = _problem(controller, allow_pulling, settings)
-    args = _make_args(controller, state0, g, z_final)
-    params = args.params
-
-    # States decided before any step (at the foot, below ground, undefined input, ...) are
-    # replaced by a benign converged state so that they cannot stall the batch.
-    initial = decide(state0, args)
-    tol = settings.tolerances
-    omega = jnp.sqrt(g / jnp.abs(controller.balance_height(params)))
-    benign = jnp.stack(
-        [-0.1 * tol.position, controller.balance_height(params), 0.1 * tol.position * omega, 0.0]
+def _benign_state(controller, params, tolerances):
+    """A converged state: what a lane that needs no solve integrates, so it stops at once."""
+    z = controller.balance_height(params)
+    omega = jnp.sqrt(params.g / jnp.abs(z))
+    return jnp.stack(
+        [-0.1 * tolerances.position, z, 0.1 * tolerances.position * omega, 0.0 * z]
     )
-    start = jnp.where(initial == UNDECIDED, state0, benign)
-    y0 = jnp.concatenate([start, jnp.log(jnp.abs(start[:1]))])
 
+
+def _augment(state):
+    return jnp.concatenate([state, jnp.log(jnp.abs(state[:1]))])
+
+
+def _solve(y0, t0, args, controller, allow_pulling, settings, saveat, max_steps):
+    """One diffrax solve of the augmented vector ``y0`` from ``t0`` until decided."""
+    vector_field, measure, decide = _problem(controller, allow_pulling, settings)
     term = diffrax.ODETerm(vector_field)
     solver = ExtremaTrackingSolver(SOLVERS[settings.solver](), measure)
     controller_pid = diffrax.PIDController(
@@ -161,13 +166,13 @@ def _solve(state0, g, z_final, controller, allow_pulling, settings, saveat):
     # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
     # which at large |a| overflows and leaves a NaN step size that never recovers.
     dt0, _ = controller_pid.init(
-        term, 0.0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
+        term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
     )
     event = diffrax.Event(lambda t, y, args, **kwargs: decide(y[:4], args) != UNDECIDED)
-    sol = diffrax.diffeqsolve(
+    return diffrax.diffeqsolve(
         term,
         solver,
-        t0=0.0,
+        t0=t0,
         t1=settings.t_max,
         dt0=dt0,
         y0=y0,
@@ -175,121 +180,126 @@ def _solve(state0, g, z_final, controller, allow_pulling, settings, saveat):
         saveat=saveat,
         stepsize_controller=controller_pid,
         event=event,
-        max_steps=settings.max_steps,
+        max_steps=max_steps,
         throw=False,
     )
-    return sol, initial, decide, args
 
 
-def _final_outcome(sol, initial, final_state, decide, args):
-    decided = decide(final_state, args)
+def _segment_outcome(sol, decided, budget_left):
+    """Outcome after one solve: decided, still running (UNDECIDED), or why it stopped."""
     max_steps = sol.result == diffrax.RESULTS.max_steps_reached
     timed_out = (sol.result == diffrax.RESULTS.successful) | (
         (sol.result == diffrax.RESULTS.event_occurred) & (decided == UNDECIDED)
     )
-    outcome = jnp.where(
-        decided != UNDECIDED,
-        decided,
-        jnp.where(max_steps, Outcome.SOLVER_FAILED, jnp.where(timed_out, Outcome.TIMEOUT, Outcome.SOLVER_FAILED)),
-    ).astype(jnp.int8)
-    return jnp.where(initial == UNDECIDED, outcome, initial).astype(jnp.int8)
-
-
-def _simulate_one(state0, g, z_final, controller, allow_pulling, settings):
-    saveat = diffrax.SaveAt(t1=True, solver_state=True)
-    sol, initial, decide, args = _solve(state0, g, z_final, controller, allow_pulling, settings, saveat)
-    final_state = sol.ys[-1, :4]
-    extrema = sol.solver_state[1]
-    started = initial == UNDECIDED
-    _, measure, _ = _problem(controller, allow_pulling, settings)
-    u0, leg0, _ = measure(state0, args)
-    pick = lambda run, at_start: jnp.where(started, run, at_start)  # noqa: E731
-    return BatchResult(
-        outcome=_final_outcome(sol, initial, final_state, decide, args),
-        min_u=pick(extrema.min_input, u0),
-        max_leg_force=pick(extrema.max_leg_force, leg0),
-        max_z=pick(extrema.max_height, state0[1]),
-        t_end=pick(sol.ts[-1], 0.0),
-        num_steps=pick(sol.stats["num_steps"], 0).astype(jnp.int32),
-        final_state=pick(final_state, state0),
+    stopped = jnp.where(
+        max_steps,
+        jnp.where(budget_left, UNDECIDED, Outcome.SOLVER_FAILED),
+        jnp.where(timed_out, Outcome.TIMEOUT, Outcome.SOLVER_FAILED),
     )
+    return jnp.where(decided != UNDECIDED, decided, stopped).astype(jnp.int8)
 
 
-@functools.partial(jax.jit, static_argnames=("controller_name", "allow_pulling", "settings"))
-def simulate_batch(
-    initial_states,
-    g,
-    z_final,
-    *,
-    controller_name: str,
-    allow_pulling: bool = False,
-    settings: SolverSettings = SolverSettings(),
-) -> BatchResult:
-    """Simulate every initial state of a batch (vmapped, one compile per batch shape).
+class Progress(NamedTuple):
+    """Where one trajectory stands between solver segments (per state).
 
-    Args:
-        initial_states: ``(N, 4)`` array of ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s].
-        g: gravitational acceleration [m/s^2].
-        z_final: desired final height [m].
-        controller_name: a key of ``vhip_jax.controllers.CONTROLLERS``.
-        allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
-        settings: :class:`SolverSettings`.
+    Attributes:
+        y: integrated vector ``(x, z, xd, zd, ln|x|)``.
+        t: time reached [s].
+        extrema: running :class:`Extrema`.
+        num_steps: solver steps so far, accepted and rejected.
+        outcome: :class:`Outcome` code, or ``UNDECIDED`` while it runs.
     """
-    controller = get_controller(controller_name)
-    one = functools.partial(
-        _simulate_one,
-        controller=controller,
-        allow_pulling=allow_pulling,
-        settings=settings,
+
+    y: jnp.ndarray
+    t: jnp.ndarray
+    extrema: Extrema
+    num_steps: jnp.ndarray
+    outcome: jnp.ndarray
+
+
+def _start_one(state0, g, z_final, controller, allow_pulling, settings) -> Progress:
+    _, measure, decide = _problem(controller, allow_pulling, settings)
+    args = _make_args(controller, state0, g, z_final)
+    y0 = _augment(state0)
+    return Progress(
+        y=y0,
+        t=jnp.zeros_like(state0[0]),
+        extrema=Extrema(*measure(y0, args)),
+        num_steps=jnp.int32(0),
+        outcome=decide(state0, args),
     )
-    return jax.vmap(one, in_axes=(0, None, None))(initial_states, g, z_final)
 
 
-def _initial_outcome_one(state0, g, z_final, controller, allow_pulling, settings):
+def _segment_one(state0, progress, g, z_final, controller, allow_pulling, settings):
     _, _, decide = _problem(controller, allow_pulling, settings)
-    return decide(state0, _make_args(controller, state0, g, z_final))
+    args = _make_args(controller, state0, g, z_final)
+    running = progress.outcome == UNDECIDED
+    # A lane with nothing to do (decided, or padding) integrates a converged state, which
+    # the event stops before any step, so that it cannot hold up the batch.
+    benign = _augment(_benign_state(controller, args.params, settings.tolerances))
+    y0 = jnp.where(running, progress.y, benign)
+    t0 = jnp.where(running, progress.t, 0.0)
+    steps = min(settings.segment_steps, settings.max_steps)
+    saveat = diffrax.SaveAt(t1=True, solver_state=True)
+    sol = _solve(y0, t0, args, controller, allow_pulling, settings, saveat, steps)
+    y1 = sol.ys[-1]
+    num_steps = progress.num_steps + sol.stats["num_steps"].astype(jnp.int32)
+    extrema = sol.solver_state[1]
+    advanced = Progress(
+        y=y1,
+        t=sol.ts[-1],
+        extrema=Extrema(
+            jnp.minimum(progress.extrema.min_input, extrema.min_input),
+            jnp.maximum(progress.extrema.max_leg_force, extrema.max_leg_force),
+            jnp.maximum(progress.extrema.max_height, extrema.max_height),
+        ),
+        num_steps=num_steps,
+        outcome=_segment_outcome(sol, decide(y1[:4], args), num_steps < settings.max_steps),
+    )
+    return jax.tree.map(lambda new, old: jnp.where(running, new, old), advanced, progress)
 
 
-@functools.partial(jax.jit, static_argnames=("controller_name", "allow_pulling", "settings"))
-def initial_outcomes(
-    initial_states,
-    g,
-    z_final,
-    *,
-    controller_name: str,
-    allow_pulling: bool = False,
-    settings: SolverSettings = SolverSettings(),
-):
-    """Outcome codes already decided at ``t = 0`` (int8, ``UNDECIDED`` = -1 elsewhere).
+_STATIC = ("controller_name", "allow_pulling", "settings")
 
-    The same rule :func:`simulate_batch` applies before its first step, so a sweep can
-    leave these states out of the (costly) vmapped solves and fill them in directly.
-    """
-    controller = get_controller(controller_name)
+
+@functools.partial(jax.jit, static_argnames=_STATIC)
+def start_batch(initial_states, g, z_final, *, controller_name, allow_pulling, settings):
+    """:class:`Progress` at ``t = 0`` of a batch ``(N, 4)``: states decided before any step
+    (moving away, at the foot, below ground, undefined input) already carry their outcome."""
     one = functools.partial(
-        _initial_outcome_one, controller=controller, allow_pulling=allow_pulling,
-        settings=settings,
+        _start_one, controller=get_controller(controller_name),
+        allow_pulling=allow_pulling, settings=settings,
     )
     return jax.vmap(one, in_axes=(0, None, None))(initial_states, g, z_final)
 
 
-def decided_at_start(initial_states, g, z_final, controller_name: str, codes) -> BatchResult:
-    """The :class:`BatchResult` of states decided at ``t = 0`` (NumPy, no solve needed)."""
-    import numpy as np
+@functools.partial(jax.jit, static_argnames=_STATIC)
+def advance_batch(
+    initial_states, progress, g, z_final, *, controller_name, allow_pulling, settings
+):
+    """Advance every undecided trajectory of a batch by at most ``settings.segment_steps``
+    solver steps (vmapped; one compile per batch shape).
 
-    controller = get_controller(controller_name)
-    states = np.asarray(initial_states)
-    columns = jnp.asarray(states.T)
-    params = ControlParameters(g, z_final, columns[1])
-    u = np.asarray(controller.command(columns, params))
+    Splitting the solve into segments lets the caller drop finished trajectories and pack
+    the others into full batches: under vmap a solve costs as much as its slowest lane.
+    """
+    one = functools.partial(
+        _segment_one, controller=get_controller(controller_name),
+        allow_pulling=allow_pulling, settings=settings,
+    )
+    return jax.vmap(one, in_axes=(0, 0, None, None))(initial_states, progress, g, z_final)
+
+
+def batch_result(initial_states, progress: Progress) -> BatchResult:
+    """The per-state results of finished trajectories."""
     return BatchResult(
-        outcome=np.asarray(codes, np.int8),
-        min_u=u,
-        max_leg_force=np.asarray(normalized_leg_force(columns, jnp.asarray(u), g)),
-        max_z=states[:, 1].copy(),
-        t_end=np.zeros(len(states)),
-        num_steps=np.zeros(len(states), np.int32),
-        final_state=states.copy(),
+        outcome=progress.outcome,
+        min_u=progress.extrema.min_input,
+        max_leg_force=progress.extrema.max_leg_force,
+        max_z=progress.extrema.max_height,
+        t_end=progress.t,
+        num_steps=progress.num_steps,
+        final_state=progress.y[..., :4],
     )
 
 
@@ -340,13 +350,19 @@ def simulate_trajectory(
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller_name, allow_pulling, settings):
     controller = get_controller(controller_name)
+    _, measure, decide = _problem(controller, allow_pulling, settings)
+    args = _make_args(controller, state0, g, z_final)
+    initial = decide(state0, args)
+    started = initial == UNDECIDED
+    benign = _benign_state(controller, args.params, settings.tolerances)
+    y0 = _augment(jnp.where(started, state0, benign))
     saveat = diffrax.SaveAt(t0=True, steps=True)
-    sol, initial, decide, args = _solve(state0, g, z_final, controller, allow_pulling, settings, saveat)
-    _, measure, _ = _problem(controller, allow_pulling, settings)
+    sol = _solve(y0, 0.0, args, controller, allow_pulling, settings, saveat, settings.max_steps)
     finite = jnp.isfinite(sol.ts)
     last = jnp.max(jnp.where(finite, jnp.arange(sol.ts.shape[0]), 0))
-    outcome = _final_outcome(sol, initial, sol.ys[last, :4], decide, args)
-    started = initial == UNDECIDED
+    final = sol.ys[last]
+    outcome = _segment_outcome(sol, decide(final[:4], args), False)
+    outcome = jnp.where(started, outcome, initial)
     # A state decided at the start keeps only its initial point.
     ts = jnp.where(started | (jnp.arange(sol.ts.shape[0]) == 0), sol.ts, jnp.inf)
     ys = sol.ys.at[0, :4].set(state0)

@@ -7,11 +7,11 @@ the outcome of simulations, vectorized over many rays at once (one batch per ite
 
 from typing import NamedTuple
 
-import jax.numpy as jnp
 import numpy as np
 
 from vhip_jax.outcomes import Outcome
-from vhip_jax.simulation import SolverSettings, simulate_batch
+from vhip_jax.batch_runner import simulate_states
+from vhip_jax.simulation import SolverSettings
 
 
 class RayThresholds(NamedTuple):
@@ -31,10 +31,10 @@ class RayThresholds(NamedTuple):
 
 
 def _balanced(controller_name, x0, z0, a0, zd0, g, z_final, allow_pulling, settings):
-    states = jnp.asarray(np.stack([x0, z0, a0 * x0, zd0], axis=1))
-    result = simulate_batch(
-        states, jnp.asarray(g), jnp.asarray(z_final), controller_name=controller_name,
-        allow_pulling=allow_pulling, settings=settings,
+    states = np.stack([x0, z0, a0 * x0, zd0], axis=1)
+    result = simulate_states(
+        states, g, z_final, controller_name=controller_name, allow_pulling=allow_pulling,
+        settings=settings,
     )
     return np.asarray(result.outcome) == Outcome.BALANCED
 
