@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 
+from vhip_jax.cli_types import positive_float, positive_int
 from vhip_jax.errors import UsageError
 
 
@@ -112,11 +113,11 @@ def add_analysis_commands(subparsers) -> None:
     threshold.add_argument("--x0", default="-0.4", help="comma-separated x0 values [m] (-0.4)")
     threshold.add_argument("--z0", default="1.0", help="comma-separated z0 values [m] (1.0)")
     threshold.add_argument("--zd0", default="0.0", help="comma-separated zd0 values [m/s] (0.0)")
-    threshold.add_argument("--g", type=float, default=9.8, help="gravity [m/s^2] (9.8)")
-    threshold.add_argument("--z-final", type=float, default=1.0, help="final height [m] (1.0)")
+    threshold.add_argument("--g", type=positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
+    threshold.add_argument("--z-final", type=positive_float, default=1.0, help="final height [m] (1.0)")
     threshold.add_argument("--allow-pulling", action="store_true", help="apply u < 0")
-    threshold.add_argument("--iterations", type=int, default=40, help="bisection steps (40)")
-    threshold.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance")
-    threshold.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance")
+    threshold.add_argument("--iterations", type=positive_int, default=40, help="bisection steps (40)")
+    threshold.add_argument("--rtol", type=positive_float, default=1e-8, help="relative tolerance")
+    threshold.add_argument("--atol", type=positive_float, default=1e-10, help="absolute tolerance")
     threshold.add_argument("--json", action="store_true", help="one JSON object")
     threshold.set_defaults(run=cmd_threshold)

@@ -1,29 +1,12 @@
 """Command-line interface: ``vhip-roa`` (also ``python -m vhip_jax``)."""
 
 import argparse
-import math
 import os
 import sys
 from pathlib import Path
 
+from vhip_jax.cli_types import finite_float, positive_float, positive_int
 from vhip_jax.errors import UsageError, VhipError
-
-
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = _finite_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
-    return value
 
 
 def cmd_sweep(args) -> int:
@@ -161,7 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run chunks on a Dask distributed cluster with this scheduler",
     )
     cluster.add_argument(
-        "--dask-workers", type=int, metavar="N",
+        "--dask-workers", type=positive_int, metavar="N",
         help="run chunks on a local Dask cluster of N worker processes",
     )
     sweep.set_defaults(run=cmd_sweep)
@@ -182,26 +165,26 @@ def build_parser() -> argparse.ArgumentParser:
             "optionally write the time series (t, x, z, xd, zd, u, leg force)."
         ),
     )
-    sim.add_argument("--x0", type=_finite_float, required=True, help="initial x [m]")
-    sim.add_argument("--z0", type=_finite_float, required=True, help="initial z [m]")
-    sim.add_argument("--xd0", type=_finite_float, required=True, help="initial xd [m/s]")
-    sim.add_argument("--zd0", type=_finite_float, default=0.0, help="initial zd [m/s] (0)")
+    sim.add_argument("--x0", type=finite_float, required=True, help="initial x [m]")
+    sim.add_argument("--z0", type=finite_float, required=True, help="initial z [m]")
+    sim.add_argument("--xd0", type=finite_float, required=True, help="initial xd [m/s]")
+    sim.add_argument("--zd0", type=finite_float, default=0.0, help="initial zd [m/s] (0)")
     sim.add_argument(
         "-c", "--controller", default="orbital_energy",
         help="orbital_energy (default), clipped or lip",
     )
-    sim.add_argument("--g", type=_positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
+    sim.add_argument("--g", type=positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
     sim.add_argument(
-        "--z-final", type=_positive_float, default=1.0, help="desired final height [m] (1.0)"
+        "--z-final", type=positive_float, default=1.0, help="desired final height [m] (1.0)"
     )
     sim.add_argument(
         "--allow-pulling", action="store_true", help="apply u < 0 instead of failing (PULLED)"
     )
-    sim.add_argument("--rtol", type=_positive_float, default=1e-8, help="relative tolerance")
-    sim.add_argument("--atol", type=_positive_float, default=1e-10, help="absolute tolerance")
-    sim.add_argument("--t-max", type=_positive_float, default=200.0, help="horizon [s] (200)")
+    sim.add_argument("--rtol", type=positive_float, default=1e-8, help="relative tolerance")
+    sim.add_argument("--atol", type=positive_float, default=1e-10, help="absolute tolerance")
+    sim.add_argument("--t-max", type=positive_float, default=200.0, help="horizon [s] (200)")
     sim.add_argument(
-        "--max-points", type=int, default=20_000, help="most accepted steps kept (20000)"
+        "--max-points", type=positive_int, default=20_000, help="most accepted steps kept (20000)"
     )
     sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
     sim.set_defaults(run=cmd_simulate)
@@ -225,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output folder (results/paper)")
     paper.add_argument("--fig6-config", default="configs/fig6.toml", help="Fig 6 sweep config")
     paper.add_argument("--fig5-config", default="configs/fig5.toml", help="Fig 5 sweep config")
-    paper.add_argument("--dilation-rays", type=int, default=2048,
+    paper.add_argument("--dilation-rays", type=positive_int, default=2048,
                        help="random rays for the dilation and double-cone checks (2048)")
     paper.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     paper.set_defaults(run=cmd_paper)

@@ -1,10 +1,9 @@
 """``vhip-roa plot`` and ``vhip-roa plot-trajectory`` (registered on the main parser)."""
 
-import argparse
-import math
 import re
 from pathlib import Path
 
+from vhip_jax.cli_types import positive_float
 from vhip_jax.errors import UsageError
 
 #: A comma-separated list of numbers whose first one is negative, e.g. ``-0.3,1,0.8,0``:
@@ -16,16 +15,6 @@ FIGURE_HELP = (
     "forms (25) and (7) and every simulated controller; fig5: 3D slice at zd0 = 0 (axes x0, "
     "xd0, z0) of one controller; slice: outcome codes of one controller on any 2D slice"
 )
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite and > 0")
-    return value
 
 
 def cmd_plot(args) -> int:
@@ -113,9 +102,9 @@ def _add_plot_trajectory(subparsers) -> None:
         "--allow-pulling", action="store_true",
         help="apply u < 0 as if pulling on the ground were possible (Fig 3, xd0 = 0.8)",
     )
-    traj.add_argument("--g", type=_positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
+    traj.add_argument("--g", type=positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
     traj.add_argument(
-        "--z-final", type=_positive_float, default=1.0, help="desired final height [m] (1.0)"
+        "--z-final", type=positive_float, default=1.0, help="desired final height [m] (1.0)"
     )
     traj.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     traj.set_defaults(run=cmd_plot_trajectory)
