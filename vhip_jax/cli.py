@@ -249,8 +249,12 @@ def use_every_cpu_core() -> None:
 
 def main(argv=None) -> int:
     use_every_cpu_core()
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    if argv[:1] == ["bench"]:  # every later argument, --help included, is the benchmark's
+        args = argparse.Namespace(command="bench", bench_args=argv[1:], run=cmd_bench)
+    else:
+        args = parser.parse_args(argv)
     try:
         return args.run(args)
     except VhipError as error:

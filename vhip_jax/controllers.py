@@ -81,6 +81,10 @@ class Controller:
         singularity_margin: ``(state, params) -> m`` [-], a relative distance to where the
             law is undefined; the state is SINGULAR where ``|m|`` falls below the
             tolerance or ``m`` changes sign.
+        foot_guard: integrate ``ln|x|`` beside the state so that step-size control sees
+            the approach to the foot. Needed where a ballistic phase (a polynomial, zero
+            error estimate) could let a step jump past a switch or past ``x = 0`` (the
+            clipped law); the LIP passes over the foot and takes ~14x fewer steps without.
     """
 
     name: str
@@ -90,6 +94,7 @@ class Controller:
     closed_form: str | None
     may_pull: bool
     singularity_margin: Callable = no_singularity
+    foot_guard: bool = True
 
 
 def _final_height(params):
@@ -128,6 +133,8 @@ CONTROLLERS: dict[str, Controller] = {
             _initial_height,
             None,
             False,
+            no_singularity,
+            foot_guard=False,
         ),
     )
 }

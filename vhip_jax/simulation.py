@@ -1,6 +1,7 @@
 """Simulation of the VHIP under a controller with diffrax: one state or a vmapped batch.
 
-The integrated vector is ``(x, z, xd, zd, p)`` with ``p = ln|x|`` (``dp/dt = xd / x``).
+The integrated vector is ``(x, z, xd, zd, p)`` with ``p = ln|x|`` (``dp/dt = xd / x``) for
+controllers with a foot guard (``Controller.foot_guard``), a constant otherwise.
 ``p`` is not used by the dynamics: it is there so that the adaptive step-size control
 itself sees the approach to the foot. Without it a ballistic phase (``u = 0``, a
 polynomial in time that Runge-Kutta integrates exactly, with zero error estimate) lets the
@@ -56,16 +57,22 @@ class SolverSettings:
     tolerances: BalanceTolerances = BalanceTolerances()
 
 
-def _finite_rms_norm(y):
-    """RMS norm that reads NaN as infinity.
+def _error_norm(foot_guard: bool):
+    """RMS norm of the scaled error that reads NaN as infinity.
 
     diffrax maps a NaN error estimate to inf, but the PID controller divides it by a
     scale built from the (possibly infinite) candidate state, and inf / inf = NaN would
     leave a NaN step size that never recovers. An infinite norm rejects the step and
-    shrinks it by the minimum factor instead.
+    shrinks it by the minimum factor instead. Without the foot guard the ``ln|x|``
+    component is constant and left out, so the tolerances mean the same for every law.
     """
-    norm = optx.rms_norm(y)
-    return jnp.where(jnp.isnan(norm), jnp.inf, norm)
+    components = 5 if foot_guard else 4
+
+    def norm(y):
+        value = optx.rms_norm(y[:components])
+        return jnp.where(jnp.isnan(value), jnp.inf, value)
+
+    return norm
 
 
 #: Tighter settings for single trajectories (time series, plots, energy checks).
@@ -122,7 +129,8 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
         state = y[:4]
         u = controller.command(state, args.params)
         xdd, zdd = vhip_acceleration(state, u, args.params.g)
-        return jnp.stack([y[2], y[3], xdd, zdd, y[2] / y[0]])
+        log_distance_rate = y[2] / y[0] if controller.foot_guard else jnp.zeros_like(y[4])
+        return jnp.stack([y[2], y[3], xdd, zdd, log_distance_rate])
 
     def measure(y, args):
         state = y[:4]
@@ -160,7 +168,7 @@ def _solve(y0, t0, args, controller, allow_pulling, settings, saveat, max_steps)
     term = diffrax.ODETerm(vector_field)
     solver = ExtremaTrackingSolver(SOLVERS[settings.solver](), measure)
     controller_pid = diffrax.PIDController(
-        rtol=settings.rtol, atol=settings.atol, norm=_finite_rms_norm
+        rtol=settings.rtol, atol=settings.atol, norm=_error_norm(controller.foot_guard)
     )
     # The initial step from diffrax's own heuristic, computed here on the bare ODETerm:
     # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
