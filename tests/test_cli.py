@@ -73,3 +73,9 @@ def test_simulate_writes_the_time_series(tmp_path, capsys, suffix):
 def test_simulate_unknown_controller(capsys):
     assert main(["simulate", "--x0", "-0.3", "--z0", "1", "--xd0", "0.8", "-c", "pid"]) == 2
     assert "known controllers" in capsys.readouterr().err
+
+
+def test_bench_forwards_its_arguments():
+    with pytest.raises(SystemExit) as exit_info:
+        main(["bench", "--help"])
+    assert exit_info.value.code == 0

@@ -6,6 +6,7 @@ silently ignored.
 """
 
 import dataclasses
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -48,6 +49,21 @@ class SweepConfig:
     chunk_size: int
     batch_size: int
     text: str
+
+    def fingerprint(self) -> str:
+        """Every resolved setting, defaults included, as canonical JSON: two sweeps with
+        the same fingerprint compute the same numbers (used to refuse a wrong resume)."""
+        resolved = {
+            "g": self.g,
+            "z_final": self.z_final,
+            "controllers": list(self.controllers),
+            "allow_pulling": self.allow_pulling,
+            "grid": {name: axis.tolist() for name, axis in self.grid.axes.items()},
+            "settings": dataclasses.asdict(self.settings),
+            "chunk_size": self.chunk_size,
+            "batch_size": self.batch_size,
+        }
+        return json.dumps(resolved, sort_keys=True)
 
 
 def _where(section, key):

@@ -27,18 +27,22 @@ class Journal:
     def __init__(self, result_path):
         self.path = journal_dir(result_path)
 
-    def start(self, config_text: str) -> None:
-        """Start an empty journal for a new sweep (an old one is removed)."""
+    def start(self, fingerprint: str) -> None:
+        """Start an empty journal for a new sweep (an old one is removed).
+
+        Args:
+            fingerprint: the sweep's resolved configuration (``SweepConfig.fingerprint``).
+        """
         if self.path.exists():
             shutil.rmtree(self.path)
         self.path.mkdir(parents=True)
-        self._atomic_write(self.path / "config.toml", config_text.encode())
+        self._atomic_write(self.path / "config.json", fingerprint.encode())
 
     def exists(self) -> bool:
-        return (self.path / "config.toml").exists()
+        return (self.path / "config.json").exists()
 
-    def config_text(self) -> str:
-        return (self.path / "config.toml").read_text()
+    def fingerprint(self) -> str:
+        return (self.path / "config.json").read_text()
 
     def record(self, controller: str, chunk: int, arrays: dict) -> None:
         """Save one finished chunk's arrays (atomically)."""

@@ -19,7 +19,7 @@ from vhip_jax.config import load_config
 from vhip_jax.errors import UsageError
 from vhip_jax.plotting import plot_result, plot_trajectories
 from vhip_jax.results_file import read_result_file
-from vhip_jax.sweep import run_sweep
+from vhip_jax.sweep import run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
 FIG4_STATES = ((-0.3, 1.0, 0.8, 0.0),)
@@ -49,8 +49,7 @@ def reproduce_paper(
                 f"{config_path} not found: run from the repository root or pass --{name}-config"
             )
         _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
-        path = run_sweep(load_config(config_path), data_dir / f"{name}.h5", resume=True,
-                         progress=not quiet)
+        path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
         results[name] = path
     _say("[paper] figures", quiet)
     plot_result(results["fig6"], "fig6", output_dir / "fig6.png")

@@ -9,7 +9,7 @@ from vhip_jax.errors import UsageError
 from vhip_jax.grid import AXIS_NAMES
 from vhip_jax.plotting import plot_result
 from vhip_jax.results_file import read_result_file
-from vhip_jax.sweep import run_sweep
+from vhip_jax.sweep import run_or_reuse
 
 COLUMNS = (
     "controller", "closed form", "agreement", "IoU", "disagreeing", "max boundary dist",
@@ -25,7 +25,7 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     if source.suffix == ".toml":
         target = output_dir / "data" / f"{source.stem}.h5"
         target.parent.mkdir(parents=True, exist_ok=True)
-        return run_sweep(load_config(source), target, resume=True, progress=not quiet)
+        return run_or_reuse(load_config(source), target, progress=not quiet)
     if source.suffix in (".h5", ".hdf5"):
         if not source.exists():
             raise UsageError(f"{source} does not exist")

@@ -12,6 +12,7 @@ Layout:
 - ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written, and
   ``/sweep_progress/seconds/<controller>``: the compute time of each chunk [s];
 - root attributes: ``g``, ``z_final``, ``allow_pulling``, ``config`` (the TOML text),
+  ``resolved_config`` (every setting with defaults filled in, JSON),
   ``vhip_jax_version``, the solver settings, ``chunk_size`` and ``complete``.
 """
 
@@ -121,6 +122,7 @@ def create_result_file(path, config, num_chunks: int) -> None:
         attrs["allow_pulling"] = config.allow_pulling
         attrs["controllers"] = list(config.controllers)
         attrs["config"] = config.text
+        attrs["resolved_config"] = config.fingerprint()
         attrs["vhip_jax_version"] = vhip_jax.__version__
         attrs["solver"] = settings.solver
         attrs["rtol"] = settings.rtol

@@ -65,7 +65,7 @@ def _write_chunk(f, config: SweepConfig, controller: str, chunk: int, arrays: di
 def _stored_config(path: Path):
     try:
         with h5py.File(path, "r") as f:
-            return f.attrs.get("config"), bool(f.attrs.get("complete", False))
+            return f.attrs.get("resolved_config", ""), bool(f.attrs.get("complete", False))
     except OSError:
         return None, False
 
@@ -74,11 +74,11 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
     """Create, refuse, or rebuild the output file; returns a note for the user or None."""
     num_chunks = config.grid.num_chunks(config.chunk_size)
     different = (
-        f"cannot resume {str(path)!r}: it was made from a different config; use the same "
-        "config, or --force to start again"
+        f"cannot resume {str(path)!r}: it was made from a different config (or with other "
+        "defaults); use the same config, or --force to start again"
     )
     if resume and journal.exists():
-        if journal.config_text() != config.text:
+        if journal.fingerprint() != config.fingerprint():
             raise ResultFileError(different)
         # The HDF5 file may have been left half-written: rebuild it from the journal.
         create_result_file(path, config, num_chunks)
@@ -96,16 +96,16 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
                 f"cannot resume {str(path)!r}: it is unreadable and has no journal; use "
                 "--force to start again"
             )
-        if stored != config.text:
+        if stored != config.fingerprint():
             raise ResultFileError(different)
-        journal.start(config.text)
+        journal.start(config.fingerprint())
         return "already complete" if complete else "resumed from the result file"
     if path.exists() and not force and not resume:
         raise ResultFileError(
             f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
         )
     path.parent.mkdir(parents=True, exist_ok=True)
-    journal.start(config.text)
+    journal.start(config.fingerprint())
     create_result_file(path, config, num_chunks)
     return None
 
@@ -161,3 +161,15 @@ def run_sweep(
     if complete:
         journal.remove()
     return path
+
+
+def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> Path:
+    """Reuse ``path`` if it holds this very sweep (resuming it if unfinished), otherwise
+    compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
+    path = Path(path)
+    journal = Journal(path)
+    stored, _ = _stored_config(path) if path.exists() else (None, False)
+    same = (journal.exists() and journal.fingerprint() == config.fingerprint()) or (
+        stored == config.fingerprint()
+    )
+    return run_sweep(config, path, resume=same, force=not same, progress=progress)
