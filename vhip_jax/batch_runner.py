@@ -17,6 +17,7 @@ import numpy as np
 
 from vhip_jax.outcomes import UNDECIDED
 from vhip_jax.simulation import (
+    PRECISIONS,
     BatchResult,
     Progress,
     SolverSettings,
@@ -100,10 +101,11 @@ def simulate_states(
     Returns:
         NumPy per-state results.
     """
-    states = np.asarray(states, dtype=np.float64).reshape(-1, 4)
+    dtype = PRECISIONS[settings.precision]
+    states = np.asarray(states, dtype=dtype).reshape(-1, 4)
     num_devices = num_devices or jax.local_device_count()
     batches = _Batches(controller_name, allow_pulling, settings, batch_size, num_devices)
-    g_, zf_ = jnp.asarray(g, jnp.float64), jnp.asarray(z_final, jnp.float64)
+    g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
     group = batches.group
 
     # Cheap, and always on one device: the same compiled code for every device count.

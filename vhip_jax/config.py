@@ -17,7 +17,7 @@ from vhip_jax.controllers import CONTROLLERS
 from vhip_jax.errors import ConfigError
 from vhip_jax.grid import AXIS_NAMES, Grid
 from vhip_jax.outcomes import BalanceTolerances
-from vhip_jax.simulation import SOLVERS, SolverSettings
+from vhip_jax.simulation import PRECISIONS, SOLVERS, SolverSettings
 
 DEFAULT_CHUNK_SIZE = 4096  # states per checkpointed chunk
 DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
@@ -170,12 +170,15 @@ def parse_config(text: str) -> SweepConfig:
     solver = data.get("solver", {})
     _check_keys(solver, "solver", (
             "method", "rtol", "atol", "t_max", "max_steps", "segment_steps", "chunk_size",
-            "batch_size",
+            "batch_size", "precision",
         ),)
     defaults = SolverSettings()
     method = solver.get("method", defaults.solver)
     if method not in SOLVERS:
         raise ConfigError(f"[solver] method = {method!r}: allowed: {', '.join(SOLVERS)}")
+    precision = solver.get("precision", defaults.precision)
+    if precision not in PRECISIONS:
+        raise ConfigError(f"[solver] precision = {precision!r}: allowed: {', '.join(PRECISIONS)}")
     balance = data.get("balance", {})
     fields = BalanceTolerances._fields
     _check_keys(balance, "balance", fields)
@@ -199,6 +202,7 @@ def parse_config(text: str) -> SweepConfig:
                 integer=True,
             )
         ),
+        precision=precision,
         tolerances=tolerances,
     )
     chunk_size = int(

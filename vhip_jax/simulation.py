@@ -27,6 +27,7 @@ from vhip_jax.outcomes import UNDECIDED, BalanceTolerances, Outcome, classify_st
 from vhip_jax.tracking_solver import Extrema, ExtremaTrackingSolver
 
 SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
+PRECISIONS = {"float64": jnp.float64, "float32": jnp.float32}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,6 +42,8 @@ class SolverSettings:
             (checked after each segment, so up to ``segment_steps`` more may be taken).
         segment_steps: steps per solver segment of a sweep; between segments, finished
             trajectories leave the batch and the others are packed together again.
+        precision: ``"float64"`` (default) or ``"float32"`` for the batched solves; float32
+            is faster on GPUs but may need more steps at tight tolerances.
         tolerances: convergence and decision thresholds.
     """
 
@@ -54,6 +57,7 @@ class SolverSettings:
     # One segment by default: re-packing every 64 steps measured no faster on the Fig 6
     # and off-nominal grids (the restarts cost what the packing saves).
     segment_steps: int = 20_000
+    precision: str = "float64"
     tolerances: BalanceTolerances = BalanceTolerances()
 
 
