@@ -124,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scipy-max-step", type=float, default=math.inf,
                    help="largest RK45 step [s] (inf: scipy's default; the ballistic phases "
                         "of the clipped controller then grow the step past the switch)")
+    p.add_argument("--precision", choices=("float64", "float32"), default="float64",
+                   help="precision of the project's sweep (the baselines stay float64)")
     p.add_argument("--chunk-size", type=int, default=None,
                    help="sweep [solver] chunk_size (default: the config's default)")
     p.add_argument("--batch-size", type=int, default=None,
@@ -256,7 +258,9 @@ def config_text(axes: dict, controller: str, args) -> str:
 def solver_sizes(args) -> dict:
     """The sweep's chunk_size and batch_size keys that were given on the command line."""
     sizes = {"chunk_size": args.chunk_size, "batch_size": args.batch_size}
-    return {key: value for key, value in sizes.items() if value is not None}
+    keys = {key: value for key, value in sizes.items() if value is not None}
+    keys["precision"] = f'"{args.precision}"'
+    return keys
 
 
 def problem_axes(name: str, args) -> dict:
