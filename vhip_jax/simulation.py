@@ -25,8 +25,18 @@ from vhip_jax.controllers import Controller, get_controller
 from vhip_jax.model import ControlParameters, normalized_leg_force, vhip_acceleration
 from vhip_jax.outcomes import UNDECIDED, BalanceTolerances, Outcome, classify_state
 from vhip_jax.tracking_solver import Extrema, ExtremaTrackingSolver
+from vhip_jax.unrolled_solver import UnrolledRungeKutta
 
-SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
+#: Methods by config name. The plain names run diffrax's tableaus with unrolled stages
+#: (several times faster under vmap, see ``unrolled_solver``); ``*_diffrax`` are diffrax's
+#: own solver classes, kept for comparison.
+SOLVERS = {
+    "tsit5": lambda: UnrolledRungeKutta(diffrax.Tsit5),
+    "dopri5": lambda: UnrolledRungeKutta(diffrax.Dopri5),
+    "dopri8": lambda: UnrolledRungeKutta(diffrax.Dopri8),
+    "tsit5_diffrax": diffrax.Tsit5,
+    "dopri5_diffrax": diffrax.Dopri5,
+}
 PRECISIONS = {"float64": jnp.float64, "float32": jnp.float32}
 
 
