@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from vhip_jax.outcomes import UNDECIDED
+from vhip_jax.outcomes import UNDECIDED, Outcome
 from vhip_jax.simulation import (
     PRECISIONS,
     BatchResult,
@@ -48,8 +48,25 @@ def _tree_take(tree, index):
     return jax.tree.map(lambda a: a[index], tree)
 
 
-def _tree_pad(tree, size):
-    return jax.tree.map(lambda a: _pad(a, size), tree)
+def _slots(count: int, batch_size: int, num_devices: int) -> np.ndarray:
+    """Rows of a ``num_devices x batch_size`` group that hold ``count`` real lanes, spread
+    evenly over the devices (a batch takes as long as its slowest lane)."""
+    per_device = -(-count // num_devices)
+    rows = np.arange(num_devices)[:, None] * batch_size + np.arange(per_device)[None, :]
+    return rows.ravel()[:count]
+
+
+def _place(tree, index, slots, group, filler):
+    """A group-sized copy of ``tree[index]`` with the real rows at ``slots``."""
+
+    def one(values, fill):
+        out = np.repeat(values[index[:1]], group, axis=0)
+        if fill is not None:
+            out[...] = fill
+        out[slots] = values[index]
+        return out
+
+    return jax.tree.map(one, tree, filler)
 
 
 class _Batches:
@@ -117,19 +134,23 @@ def simulate_states(
     progress = jax.tree.map(lambda *a: np.concatenate(a), *parts)
     progress = jax.tree.map(np.array, progress)  # writable copies
 
+    # Padding lanes carry a decided outcome, so they take the benign path and stop at once.
+    padding = jax.tree.map(lambda _: None, progress)._replace(outcome=np.int8(Outcome.BALANCED))
     alive = np.flatnonzero(progress.outcome == UNDECIDED)
     while alive.size:
         for start in range(0, alive.size, group):
             index = alive[start : start + group]
+            slots = _slots(index.size, batch_size, num_devices)
             out = batches(
                 advance_batch, (0, 0, None, None),
-                _pad(states[index], group), _tree_pad(_tree_take(progress, index), group),
+                _place(states, index, slots, group, None),
+                _place(progress, index, slots, group, padding),
                 g=g_, z_final=zf_,
             )
             for field, values in zip(Progress._fields, out):
                 jax.tree.map(
-                    lambda dst, src: dst.__setitem__(index, src[: index.size]),
+                    lambda dst, src: dst.__setitem__(index, src[slots]),
                     getattr(progress, field), values,
                 )
         alive = alive[progress.outcome[alive] == UNDECIDED]
-    return batch_result(states, progress)
+    return batch_result(progress)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 #: (26) steepest balancing ratio of the orbital energy controller at z0 = zf, zd0 = 0, in
-#: units of sqrt(g / z0): a0 <= -sqrt((5 + sqrt(15)) / 10) ~ -0.9413.
+#: units of sqrt(g / z0): a0 <= -sqrt((5 + sqrt(15)) / 10) ~ -0.94197.
 SLOPE_ORBITAL_ENERGY_26 = -math.sqrt((5 + math.sqrt(15)) / 10)
 #: (27) necessary condition (7) at zd0 = 0, in units of sqrt(g / z0): a0 < -1/sqrt(2).
 SLOPE_NECESSARY_27 = -1 / math.sqrt(2)
@@ -43,8 +43,9 @@ def orbital_energy_condition(x0, z0, xd0, zd0, g, z_final):
 
 
 def capture_point_offset(x0, z0, xd0, g):
-    """(15) ``x0 + sqrt(z0 / g) xd0`` [m]: zero on the LIP's balancing line."""
-    return x0 + np.sqrt(z0 / g) * xd0
+    """(15) ``x0 + sqrt(z0 / g) xd0`` [m]: zero on the LIP's balancing line (NaN for z0 < 0)."""
+    with np.errstate(invalid="ignore"):
+        return x0 + np.sqrt(z0 / g) * xd0
 
 
 def necessary_ratio_threshold(z0, zd0, g):
@@ -76,13 +77,6 @@ def orbital_energy_ratio_threshold(z0, zd0, g, z_final, iterations=200):
 RATIO_THRESHOLDS = {
     "orbital_energy_25": lambda z0, zd0, g, zf: orbital_energy_ratio_threshold(z0, zd0, g, zf),
     "necessary_7": lambda z0, zd0, g, zf: necessary_ratio_threshold(z0, zd0, g),
-}
-
-REGIONS = {
-    "orbital_energy_25": lambda x0, z0, xd0, zd0, g, zf: orbital_energy_condition(
-        x0, z0, xd0, zd0, g, zf
-    ),
-    "necessary_7": lambda x0, z0, xd0, zd0, g, zf: necessary_condition(x0, z0, xd0, zd0, g),
 }
 
 REGION_DESCRIPTIONS = {

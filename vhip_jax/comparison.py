@@ -11,10 +11,8 @@ def closed_form_name(controller_name: str, allow_pulling: bool) -> str | None:
 
     (25) describes the orbital energy controller under unilateral contact only.
     """
-    name = get_controller(controller_name).closed_form
-    if allow_pulling and get_controller(controller_name).may_pull:
-        return None
-    return name
+    controller = get_controller(controller_name)
+    return None if allow_pulling and controller.may_pull else controller.closed_form
 
 
 def outcome_counts(outcome: np.ndarray) -> dict:
@@ -26,10 +24,16 @@ def outcome_counts(outcome: np.ndarray) -> dict:
     return result
 
 
-def agreement(balanced: np.ndarray, closed_form: np.ndarray) -> dict:
-    """Confusion counts of simulated balance against a closed-form region."""
-    sim = balanced.astype(bool).ravel()
-    ref = closed_form.astype(bool).ravel()
+def agreement(balanced: np.ndarray, closed_form: np.ndarray, computed=None) -> dict:
+    """Confusion counts of simulated balance against a closed-form region.
+
+    Args:
+        computed: mask of the states that were simulated (all by default); states of an
+            unfinished sweep are left out. IoU is None when both regions are empty.
+    """
+    keep = np.ones(balanced.size, bool) if computed is None else np.asarray(computed).ravel()
+    sim = balanced.astype(bool).ravel()[keep]
+    ref = closed_form.astype(bool).ravel()[keep]
     both = int((sim & ref).sum())
     either = int((sim | ref).sum())
     return {
@@ -38,7 +42,7 @@ def agreement(balanced: np.ndarray, closed_form: np.ndarray) -> dict:
         "closed_form_only": int((~sim & ref).sum()),
         "neither": int((~sim & ~ref).sum()),
         "agreement": float((sim == ref).mean()) if sim.size else float("nan"),
-        "iou": both / either if either else 1.0,
+        "iou": both / either if either else None,
     }
 
 
@@ -67,7 +71,7 @@ def compare_result(result) -> dict:
     ``controllers``: per controller ``closed_form`` (region name or None), ``states``,
     ``outcome_counts`` (by outcome name) and, where a closed form applies, ``confusion``
     (``both``, ``simulated_only``, ``closed_form_only``, ``neither``), ``agreement`` and
-    ``iou`` (fractions), ``disagreements`` (count) and ``boundary_distance`` (``max`` and
+    ``iou`` (fractions; IoU None if both regions are empty), ``disagreements`` (count) and ``boundary_distance`` (``max`` and
     ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none).
     """
     g, z_final = float(result.attrs["g"]), float(result.attrs["z_final"])
@@ -90,8 +94,11 @@ def compare_result(result) -> dict:
         }
         region = entry["closed_form"]
         if region is not None:
-            stats = agreement(data["balanced"], result.closed_form[region])
-            disagree = data["balanced"].astype(bool) != result.closed_form[region].astype(bool)
+            computed = data["outcome"] >= 0
+            stats = agreement(data["balanced"], result.closed_form[region], computed)
+            disagree = computed & (
+                data["balanced"].astype(bool) != result.closed_form[region].astype(bool)
+            )
             distance = relative_boundary_distance(
                 region, x0[disagree], z0[disagree], xd0[disagree], zd0[disagree], g, z_final
             )
@@ -128,7 +135,7 @@ def comparison_markdown(report: dict) -> str:
             continue
         c = e["confusion"]
         lines.append(
-            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {e['iou']:.4f} | {c['both']} "
+            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {fmt(e['iou'])} | {c['both']} "
             f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
             f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
         )

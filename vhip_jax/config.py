@@ -51,8 +51,9 @@ class SweepConfig:
     text: str
 
     def fingerprint(self) -> str:
-        """Every resolved setting, defaults included, as canonical JSON: two sweeps with
-        the same fingerprint compute the same numbers (used to refuse a wrong resume)."""
+        """Every resolved setting that changes results, defaults included, as canonical
+        JSON: two sweeps with the same fingerprint compute the same numbers (used to refuse
+        a wrong resume). The batch size is left out: results do not depend on it."""
         resolved = {
             "g": self.g,
             "z_final": self.z_final,
@@ -61,7 +62,6 @@ class SweepConfig:
             "grid": {name: axis.tolist() for name, axis in self.grid.axes.items()},
             "settings": dataclasses.asdict(self.settings),
             "chunk_size": self.chunk_size,
-            "batch_size": self.batch_size,
         }
         return json.dumps(resolved, sort_keys=True)
 

@@ -48,10 +48,10 @@ def no_singularity(state, params: ControlParameters):
 def clipped_orbital_energy_input(state, params: ControlParameters):
     """Clipped orbital energy controller (22): ``u = max(U(x, x), 0)`` [1/s^2].
 
-    ``u = 0`` is a ballistic phase (6). Non-finite values of (20) stay non-finite.
+    ``u = 0`` is a ballistic phase (6). NaN (at ``x = 0`` or ``b = 0``) stays NaN, and
+    ``-inf`` becomes 0 like any negative value.
     """
-    u = orbital_energy_input(state, params)
-    return jnp.where(jnp.isnan(u), u, jnp.maximum(u, 0.0))
+    return jnp.maximum(orbital_energy_input(state, params), 0.0)
 
 
 def lip_input(state, params: ControlParameters):
@@ -75,7 +75,7 @@ class Controller:
         command: ``u = command(state, params)`` [1/s^2].
         balance_height: height [m] of the fixed point this controller converges to.
         closed_form: name of the closed-form region the simulated map is compared with
-            (a key of ``vhip_jax.closed_forms.REGIONS``), or None.
+            (a key of ``vhip_jax.closed_forms.REGION_DESCRIPTIONS``), or None.
         may_pull: whether the law can command ``u < 0`` at all; only then does
             ``allow_pulling`` change anything.
         singularity_margin: ``(state, params) -> m`` [-], a relative distance to where the

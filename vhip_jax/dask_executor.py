@@ -11,6 +11,9 @@ local sweep. Start a cluster with::
 then ``vhip-roa sweep CONFIG -o OUT.h5 --scheduler tcp://HOST:8786``.
 """
 
+import hashlib
+import uuid
+
 from vhip_jax.chunk_task import compute_chunk
 from vhip_jax.errors import UsageError
 
@@ -59,12 +62,14 @@ class DaskExecutor:
             workers = max(1, len(client.scheduler_info()["workers"]))
             limit = workers * self.in_flight_per_worker
             pending = iter(tasks)
+            # Keys are global on a scheduler: make them unique to this config and run.
+            digest = hashlib.sha1(config_text.encode()).hexdigest()[:12]
 
             def submit(task):
                 controller, chunk = task
                 future = client.submit(
                     compute_chunk, config_text, controller, chunk, pure=False,
-                    key=f"vhip-{controller}-{chunk}",
+                    key=f"vhip-{digest}-{controller}-{chunk}-{uuid.uuid4().hex[:8]}",
                 )
                 return future, task
 

@@ -47,20 +47,6 @@ class Grid:
         return start, min(start + chunk_size, self.size)
 
 
-def padded_chunk(grid: Grid, chunk: int, chunk_size: int) -> tuple[np.ndarray, int]:
-    """States of one chunk padded to ``chunk_size`` rows (one compile for every chunk).
-
-    Padding repeats the chunk's first state; the padded rows are discarded. Returns the
-    states and the number of real rows.
-    """
-    start, stop = grid.chunk_bounds(chunk, chunk_size)
-    states = grid.states(start, stop)
-    count = len(states)
-    if count < chunk_size:
-        states = np.concatenate([states, np.repeat(states[:1], chunk_size - count, axis=0)])
-    return states, count
-
-
 def flat_range_slabs(start: int, stop: int, shape: tuple[int, ...]):
     """Split the C-order flat index range ``[start, stop)`` into rectangular hyperslabs.
 

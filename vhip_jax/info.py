@@ -32,9 +32,10 @@ def describe(path) -> str:
         if reference is None:
             lines.append("  closed form: none applies")
             continue
-        stats = agreement(data["balanced"], result.closed_form[reference])
+        stats = agreement(data["balanced"], result.closed_form[reference], data["outcome"] >= 0)
+        iou = "n/a (both empty)" if stats["iou"] is None else f"{stats['iou']:.4f}"
         lines.append(
-            f"  vs closed form {reference}: agreement {stats['agreement']:.4%}, IoU {stats['iou']:.4f}, "
+            f"  vs closed form {reference}: agreement {stats['agreement']:.4%}, IoU {iou}, "
             f"balanced in both {stats['both']}, simulated only {stats['simulated_only']}, "
             f"closed form only {stats['closed_form_only']}"
         )

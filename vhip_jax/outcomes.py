@@ -125,10 +125,15 @@ def classify_state(
             (jnp.abs(margin) <= tolerances.singularity) | (margin * margin_initial < 0),
             Outcome.SINGULAR,
         ),
-        (jnp.bool_(not allow_pulling) & (u < 0), Outcome.PULLED),
-        (jnp.abs(x) <= tolerances.foot_distance, jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR)),
+        (
+            jnp.abs(x) <= tolerances.foot_distance,
+            jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR),
+        ),
+        # Moving away is a fact about the state, whatever the law: it comes before PULLED
+        # so that outcome counts compare across controllers.
         (moving_away & (x * x_initial < 0), Outcome.PASSED_FOOT),
         (moving_away, Outcome.DIVERGED),
+        (jnp.bool_(not allow_pulling) & (u < 0), Outcome.PULLED),
     ]
     code = jnp.int8(UNDECIDED)
     for condition, outcome in reversed(conditions):

@@ -142,6 +142,14 @@ def write_flat_range(dataset, start: int, values: np.ndarray) -> None:
         dataset[selection] = values[offset : offset + length].reshape(slab_shape(selection))
 
 
+def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
+    """Values at the C-order flat index range ``[start, stop)`` of ``dataset``."""
+    values = np.empty(stop - start, dataset.dtype)
+    for selection, offset, length in flat_range_slabs(start, stop, dataset.shape):
+        values[offset : offset + length] = dataset[selection].ravel()
+    return values
+
+
 @dataclasses.dataclass
 class SweepResult:
     """A result file read into memory.

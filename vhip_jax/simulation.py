@@ -210,9 +210,7 @@ def _solve(y0, t0, args, controller, allow_pulling, settings, saveat, max_steps)
 def _segment_outcome(sol, decided, budget_left):
     """Outcome after one solve: decided, still running (UNDECIDED), or why it stopped."""
     max_steps = sol.result == diffrax.RESULTS.max_steps_reached
-    timed_out = (sol.result == diffrax.RESULTS.successful) | (
-        (sol.result == diffrax.RESULTS.event_occurred) & (decided == UNDECIDED)
-    )
+    timed_out = sol.result == diffrax.RESULTS.successful  # reached t_max, no event
     stopped = jnp.where(
         max_steps,
         jnp.where(budget_left, UNDECIDED, Outcome.SOLVER_FAILED),
@@ -312,7 +310,7 @@ def advance_batch(
     return jax.vmap(one, in_axes=(0, 0, None, None))(initial_states, progress, g, z_final)
 
 
-def batch_result(initial_states, progress: Progress) -> BatchResult:
+def batch_result(progress: Progress) -> BatchResult:
     """The per-state results of finished trajectories."""
     return BatchResult(
         outcome=progress.outcome,

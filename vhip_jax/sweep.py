@@ -15,7 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from vhip_jax import closed_forms
-from vhip_jax.chunk_task import compute_chunk
+from vhip_jax.chunk_task import CHUNK_VARIABLES, compute_chunk
 from vhip_jax.config import SweepConfig
 from vhip_jax.errors import ResultFileError
 from vhip_jax.journal import Journal
@@ -23,6 +23,7 @@ from vhip_jax.results_file import (
     PROGRESS_GROUP,
     SECONDS_GROUP,
     create_result_file,
+    read_flat_range,
     write_flat_range,
 )
 
@@ -70,8 +71,23 @@ def _stored_config(path: Path):
         return None, False
 
 
+def _journal_finished_chunks(path: Path, config: SweepConfig, journal: Journal) -> None:
+    """Copy the chunks a readable result file already holds into a fresh journal, so that
+    a later crash and resume cannot lose them."""
+    with h5py.File(path, "r") as f:
+        for controller in config.controllers:
+            seconds = f[PROGRESS_GROUP][SECONDS_GROUP][controller][()]
+            for chunk in np.flatnonzero(f[PROGRESS_GROUP][controller][()]):
+                start, stop = config.grid.chunk_bounds(int(chunk), config.chunk_size)
+                arrays = {
+                    name: read_flat_range(f[controller][name], start, stop)
+                    for name in CHUNK_VARIABLES
+                }
+                journal.record(controller, int(chunk), {**arrays, "_seconds": seconds[chunk]})
+
+
 def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, resume: bool):
-    """Create, refuse, or rebuild the output file; returns a note for the user or None."""
+    """Create, refuse, or rebuild the output file, and start or keep its journal."""
     num_chunks = config.grid.num_chunks(config.chunk_size)
     different = (
         f"cannot resume {str(path)!r}: it was made from a different config (or with other "
@@ -88,7 +104,7 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
                     arrays = journal.load(controller, chunk)
                     seconds = float(arrays.pop("_seconds"))
                     _write_chunk(f, config, controller, chunk, arrays, seconds)
-        return "resumed from the journal"
+        return
     if resume and path.exists():
         stored, complete = _stored_config(path)
         if stored is None:
@@ -99,7 +115,9 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
         if stored != config.fingerprint():
             raise ResultFileError(different)
         journal.start(config.fingerprint())
-        return "already complete" if complete else "resumed from the result file"
+        if not complete:
+            _journal_finished_chunks(path, config, journal)
+        return
     if path.exists() and not force and not resume:
         raise ResultFileError(
             f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
@@ -107,7 +125,6 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
     path.parent.mkdir(parents=True, exist_ok=True)
     journal.start(config.fingerprint())
     create_result_file(path, config, num_chunks)
-    return None
 
 
 def run_sweep(
