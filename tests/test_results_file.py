@@ -79,7 +79,9 @@ def test_chunk_values_land_where_the_states_are(result_path):
     away = x0 * xd0 > 0
     assert np.all(result.controllers["lip"]["outcome"][away] == Outcome.DIVERGED)
     assert np.all(result.controllers["lip"]["t_end"][away] == 0.0)
-    assert np.all(result.controllers["orbital_energy"]["t_end"][~away & (x0 != 0)] >= 0.0)
+    solved = result.controllers["orbital_energy"]["num_steps"] > 0
+    assert solved.any()
+    assert np.all(result.controllers["orbital_energy"]["t_end"][solved] > 0.0)
 
 
 def test_refuses_to_overwrite(result_path):

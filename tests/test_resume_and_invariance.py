@@ -118,3 +118,49 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path, reference):
         check=True, env=env,
     )
     assert_same_results(reference, out)
+
+
+class _InterruptAfter:
+    """An executor that computes ``count`` chunks, then behaves as if Ctrl-C was pressed."""
+
+    def __init__(self, count):
+        from vhip_jax.sweep import LocalExecutor
+
+        self.inner, self.count = LocalExecutor(), count
+
+    def run(self, config_text, tasks):
+        for i, item in enumerate(self.inner.run(config_text, tasks)):
+            if i == self.count:
+                raise KeyboardInterrupt
+            yield item
+
+
+def test_resume_from_a_result_file_without_journal_keeps_its_chunks(tmp_path, reference):
+    out = tmp_path / "copied.h5"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(config(), out, progress=False, executor=_InterruptAfter(5))
+    # The file travels without its journal (copied elsewhere, say) ...
+    import shutil
+
+    shutil.rmtree(journal_dir(out))
+    # ... is resumed, interrupted again, and resumed from the journal this time.
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(config(), out, resume=True, progress=False, executor=_InterruptAfter(2))
+    assert len(list(journal_dir(out).glob("*.npz"))) == 5 + 2
+    run_sweep(config(), out, resume=True, progress=False)
+    assert_same_results(reference, out)
+
+
+def test_segmented_solves_give_the_same_outcomes(tmp_path, reference):
+    from vhip_jax.comparison import relative_boundary_distance
+
+    out = tmp_path / "segments.h5"
+    segmented = parse_config(config().text + "segment_steps = 16\n")
+    run_sweep(segmented, out, progress=False)
+    a, b = read_result_file(reference), read_result_file(out)
+    grid = np.meshgrid(*a.grid.axes.values(), indexing="ij")
+    for controller, region in (("clipped", "necessary_7"), ("orbital_energy", "orbital_energy_25")):
+        differ = a.controllers[controller]["outcome"] != b.controllers[controller]["outcome"]
+        distance = relative_boundary_distance(region, *(v[differ] for v in grid), 9.8, 1.0)
+        assert np.all(distance < 0.01)
+        assert (b.controllers[controller]["num_steps"] > 16).any()  # some were re-packed

@@ -33,12 +33,13 @@ def _float_list(text: str) -> list[float]:
 
 def cmd_threshold(args) -> int:
     from vhip_jax.closed_forms import RATIO_THRESHOLDS
+    from vhip_jax.comparison import closed_form_name
     from vhip_jax.controllers import get_controller
     from vhip_jax.simulation import SolverSettings
     from vhip_jax.thresholds import empirical_ratio_threshold
 
     try:
-        controller = get_controller(args.controller)
+        get_controller(args.controller)
     except KeyError as error:
         raise UsageError(error.args[0]) from None
     x0, z0, zd0 = (np.array(_float_list(v)) for v in (args.x0, args.z0, args.zd0))
@@ -51,7 +52,7 @@ def cmd_threshold(args) -> int:
         args.controller, x0, z0, zd0, args.g, args.z_final,
         allow_pulling=args.allow_pulling, settings=settings, iterations=args.iterations,
     )
-    region = None if (args.allow_pulling and controller.may_pull) else controller.closed_form
+    region = closed_form_name(args.controller, args.allow_pulling)
     closed = (
         RATIO_THRESHOLDS[region](z0, zd0, args.g, args.z_final) * x0 if region else np.full_like(x0, np.nan)
     )

@@ -19,6 +19,7 @@ from vhip_jax.grid import AXIS_NAMES, Grid
 from vhip_jax.outcomes import BalanceTolerances
 from vhip_jax.simulation import PRECISIONS, SOLVERS, SolverSettings
 
+FLOAT32_TOLERANCES = (1e-5, 1e-6)  # default (rtol, atol) with precision = "float32"
 DEFAULT_CHUNK_SIZE = 4096  # states per checkpointed chunk
 DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
 
@@ -179,6 +180,11 @@ def parse_config(text: str) -> SweepConfig:
     precision = solver.get("precision", defaults.precision)
     if precision not in PRECISIONS:
         raise ConfigError(f"[solver] precision = {precision!r}: allowed: {', '.join(PRECISIONS)}")
+    # float32 cannot resolve the float64 defaults (atol 1e-8 is below its resolution at
+    # 1 m): it gets its own, measured to classify the Fig 6 slice alike in fewer steps.
+    rtol_default, atol_default = FLOAT32_TOLERANCES if precision == "float32" else (
+        defaults.rtol, defaults.atol
+    )
     balance = data.get("balance", {})
     fields = BalanceTolerances._fields
     _check_keys(balance, "balance", fields)
@@ -190,8 +196,8 @@ def parse_config(text: str) -> SweepConfig:
     )
     settings = SolverSettings(
         solver=method,
-        rtol=float(_number(solver, "solver", "rtol", defaults.rtol, positive=True)),
-        atol=float(_number(solver, "solver", "atol", defaults.atol, positive=True)),
+        rtol=float(_number(solver, "solver", "rtol", rtol_default, positive=True)),
+        atol=float(_number(solver, "solver", "atol", atol_default, positive=True)),
         t_max=float(_number(solver, "solver", "t_max", defaults.t_max, positive=True)),
         max_steps=int(
             _number(solver, "solver", "max_steps", defaults.max_steps, positive=True, integer=True)

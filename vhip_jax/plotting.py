@@ -25,6 +25,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from vhip_jax.closed_forms import RATIO_THRESHOLDS  # noqa: E402
+from vhip_jax.comparison import closed_form_name
 from vhip_jax.controllers import get_controller  # noqa: E402
 from vhip_jax.errors import ResultFileError, UsageError  # noqa: E402
 from vhip_jax.grid import AXIS_NAMES, AXIS_UNITS  # noqa: E402
@@ -234,10 +235,7 @@ def default_controller(result, preferred: str = "clipped") -> str:
 def paired_closed_form(result, controller_name: str):
     """Name of the closed-form region the controller's simulated map is compared with, or
     None (none exists, or it does not apply because pulling was allowed)."""
-    controller = get_controller(controller_name)
-    if bool(result.attrs.get("allow_pulling", False)) and controller.may_pull:
-        return None
-    return controller.closed_form
+    return closed_form_name(controller_name, bool(result.attrs.get("allow_pulling", False)))
 
 
 def model_text(result) -> str:
