@@ -93,14 +93,14 @@ def classify_py(state, u, z_target, x_initial, margin, margin_initial, tol, may_
         return int(Outcome.SINGULAR)
     if abs(margin) <= tol.singularity or margin * margin_initial < 0:
         return int(Outcome.SINGULAR)
-    if may_pull and u < 0:
-        return int(Outcome.PULLED)
     if abs(x) <= tol.foot_distance:
         return int(Outcome.SINGULAR)
     if moving_away and x * x_initial < 0:
         return int(Outcome.PASSED_FOOT)
     if moving_away:
         return int(Outcome.DIVERGED)
+    if may_pull and u < 0:
+        return int(Outcome.PULLED)
     return UNDECIDED
 
 
@@ -149,9 +149,9 @@ def _events(law, g, zf, state0, tol, may_pull):
         (converged, int(Outcome.BALANCED)),
         (fell, int(Outcome.FELL)),
         (singular, int(Outcome.SINGULAR)),
-        (pulled, int(Outcome.PULLED)),
         (at_foot, int(Outcome.SINGULAR)),
         (moving_away, MOVING_AWAY),
+        (pulled, int(Outcome.PULLED)),
     ]
     functions = []
     for fn, _ in table:

@@ -53,6 +53,8 @@ def cmd_simulate(args) -> int:
         get_controller(args.controller)
     except KeyError as error:
         raise UsageError(error.args[0]) from None
+    if args.output and args.output.suffix.lower() not in (".csv", ".h5", ".hdf5"):
+        raise UsageError(f"output {str(args.output)!r}: use a .h5, .hdf5 or .csv file name")
     settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
     state = (args.x0, args.z0, args.xd0, args.zd0)
     trajectory = simulate_trajectory(
@@ -201,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
         description=(
             "Run (or reuse) the Fig 6 and Fig 5 sweeps, render Figs 3, 4, 5 and 6, and write "
             "claims.md and claims.json: each quantitative claim of the paper with the "
-            "closed-form value and the value measured by simulation. A few minutes on 2 cores."
+            "closed-form value and the value measured by simulation. About a minute on 2 cores."
         ),
     )
     paper.add_argument("-o", "--output", type=Path, default=Path("results/paper"),

@@ -20,7 +20,7 @@ from vhip_jax.outcomes import BalanceTolerances
 from vhip_jax.simulation import PRECISIONS, SOLVERS, SolverSettings
 
 FLOAT32_TOLERANCES = (1e-5, 1e-6)  # default (rtol, atol) with precision = "float32"
-DEFAULT_CHUNK_SIZE = 4096  # states per checkpointed chunk
+DEFAULT_CHUNK_SIZE = 16384  # states per checkpointed chunk (well under a second of work)
 DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
 
 

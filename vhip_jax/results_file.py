@@ -78,7 +78,8 @@ def _new_variable(group, name, spec, shape, root):
     chunks = storage_chunks(shape)
     fill = -1 if dtype == "i1" else 0
     dataset = group.create_dataset(
-        name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill, compression="gzip"
+        name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill, compression="gzip",
+        compression_opts=1,  # most of the size gain of gzip at a fraction of its time
     )
     dataset.attrs["units"] = units
     dataset.attrs["long_name"] = long_name

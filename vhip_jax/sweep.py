@@ -58,8 +58,8 @@ def _write_chunk(f, config: SweepConfig, controller: str, chunk: int, arrays: di
     for name, values in arrays.items():
         write_flat_range(f[controller][name], start, values)
     f[PROGRESS_GROUP][SECONDS_GROUP][controller][chunk] = seconds
-    f.flush()
     f[PROGRESS_GROUP][controller][chunk] = 1
+    # One flush per chunk: the journal, not the HDF5 file, is what a resume trusts.
     f.flush()
 
 
