@@ -129,10 +129,10 @@ def simulate_states(
     parts = []
     for start in range(0, len(states), batch_size):
         part = _pad(states[start : start + batch_size], batch_size)
-        out = start_batch(jnp.asarray(part), g_, zf_, **batches.static)
+        out = jax.tree.map(np.asarray, start_batch(jnp.asarray(part), g_, zf_, **batches.static))
+        # Sliced as NumPy arrays: slicing JAX arrays would compile once per length.
         parts.append(_tree_take(out, slice(0, min(batch_size, len(states) - start))))
     progress = jax.tree.map(lambda *a: np.concatenate(a), *parts)
-    progress = jax.tree.map(np.array, progress)  # writable copies
 
     # Padding lanes carry a decided outcome, so they take the benign path and stop at once.
     padding = jax.tree.map(lambda _: None, progress)._replace(outcome=np.int8(Outcome.BALANCED))
