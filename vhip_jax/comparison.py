@@ -135,7 +135,7 @@ def comparison_markdown(report: dict) -> str:
             continue
         c = e["confusion"]
         lines.append(
-            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {fmt(e['iou'])} | {c['both']} "
+            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {'-' if e['iou'] is None else format(e['iou'], '.4f')} | {c['both']} "
             f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
             f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
         )
