@@ -24,7 +24,10 @@ def describe(path) -> str:
         done = result.progress.get(controller)
         chunks = f"{int(done.sum())}/{len(done)} chunks" if done is not None else ""
         seconds = data["seconds"]
-        rate = f", {result.grid.size / seconds:,.0f} states/s" if seconds and result.complete else ""
+        rate = (
+            f", {result.grid.size / seconds:,.0f} states/s (compile included)"
+            if seconds and result.complete else ""
+        )
         lines.append(f"{controller}: {chunks}{rate}")
         counts = outcome_counts(data["outcome"])
         lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
