@@ -26,7 +26,7 @@ from vhip_jax.simulation import (
     start_batch,
 )
 
-DEFAULT_BATCH_SIZE = 512
+DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
 
 
 @functools.lru_cache(maxsize=None)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vhip_jax.batch_runner import DEFAULT_BATCH_SIZE
 from vhip_jax.controllers import CONTROLLERS
 from vhip_jax.errors import ConfigError
 from vhip_jax.grid import AXIS_NAMES, Grid
@@ -21,7 +22,6 @@ from vhip_jax.simulation import PRECISIONS, SOLVERS, SolverSettings
 
 FLOAT32_TOLERANCES = (1e-5, 1e-6)  # default (rtol, atol) with precision = "float32"
 DEFAULT_CHUNK_SIZE = 16384  # states per checkpointed chunk (well under a second of work)
-DEFAULT_BATCH_SIZE = 512  # states per vmapped solve (the compile shape)
 
 
 @dataclasses.dataclass(frozen=True)
