@@ -1,49 +1,58 @@
-"""Cost of one trajectory-step of the vmapped diffrax solve against the batch size.
+"""Cost of one trajectory-step of the lane loop against the number of lanes and the method.
 
-Simulates random states moving toward the foot (clipped controller) in one batch of each
-size and prints nanoseconds per lane-step (wall time / (batch size x most steps in it)).
+Integrates random states moving toward the foot (clipped controller), 16 per lane, with
+:func:`vhip_jax.lane_queue.integrate_queue` on one device and prints nanoseconds per
+trajectory-step (wall time / steps taken by all trajectories) and states per second.
 
-    python experiments/step_cost.py [--sizes 64 128 256 512 1024 2048] [--method tsit5_diffrax]
+    python experiments/step_cost.py [--lanes 64 128 256 512 1024] [--method tsit5_diffrax]
 """
 
 import argparse
 import time
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
-from vhip_jax.simulation import SolverSettings, advance_batch, start_batch
+from vhip_jax.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
+from vhip_jax.simulation import SolverSettings
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[64, 128, 256, 512, 1024, 2048])
+    parser.add_argument("--lanes", type=int, nargs="+", default=[64, 128, 256, 512, 1024])
     parser.add_argument("--method", default="tsit5", help="[solver] method, e.g. tsit5_diffrax")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per size (best kept)")
     args = parser.parse_args(argv)
     settings = SolverSettings(solver=args.method)
-    static = dict(controller_name="clipped", allow_pulling=False, settings=settings)
     rng = np.random.default_rng(0)
     g, zf = jnp.asarray(9.8), jnp.asarray(1.0)
-    for size in args.sizes:
+    for lanes in args.lanes:
+        size = 16 * lanes
         x0 = rng.uniform(-0.5, -0.05, size)
         xd0 = -x0 * rng.uniform(0.5, 3.0, size) * np.sqrt(9.8)
         states = jnp.asarray(np.stack([x0, np.ones(size), xd0, np.zeros(size)], 1))
-        progress = start_batch(states, g, zf, **static)
 
         def run():
-            out = advance_batch(states, progress, g, zf, **static)
-            out.outcome.block_until_ready()
-            return out
+            return jax.block_until_ready(integrate_queue(
+                states, jnp.int32(size), g, zf, controller_name="clipped",
+                allow_pulling=False, settings=settings, lanes=lanes,
+                refill_every=DEFAULT_REFILL_EVERY,
+                refill_lanes=min(DEFAULT_REFILL_LANES, lanes),
+            ))
 
-        run()
-        repeats = max(1, 2048 // size)
-        started = time.perf_counter()
-        for _ in range(repeats):
-            out = run()
-        seconds = (time.perf_counter() - started) / repeats
-        most = int(np.max(out.num_steps))
-        print(f"{args.method} batch {size:5d}: {seconds / (size * most) * 1e9:5.0f} ns per lane-step, "
-              f"{size / seconds:7.0f} states/s, steps mean {np.mean(out.num_steps):.0f} max {most}")
+        out = run()
+        seconds = min(_timed(run) for _ in range(args.repeats))
+        steps = int(np.sum(out.num_steps))
+        print(f"{args.method} lanes {lanes:5d}: {seconds / steps * 1e9:5.0f} ns per "
+              f"trajectory-step, {size / seconds:7.0f} states/s, steps per state mean "
+              f"{steps / size:.0f} max {int(np.max(out.num_steps))}")
+
+
+def _timed(function) -> float:
+    started = time.perf_counter()
+    function()
+    return time.perf_counter() - started
 
 
 if __name__ == "__main__":

@@ -149,18 +149,3 @@ def test_resume_from_a_result_file_without_journal_keeps_its_chunks(tmp_path, re
     assert len(list(journal_dir(out).glob("*.npz"))) == 5 + 2
     run_sweep(config(), out, resume=True, progress=False)
     assert_same_results(reference, out)
-
-
-def test_segmented_solves_give_the_same_outcomes(tmp_path, reference):
-    from vhip_jax.comparison import relative_boundary_distance
-
-    out = tmp_path / "segments.h5"
-    segmented = parse_config(config().text + "segment_steps = 16\n")
-    run_sweep(segmented, out, progress=False)
-    a, b = read_result_file(reference), read_result_file(out)
-    grid = np.meshgrid(*a.grid.axes.values(), indexing="ij")
-    for controller, region in (("clipped", "necessary_7"), ("orbital_energy", "orbital_energy_25")):
-        differ = a.controllers[controller]["outcome"] != b.controllers[controller]["outcome"]
-        distance = relative_boundary_distance(region, *(v[differ] for v in grid), 9.8, 1.0)
-        assert np.all(distance < 0.01)
-        assert (b.controllers[controller]["num_steps"] > 16).any()  # some were re-packed

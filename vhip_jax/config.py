@@ -170,7 +170,7 @@ def parse_config(text: str) -> SweepConfig:
 
     solver = data.get("solver", {})
     _check_keys(solver, "solver", (
-            "method", "rtol", "atol", "t_max", "max_steps", "segment_steps", "chunk_size",
+            "method", "rtol", "atol", "t_max", "max_steps", "chunk_size",
             "batch_size", "precision",
         ),)
     defaults = SolverSettings()
@@ -201,12 +201,6 @@ def parse_config(text: str) -> SweepConfig:
         t_max=float(_number(solver, "solver", "t_max", defaults.t_max, positive=True)),
         max_steps=int(
             _number(solver, "solver", "max_steps", defaults.max_steps, positive=True, integer=True)
-        ),
-        segment_steps=int(
-            _number(
-                solver, "solver", "segment_steps", defaults.segment_steps, positive=True,
-                integer=True,
-            )
         ),
         precision=precision,
         tolerances=tolerances,

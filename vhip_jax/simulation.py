@@ -24,7 +24,6 @@ import optimistix as optx
 from vhip_jax.controllers import Controller, get_controller
 from vhip_jax.model import ControlParameters, normalized_leg_force, vhip_acceleration
 from vhip_jax.outcomes import UNDECIDED, BalanceTolerances, Outcome, classify_state
-from vhip_jax.tracking_solver import Extrema, ExtremaTrackingSolver
 from vhip_jax.unrolled_solver import UnrolledRungeKutta
 
 #: Methods by config name. The plain names run diffrax's tableaus with unrolled stages
@@ -48,10 +47,7 @@ class SolverSettings:
         solver: explicit Runge-Kutta method, a key of ``SOLVERS``.
         rtol, atol: relative and absolute tolerances of the PID step-size controller.
         t_max: horizon [s]; a state still undecided then is TIMEOUT.
-        max_steps: step budget per trajectory (accepted and rejected); SOLVER_FAILED past it
-            (checked after each segment, so up to ``segment_steps`` more may be taken).
-        segment_steps: steps per solver segment of a sweep; between segments, finished
-            trajectories leave the batch and the others are packed together again.
+        max_steps: step budget per trajectory (accepted and rejected); SOLVER_FAILED past it.
         precision: ``"float64"`` (default) or ``"float32"`` for the batched solves; float32
             is faster on GPUs but may need more steps at tight tolerances.
         tolerances: convergence and decision thresholds.
@@ -64,9 +60,6 @@ class SolverSettings:
     atol: float = 1e-8
     t_max: float = 200.0
     max_steps: int = 20_000
-    # One segment by default: re-packing every 64 steps measured no faster on the Fig 6
-    # and off-nominal grids (the restarts cost what the packing saves).
-    segment_steps: int = 20_000
     precision: str = "float64"
     tolerances: BalanceTolerances = BalanceTolerances()
 
@@ -176,18 +169,19 @@ def _augment(state):
     return jnp.concatenate([state, jnp.log(jnp.abs(state[:1]))])
 
 
-def _solve(y0, t0, args, controller, allow_pulling, settings, saveat, max_steps):
-    """One diffrax solve of the augmented vector ``y0`` from ``t0`` until decided."""
-    vector_field, measure, decide = _problem(controller, allow_pulling, settings)
+def _solve(y0, args, controller, allow_pulling, settings, saveat):
+    """One diffrax solve of the augmented vector ``y0`` from ``t = 0`` until decided."""
+    vector_field, _, decide = _problem(controller, allow_pulling, settings)
     term = diffrax.ODETerm(vector_field)
-    solver = ExtremaTrackingSolver(SOLVERS[settings.solver](), measure)
+    solver = SOLVERS[settings.solver]()
     controller_pid = diffrax.PIDController(
         rtol=settings.rtol, atol=settings.atol, norm=_error_norm(controller.foot_guard)
     )
     # The initial step from diffrax's own heuristic, computed here on the bare ODETerm:
     # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
     # which at large |a| overflows and leaves a NaN step size that never recovers.
-    dt0, _ = controller_pid.init(
+    t0 = jnp.zeros_like(y0[0])
+    first_step_end, _ = controller_pid.init(
         term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
     )
     event = diffrax.Event(lambda t, y, args, **kwargs: decide(y[:4], args) != UNDECIDED)
@@ -196,131 +190,22 @@ def _solve(y0, t0, args, controller, allow_pulling, settings, saveat, max_steps)
         solver,
         t0=t0,
         t1=settings.t_max,
-        dt0=dt0,
+        dt0=first_step_end - t0,
         y0=y0,
         args=args,
         saveat=saveat,
         stepsize_controller=controller_pid,
         event=event,
-        max_steps=max_steps,
+        max_steps=settings.max_steps,
         throw=False,
     )
 
 
-def _segment_outcome(sol, decided, budget_left):
-    """Outcome after one solve: decided, still running (UNDECIDED), or why it stopped."""
-    max_steps = sol.result == diffrax.RESULTS.max_steps_reached
+def _solve_outcome(sol, decided):
+    """Outcome after a solve: decided by the event, or why it stopped."""
     timed_out = sol.result == diffrax.RESULTS.successful  # reached t_max, no event
-    stopped = jnp.where(
-        max_steps,
-        jnp.where(budget_left, UNDECIDED, Outcome.SOLVER_FAILED),
-        jnp.where(timed_out, Outcome.TIMEOUT, Outcome.SOLVER_FAILED),
-    )
+    stopped = jnp.where(timed_out, Outcome.TIMEOUT, Outcome.SOLVER_FAILED)
     return jnp.where(decided != UNDECIDED, decided, stopped).astype(jnp.int8)
-
-
-class Progress(NamedTuple):
-    """Where one trajectory stands between solver segments (per state).
-
-    Attributes:
-        y: integrated vector ``(x, z, xd, zd, ln|x|)``.
-        t: time reached [s].
-        extrema: running :class:`Extrema`.
-        num_steps: solver steps so far, accepted and rejected.
-        outcome: :class:`Outcome` code, or ``UNDECIDED`` while it runs.
-    """
-
-    y: jnp.ndarray
-    t: jnp.ndarray
-    extrema: Extrema
-    num_steps: jnp.ndarray
-    outcome: jnp.ndarray
-
-
-def _start_one(state0, g, z_final, controller, allow_pulling, settings) -> Progress:
-    _, measure, decide = _problem(controller, allow_pulling, settings)
-    args = _make_args(controller, state0, g, z_final)
-    y0 = _augment(state0)
-    return Progress(
-        y=y0,
-        t=jnp.zeros_like(state0[0]),
-        extrema=Extrema(*measure(y0, args)),
-        num_steps=jnp.int32(0),
-        outcome=decide(state0, args),
-    )
-
-
-def _segment_one(state0, progress, g, z_final, controller, allow_pulling, settings):
-    _, _, decide = _problem(controller, allow_pulling, settings)
-    args = _make_args(controller, state0, g, z_final)
-    running = progress.outcome == UNDECIDED
-    # A lane with nothing to do (decided, or padding) integrates a converged state, which
-    # the event stops before any step, so that it cannot hold up the batch.
-    benign = _augment(_benign_state(controller, args.params, settings.tolerances))
-    y0 = jnp.where(running, progress.y, benign)
-    t0 = jnp.where(running, progress.t, 0.0)
-    steps = min(settings.segment_steps, settings.max_steps)
-    saveat = diffrax.SaveAt(t1=True, solver_state=True)
-    sol = _solve(y0, t0, args, controller, allow_pulling, settings, saveat, steps)
-    y1 = sol.ys[-1]
-    num_steps = progress.num_steps + sol.stats["num_steps"].astype(jnp.int32)
-    extrema = sol.solver_state[1]
-    advanced = Progress(
-        y=y1,
-        t=sol.ts[-1],
-        extrema=Extrema(
-            jnp.minimum(progress.extrema.min_input, extrema.min_input),
-            jnp.maximum(progress.extrema.max_leg_force, extrema.max_leg_force),
-            jnp.maximum(progress.extrema.max_height, extrema.max_height),
-        ),
-        num_steps=num_steps,
-        outcome=_segment_outcome(sol, decide(y1[:4], args), num_steps < settings.max_steps),
-    )
-    return jax.tree.map(lambda new, old: jnp.where(running, new, old), advanced, progress)
-
-
-_STATIC = ("controller_name", "allow_pulling", "settings")
-
-
-@functools.partial(jax.jit, static_argnames=_STATIC)
-def start_batch(initial_states, g, z_final, *, controller_name, allow_pulling, settings):
-    """:class:`Progress` at ``t = 0`` of a batch ``(N, 4)``: states decided before any step
-    (moving away, at the foot, below ground, undefined input) already carry their outcome."""
-    one = functools.partial(
-        _start_one, controller=get_controller(controller_name),
-        allow_pulling=allow_pulling, settings=settings,
-    )
-    return jax.vmap(one, in_axes=(0, None, None))(initial_states, g, z_final)
-
-
-@functools.partial(jax.jit, static_argnames=_STATIC)
-def advance_batch(
-    initial_states, progress, g, z_final, *, controller_name, allow_pulling, settings
-):
-    """Advance every undecided trajectory of a batch by at most ``settings.segment_steps``
-    solver steps (vmapped; one compile per batch shape).
-
-    Splitting the solve into segments lets the caller drop finished trajectories and pack
-    the others into full batches: under vmap a solve costs as much as its slowest lane.
-    """
-    one = functools.partial(
-        _segment_one, controller=get_controller(controller_name),
-        allow_pulling=allow_pulling, settings=settings,
-    )
-    return jax.vmap(one, in_axes=(0, 0, None, None))(initial_states, progress, g, z_final)
-
-
-def batch_result(progress: Progress) -> BatchResult:
-    """The per-state results of finished trajectories."""
-    return BatchResult(
-        outcome=progress.outcome,
-        min_u=progress.extrema.min_input,
-        max_leg_force=progress.extrema.max_leg_force,
-        max_z=progress.extrema.max_height,
-        t_end=progress.t,
-        num_steps=progress.num_steps,
-        final_state=progress.y[..., :4],
-    )
 
 
 class Trajectory(NamedTuple):
@@ -377,11 +262,11 @@ def _trajectory_arrays(state0, g, z_final, controller_name, allow_pulling, setti
     benign = _benign_state(controller, args.params, settings.tolerances)
     y0 = _augment(jnp.where(started, state0, benign))
     saveat = diffrax.SaveAt(t0=True, steps=True)
-    sol = _solve(y0, 0.0, args, controller, allow_pulling, settings, saveat, settings.max_steps)
+    sol = _solve(y0, args, controller, allow_pulling, settings, saveat)
     finite = jnp.isfinite(sol.ts)
     last = jnp.max(jnp.where(finite, jnp.arange(sol.ts.shape[0]), 0))
     final = sol.ys[last]
-    outcome = _segment_outcome(sol, decide(final[:4], args), False)
+    outcome = _solve_outcome(sol, decide(final[:4], args))
     outcome = jnp.where(started, outcome, initial)
     # A state decided at the start keeps only its initial point.
     ts = jnp.where(started | (jnp.arange(sol.ts.shape[0]) == 0), sol.ts, jnp.inf)

@@ -1,0 +1,140 @@
+"""The refilled-lane integration loop takes the steps diffeqsolve takes, state by state."""
+
+import dataclasses
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import G, Z_FINAL
+from vhip_jax.batch_runner import simulate_states
+from vhip_jax.controllers import get_controller
+from vhip_jax.lane_queue import integrate_queue
+from vhip_jax.outcomes import Outcome
+from vhip_jax.simulation import (
+    SolverSettings,
+    _augment,
+    _make_args,
+    _problem,
+    _solve,
+    _solve_outcome,
+    simulate_trajectory,
+)
+
+SETTINGS = SolverSettings()
+
+
+def _sample_states(rng, count):
+    """Initial states around the Fig 6 slice, off-nominal heights and vertical speeds."""
+    return np.stack(
+        [
+            rng.uniform(-0.5, 0.5, count),
+            rng.uniform(0.8, 1.2, count),
+            rng.uniform(-1.5, 1.5, count),
+            rng.uniform(-0.3, 0.3, count),
+        ],
+        axis=1,
+    )
+
+
+def _diffeqsolve_reference(states, controller_name):
+    """Outcome, t_end, final state and steps of one vmapped ``diffeqsolve`` per state."""
+    controller = get_controller(controller_name)
+    _, _, decide = _problem(controller, False, SETTINGS)
+
+    def one(state0):
+        args = _make_args(controller, state0, G, Z_FINAL)
+        sol = _solve(_augment(state0), args, controller, False, SETTINGS, diffrax.SaveAt(t1=True))
+        final = sol.ys[-1][:4]
+        return _solve_outcome(sol, decide(final, args)), sol.ts[-1], final, sol.stats["num_steps"]
+
+    return [np.asarray(a) for a in jax.jit(jax.vmap(one))(jnp.asarray(states))]
+
+
+@pytest.mark.parametrize("controller", ["orbital_energy", "clipped", "lip"])
+def test_lane_results_equal_a_diffeqsolve_of_each_state(rng, controller):
+    states = _sample_states(rng, 32)
+    batch = simulate_states(states, G, Z_FINAL, controller_name=controller, batch_size=8)
+    outcome, t_end, final_state, num_steps = _diffeqsolve_reference(states, controller)
+    np.testing.assert_array_equal(batch.outcome, outcome)
+    # Other compile shapes round differently; over hundreds of steps that moves an event
+    # time by ~1e-5 relative, while a step taken differently would move it by ~1e-2.
+    np.testing.assert_allclose(batch.t_end, t_end, rtol=1e-4)
+    np.testing.assert_allclose(batch.final_state, final_state, rtol=1e-3, atol=1e-6)
+    assert np.all(np.abs(batch.num_steps - num_steps) <= 1)
+    assert np.mean(batch.num_steps == num_steps) >= 0.9
+    assert np.sum(num_steps > 0) >= 8  # the sample is not all decided at t = 0
+
+
+def test_extrema_are_those_of_the_accepted_steps(rng):
+    states = _sample_states(rng, 12)
+    batch = simulate_states(states, G, Z_FINAL, controller_name="clipped", batch_size=4)
+    for i, state in enumerate(states):
+        trajectory = simulate_trajectory(
+            state, G, Z_FINAL, controller_name="clipped", settings=SETTINGS,
+            max_points=SETTINGS.max_steps,
+        )
+        close = dict(rtol=1e-4, atol=1e-9, err_msg=f"state {state}")
+        np.testing.assert_allclose(batch.min_u[i], trajectory.u.min(), **close)
+        np.testing.assert_allclose(batch.max_leg_force[i], trajectory.leg_force.max(), **close)
+        np.testing.assert_allclose(batch.max_z[i], trajectory.state[:, 1].max(), **close)
+
+
+def test_results_do_not_depend_on_the_order_of_the_states(rng):
+    states = _sample_states(rng, 300)
+    order = rng.permutation(len(states))
+    kwargs = dict(controller_name="clipped", batch_size=16)
+    straight = simulate_states(states, G, Z_FINAL, **kwargs)
+    shuffled = simulate_states(states[order], G, Z_FINAL, **kwargs)
+    for name, values in straight._asdict().items():
+        np.testing.assert_array_equal(values[order], getattr(shuffled, name), err_msg=name)
+
+
+def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
+    states = _sample_states(rng, 90)
+    capacity = 128
+    queue = np.repeat(states[:1], capacity, axis=0)
+    queue[: len(states)] = states
+    results = []
+    for refill_every, refill_lanes in ((1, 2), (3, 2), (16, 2), (4, 8), (2, 1)):
+        out = integrate_queue(
+            jnp.asarray(queue), jnp.int32(len(states)), G, Z_FINAL,
+            controller_name="orbital_energy", allow_pulling=False, settings=SETTINGS,
+            lanes=8, refill_every=refill_every, refill_lanes=refill_lanes,
+        )
+        results.append(out)
+        assert np.all(np.asarray(out.outcome[: len(states)]) >= 0)  # each one decided
+    def rows(result):
+        return [np.asarray(values)[: len(states)] for values in result]
+
+    # When a lane is refilled does not change the trajectory it integrates ...
+    for other in results[1:3]:
+        for a, b in zip(rows(results[0]), rows(other)):
+            np.testing.assert_array_equal(a, b)
+    # ... and another refill width (a compile shape) changes it by rounding only.
+    for other in results[3:]:
+        np.testing.assert_array_equal(rows(other)[0], rows(results[0])[0])
+        for a, b in zip(rows(results[0])[1:], rows(other)[1:]):
+            np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-9)
+
+
+def test_step_budget_and_horizon_end_a_trajectory_as_in_diffeqsolve():
+    # Fig 3 of the paper: a state that balances after about a second.
+    state = np.array([-0.3, 1.0, 1.1, 0.0])
+    for settings, expected in (
+        (dataclasses.replace(SETTINGS, max_steps=5), Outcome.SOLVER_FAILED),
+        (dataclasses.replace(SETTINGS, t_max=0.2), Outcome.TIMEOUT),
+    ):
+        batch = simulate_states(
+            state[None], G, Z_FINAL, controller_name="orbital_energy", settings=settings,
+            batch_size=4,
+        )
+        trajectory = simulate_trajectory(
+            state, G, Z_FINAL, controller_name="orbital_energy", settings=settings,
+            max_points=settings.max_steps,
+        )
+        assert batch.outcome[0] == expected == trajectory.outcome
+        np.testing.assert_allclose(batch.t_end[0], trajectory.t[-1], rtol=1e-8)
+    assert batch.t_end[0] == pytest.approx(0.2)

@@ -1,0 +1,301 @@
+"""Integrating a queue of trajectories on a fixed set of vmapped lanes, refilled as they end.
+
+Under ``vmap``, one ``diffeqsolve`` over a batch runs until its slowest trajectory is
+decided: on the Fig 6 slice half of the lane-steps of 512-state batches were idle. Here
+the loop over solver steps is written at batch level. Each lane integrates one trajectory
+with diffrax's own parts (the solver's ``step``, the PID controller's ``init`` and
+``adapt_step_size``, the clipping of the last step to ``t_max`` as in ``diffeqsolve``),
+and a lane whose trajectory is decided takes the next state of the queue. Refills come
+every ``refill_every`` loop iterations, inside a ``lax.cond``, so that their cost (the
+initial step-size heuristic and the first vector-field evaluations of every lane) is paid
+only then; a finished lane idles for at most that many iterations.
+
+A trajectory's steps are those of ``diffeqsolve`` with the same solver, step-size
+controller and stopping event (``tests/test_lane_queue.py`` compares the two).
+"""
+
+import functools
+from typing import NamedTuple
+
+import diffrax
+import equinox.internal as eqxi
+import jax
+import jax.numpy as jnp
+
+from vhip_jax.controllers import get_controller
+from vhip_jax.outcomes import UNDECIDED, Outcome
+from vhip_jax.simulation import (
+    SOLVERS,
+    BatchResult,
+    SolverSettings,
+    _Args,
+    _augment,
+    _error_norm,
+    _make_args,
+    _problem,
+)
+
+class Extrema(NamedTuple):
+    """Running extrema over a trajectory's accepted step ends and its initial state.
+
+    Attributes:
+        min_input: smallest input u commanded [1/s^2].
+        max_leg_force: largest normalized leg force u |q| / g [-].
+        max_height: largest CoM height z [m].
+    """
+
+    min_input: jnp.ndarray
+    max_leg_force: jnp.ndarray
+    max_height: jnp.ndarray
+
+
+#: Loop iterations between refills (measured in ``experiments/refill_cost.py``).
+DEFAULT_REFILL_EVERY = 8
+#: Most lanes started at one refill (a refill starts only these, not every lane).
+DEFAULT_REFILL_LANES = 64
+
+
+class _Lane(NamedTuple):
+    """One lane's trajectory between solver steps (every field has the lane axis first)."""
+
+    slot: jnp.ndarray  # queue position of the trajectory; ``capacity`` when idle
+    args: _Args
+    y: jnp.ndarray  # (x, z, xd, zd, ln|x|)
+    t: jnp.ndarray  # time reached [s]
+    t_next: jnp.ndarray  # end of the next step tried [s]
+    solver_state: object  # the solver's own (the FSAL stage)
+    error_history: tuple  # the PID controller's two previous inverse scaled errors
+    extrema: Extrema
+    num_steps: jnp.ndarray  # steps tried, accepted and rejected
+    outcome: jnp.ndarray  # UNDECIDED while it runs
+
+
+class _Parts(NamedTuple):
+    term: diffrax.ODETerm
+    solver: diffrax.AbstractAdaptiveSolver
+    pid: diffrax.PIDController
+    measure: object
+    decide: object
+
+
+def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
+    vector_field, measure, decide = _problem(controller, allow_pulling, settings)
+    pid = diffrax.PIDController(
+        rtol=settings.rtol, atol=settings.atol, norm=_error_norm(controller.foot_guard)
+    )
+    return _Parts(diffrax.ODETerm(vector_field), SOLVERS[settings.solver](), pid, measure, decide)
+
+
+def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lane:
+    """A lane at ``t = 0`` of ``state0`` (a state not decided there), as ``diffeqsolve``
+    starts: the PID controller's initial step on the bare term, the solver's first stage."""
+    term, solver = parts.term, parts.solver
+    args = _make_args(controller, state0, g, z_final)
+    y0 = _augment(state0)
+    t0 = jnp.zeros_like(state0[0])
+    t_next, (error_1, error_2, _) = parts.pid.init(
+        term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
+    )
+    return _Lane(
+        slot=jnp.int32(0),
+        args=args,
+        y=y0,
+        t=t0,
+        t_next=t_next,
+        solver_state=solver.init(term, t0, t_next, y0, args),
+        error_history=(error_1, error_2),
+        extrema=Extrema(*parts.measure(y0, args)),
+        num_steps=jnp.int32(0),
+        outcome=jnp.int8(UNDECIDED),
+    )
+
+
+def _clip_floor(t_max, dtype):
+    """``t_max`` less 100 ULP: a next step ending past it is clipped to ``t_max``."""
+    floor = jnp.asarray(t_max, dtype)
+    for _ in range(100):
+        floor = eqxi.prevbefore(floor)
+    return floor
+
+
+def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) -> _Lane:
+    """One solver step of a running lane: the body of ``diffeqsolve``'s loop."""
+    term, solver = parts.term, parts.solver
+    y1, y_error, _, solver_state, _ = solver.step(
+        term, lane.t, lane.t_next, lane.y, lane.args, lane.solver_state, False
+    )
+    y_error = jnp.where(jnp.isnan(y_error), jnp.inf, y_error)
+    keep, t, t_next, _, (error_1, error_2, _), _ = parts.pid.adapt_step_size(
+        lane.t, lane.t_next, lane.y, y1, lane.args, y_error, solver.error_order(term),
+        (*lane.error_history, False),
+    )
+    t_max = jnp.asarray(settings.t_max, t.dtype)
+    t = jnp.minimum(t, t_max)
+    clipped = jnp.where(keep, t_max, t + 0.5 * (t_max - t))
+    t_next = jnp.where(t_next > t_floor, clipped, t_next)
+
+    u, leg_force, z = parts.measure(y1, lane.args)
+    extrema = Extrema(
+        jnp.where(keep, jnp.minimum(lane.extrema.min_input, u), lane.extrema.min_input),
+        jnp.where(keep, jnp.maximum(lane.extrema.max_leg_force, leg_force),
+                  lane.extrema.max_leg_force),
+        jnp.where(keep, jnp.maximum(lane.extrema.max_height, z), lane.extrema.max_height),
+    )
+    y = jnp.where(keep, y1, lane.y)
+    num_steps = lane.num_steps + 1
+    decided = parts.decide(y[:4], lane.args)
+    # As ``diffeqsolve`` ends: the event first, then the horizon, then the step budget.
+    stopped = jnp.where(
+        t >= t_max, Outcome.TIMEOUT,
+        jnp.where(num_steps >= settings.max_steps, Outcome.SOLVER_FAILED, UNDECIDED),
+    )
+    return lane._replace(
+        y=y,
+        t=t,
+        t_next=t_next,
+        solver_state=jax.tree.map(lambda new, old: jnp.where(keep, new, old),
+                                  solver_state, lane.solver_state),
+        error_history=(error_1, error_2),
+        extrema=extrema,
+        num_steps=num_steps,
+        outcome=jnp.where(decided != UNDECIDED, decided, stopped).astype(jnp.int8),
+    )
+
+
+def _lane_result(lane: _Lane) -> BatchResult:
+    return BatchResult(
+        outcome=lane.outcome,
+        min_u=lane.extrema.min_input,
+        max_leg_force=lane.extrema.max_leg_force,
+        max_z=lane.extrema.max_height,
+        t_end=lane.t,
+        num_steps=lane.num_steps,
+        final_state=lane.y[..., :4],
+    )
+
+
+def _select(mask, new, old):
+    """Per-lane choice between two pytrees whose leaves have the lane axis first."""
+
+    def one(a, b):
+        return jnp.where(mask.reshape(mask.shape + (1,) * (a.ndim - 1)), a, b)
+
+    return jax.tree.map(one, new, old)
+
+
+_STATIC = (
+    "controller_name", "allow_pulling", "settings", "lanes", "refill_every", "refill_lanes",
+)
+
+
+def _initial_result(state0, g, z_final, parts: _Parts, controller) -> BatchResult:
+    """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
+    input), or ``UNDECIDED``."""
+    args = _make_args(controller, state0, g, z_final)
+    u, leg_force, z = parts.measure(_augment(state0), args)
+    return BatchResult(
+        outcome=parts.decide(state0, args),
+        min_u=u,
+        max_leg_force=leg_force,
+        max_z=z,
+        t_end=jnp.zeros_like(state0[0]),
+        num_steps=jnp.int32(0),
+        final_state=state0,
+    )
+
+
+@functools.partial(jax.jit, static_argnames=_STATIC)
+def integrate_queue(
+    queue, count, g, z_final, *, controller_name, allow_pulling, settings, lanes, refill_every,
+    refill_lanes,
+) -> BatchResult:
+    """Simulate the first ``count`` states of ``queue`` on ``lanes`` vmapped lanes.
+
+    States decided at ``t = 0`` take no lane; the others are integrated in queue order.
+
+    Args:
+        queue: ``(capacity, 4)`` initial states ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s]
+            (rows from ``count`` on are ignored).
+        count: number of states to simulate (dynamic: one compile per capacity).
+        g: gravitational acceleration [m/s^2].
+        z_final: desired final height [m].
+        controller_name, allow_pulling, settings: as for
+            :func:`vhip_jax.batch_runner.simulate_states`.
+        lanes: trajectories integrated side by side.
+        refill_every: loop iterations between refills of finished lanes.
+        refill_lanes: most lanes refilled at once (the others wait for the next refill).
+
+    Returns:
+        Per-state results of shape ``(capacity,)``; rows from ``count`` on are undefined.
+    """
+    controller = get_controller(controller_name)
+    parts = _parts(controller, allow_pulling, settings)
+    capacity = queue.shape[0]
+    batch = min(refill_lanes, lanes)
+    t_floor = _clip_floor(settings.t_max, queue.dtype)
+    start = jax.vmap(_start_lane, in_axes=(0, None, None, None, None, None))
+    step = jax.vmap(_step_lane, in_axes=(0, None, None, None))
+
+    initial = jax.vmap(_initial_result, in_axes=(0, None, None, None, None))(
+        queue, g, z_final, parts, controller
+    )
+    to_solve = (jnp.arange(capacity) < count) & (initial.outcome == UNDECIDED)
+    # The rows to integrate, in queue order, then ``capacity`` (no row).
+    (order,) = jnp.nonzero(to_solve, size=capacity, fill_value=capacity)
+    num_to_solve = jnp.sum(to_solve, dtype=jnp.int32)
+
+    def started(position, gets):
+        """Lanes at the start of row ``order[position]`` where ``gets``, idle elsewhere."""
+        slot = jnp.where(gets, order[jnp.minimum(position, capacity - 1)], capacity)
+        fresh = start(queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts,
+                      settings)
+        return fresh._replace(
+            slot=slot, outcome=jnp.where(gets, fresh.outcome, jnp.int8(Outcome.BALANCED))
+        )
+
+    def write(lane, results):
+        # Idle lanes hold slot == capacity, out of bounds: their writes are dropped.
+        return jax.tree.map(
+            lambda out, value: out.at[lane.slot].set(value, mode="drop"),
+            results, _lane_result(lane),
+        )
+
+    def refill(carry):
+        lane, taken, results = carry
+        results = write(lane, results)
+        free = lane.outcome != UNDECIDED
+        # Up to ``batch`` free lanes take the next states; the others wait for the next
+        # refill. Starting only those keeps a refill's cost a fraction of a step's.
+        (lane_index,) = jnp.nonzero(free, size=batch, fill_value=lanes)
+        position = taken + jnp.arange(batch, dtype=jnp.int32)
+        gets = (lane_index < lanes) & (position < num_to_solve)
+        fresh = started(position, gets)
+        # Free lanes left without a state stay idle; a lane index of ``lanes`` is dropped.
+        lane = lane._replace(slot=jnp.where(free, capacity, lane.slot))
+        lane = jax.tree.map(lambda a, b: a.at[lane_index].set(b, mode="drop"), lane, fresh)
+        return lane, taken + jnp.sum(gets, dtype=jnp.int32), results
+
+    def running(lane):
+        return lane.outcome == UNDECIDED
+
+    def cond(carry):
+        lane, taken, _, _ = carry
+        return jnp.any(running(lane)) | (taken < num_to_solve)
+
+    def body(carry):
+        lane, taken, results, iteration = carry
+        lane = _select(running(lane), step(lane, parts, settings, t_floor), lane)
+        iteration = iteration + 1
+        due = ((iteration % refill_every) == 0) | ~jnp.any(running(lane))
+        due = due & (taken < num_to_solve) & ~jnp.all(running(lane))
+        lane, taken, results = jax.lax.cond(due, refill, lambda c: c, (lane, taken, results))
+        return lane, taken, results, iteration
+
+    # Every lane starts idle and is filled by refills, so that every trajectory starts
+    # from the same compiled code (a start at another batch width rounds differently).
+    idle = started(jnp.zeros(lanes, jnp.int32), jnp.zeros(lanes, bool))
+    carry = jax.lax.fori_loop(
+        0, -(-lanes // batch), lambda _, c: refill(c), (idle, jnp.int32(0), initial)
+    )
+    lane, _, results, _ = jax.lax.while_loop(cond, body, (*carry, jnp.int32(0)))
+    return write(lane, results)
