@@ -19,8 +19,8 @@ import numpy as np
 from vhip_jax.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
 from vhip_jax.simulation import PRECISIONS, BatchResult, SolverSettings
 
-DEFAULT_BATCH_SIZE = 512  # vmapped lanes per device (the compile shape)
-QUEUE_DEPTH = 32  # states per lane and call: a call's queue holds QUEUE_DEPTH * batch_size
+DEFAULT_BATCH_SIZE = 256  # vmapped lanes per device (the compile shape)
+QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * batch_size
 
 
 @functools.lru_cache(maxsize=None)
@@ -32,10 +32,8 @@ def _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devi
         settings=settings, lanes=batch_size, refill_every=DEFAULT_REFILL_EVERY,
         refill_lanes=DEFAULT_REFILL_LANES,
     )
-    if num_devices == 1:
-        return lambda queues, counts, g, z_final: jax.tree.map(
-            lambda a: a[None], one(queues[0], counts[0], g, z_final)
-        )
+    # pmap even for one device: the same compiled program for every device count, so that
+    # results agree to the last bit (jit and pmap may contract a * b + c differently).
     return jax.pmap(one, in_axes=(0, 0, None, None), devices=jax.local_devices()[:num_devices])
 
 

@@ -134,16 +134,17 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
     clipped = jnp.where(keep, t_max, t + 0.5 * (t_max - t))
     t_next = jnp.where(t_next > t_floor, clipped, t_next)
 
-    u, leg_force, z = parts.measure(y1, lane.args)
+    y = jnp.where(keep, y1, lane.y)
+    # Measured at the kept state: equal to y1 where the extrema change.
+    u, leg_force, z = parts.measure(y, lane.args)
     extrema = Extrema(
         jnp.where(keep, jnp.minimum(lane.extrema.min_input, u), lane.extrema.min_input),
         jnp.where(keep, jnp.maximum(lane.extrema.max_leg_force, leg_force),
                   lane.extrema.max_leg_force),
         jnp.where(keep, jnp.maximum(lane.extrema.max_height, z), lane.extrema.max_height),
     )
-    y = jnp.where(keep, y1, lane.y)
     num_steps = lane.num_steps + 1
-    decided = parts.decide(y[:4], lane.args)
+    decided = parts.decide(y[:4], lane.args, u)
     # As ``diffeqsolve`` ends: the event first, then the horizon, then the step budget.
     stopped = jnp.where(
         t >= t_max, Outcome.TIMEOUT,
@@ -204,6 +205,26 @@ def _initial_result(state0, g, z_final, parts: _Parts, controller) -> BatchResul
     )
 
 
+def _initial_results(queue, count, g, z_final, parts, controller, block) -> BatchResult:
+    """:func:`_initial_result` of the first ``count`` rows, ``block`` rows at a time (so a
+    short queue costs little); rows past the last block are left zero."""
+    def one_block(rows):
+        return jax.vmap(lambda state0: _initial_result(state0, g, z_final, parts, controller))(
+            rows
+        )
+
+    def fill(i, results):
+        start = i * block
+        values = one_block(jax.lax.dynamic_slice_in_dim(queue, start, block))
+        return jax.tree.map(
+            lambda out, v: jax.lax.dynamic_update_slice_in_dim(out, v, start, 0), results, values
+        )
+
+    shapes = jax.eval_shape(one_block, queue[:block])
+    empty = jax.tree.map(lambda a: jnp.zeros((queue.shape[0],) + a.shape[1:], a.dtype), shapes)
+    return jax.lax.fori_loop(0, (count + block - 1) // block, fill, empty)
+
+
 @functools.partial(jax.jit, static_argnames=_STATIC)
 def integrate_queue(
     queue, count, g, z_final, *, controller_name, allow_pulling, settings, lanes, refill_every,
@@ -228,6 +249,8 @@ def integrate_queue(
     Returns:
         Per-state results of shape ``(capacity,)``; rows from ``count`` on are undefined.
     """
+    if queue.shape[0] % lanes:
+        raise ValueError(f"queue capacity {queue.shape[0]} is not a multiple of lanes {lanes}")
     controller = get_controller(controller_name)
     parts = _parts(controller, allow_pulling, settings)
     capacity = queue.shape[0]
@@ -236,9 +259,7 @@ def integrate_queue(
     start = jax.vmap(_start_lane, in_axes=(0, None, None, None, None, None))
     step = jax.vmap(_step_lane, in_axes=(0, None, None, None))
 
-    initial = jax.vmap(_initial_result, in_axes=(0, None, None, None, None))(
-        queue, g, z_final, parts, controller
-    )
+    initial = _initial_results(queue, count, g, z_final, parts, controller, lanes)
     to_solve = (jnp.arange(capacity) < count) & (initial.outcome == UNDECIDED)
     # The rows to integrate, in queue order, then ``capacity`` (no row).
     (order,) = jnp.nonzero(to_solve, size=capacity, fill_value=capacity)
@@ -254,48 +275,56 @@ def integrate_queue(
         )
 
     def write(lane, results):
-        # Idle lanes hold slot == capacity, out of bounds: their writes are dropped.
-        return jax.tree.map(
-            lambda out, value: out.at[lane.slot].set(value, mode="drop"),
-            results, _lane_result(lane),
+        """Store the results of the lanes whose trajectory ended; they become idle."""
+        ended = (lane.outcome != UNDECIDED) & (lane.slot < capacity)
+        # Other lanes write out of bounds, which drops the write.
+        index = jnp.where(ended, lane.slot, capacity)
+        results = jax.tree.map(
+            lambda out, value: out.at[index].set(value, mode="drop"), results, _lane_result(lane)
         )
+        return lane._replace(slot=jnp.where(ended, capacity, lane.slot)), results
 
-    def refill(carry):
-        lane, taken, results = carry
-        results = write(lane, results)
-        free = lane.outcome != UNDECIDED
-        # Up to ``batch`` free lanes take the next states; the others wait for the next
-        # refill. Starting only those keeps a refill's cost a fraction of a step's.
-        (lane_index,) = jnp.nonzero(free, size=batch, fill_value=lanes)
+    def refill(lane, taken):
+        """Up to ``batch`` idle lanes take the next states; the others wait for the next
+        refill. Starting only those keeps a refill's cost a fraction of a step's."""
+        (lane_index,) = jnp.nonzero(lane.outcome != UNDECIDED, size=batch, fill_value=lanes)
         position = taken + jnp.arange(batch, dtype=jnp.int32)
         gets = (lane_index < lanes) & (position < num_to_solve)
-        fresh = started(position, gets)
-        # Free lanes left without a state stay idle; a lane index of ``lanes`` is dropped.
-        lane = lane._replace(slot=jnp.where(free, capacity, lane.slot))
-        lane = jax.tree.map(lambda a, b: a.at[lane_index].set(b, mode="drop"), lane, fresh)
-        return lane, taken + jnp.sum(gets, dtype=jnp.int32), results
+        # A lane index of ``lanes`` (fewer idle lanes than ``batch``) is dropped.
+        lane = jax.tree.map(
+            lambda a, b: a.at[lane_index].set(b, mode="drop"), lane, started(position, gets)
+        )
+        return lane, taken + jnp.sum(gets, dtype=jnp.int32)
 
     def running(lane):
         return lane.outcome == UNDECIDED
 
+    def steps(lane):
+        return jax.lax.fori_loop(
+            0, refill_every,
+            lambda _, lane: _select(running(lane), step(lane, parts, settings, t_floor), lane),
+            lane,
+        )
+
     def cond(carry):
-        lane, taken, _, _ = carry
+        lane, taken, _ = carry
         return jnp.any(running(lane)) | (taken < num_to_solve)
 
     def body(carry):
-        lane, taken, results, iteration = carry
-        lane = _select(running(lane), step(lane, parts, settings, t_floor), lane)
-        iteration = iteration + 1
-        due = ((iteration % refill_every) == 0) | ~jnp.any(running(lane))
-        due = due & (taken < num_to_solve) & ~jnp.all(running(lane))
-        lane, taken, results = jax.lax.cond(due, refill, lambda c: c, (lane, taken, results))
-        return lane, taken, results, iteration
+        # The results live outside the ``cond``: carried through one, they were copied
+        # at each refill (a cost that grew with the queue's capacity).
+        lane, taken, results = carry
+        lane, results = write(steps(lane), results)
+        lane, taken = jax.lax.cond(
+            taken < num_to_solve, refill, lambda *c: c, lane, taken
+        )
+        return lane, taken, results
 
     # Every lane starts idle and is filled by refills, so that every trajectory starts
     # from the same compiled code (a start at another batch width rounds differently).
-    idle = started(jnp.zeros(lanes, jnp.int32), jnp.zeros(lanes, bool))
-    carry = jax.lax.fori_loop(
-        0, -(-lanes // batch), lambda _, c: refill(c), (idle, jnp.int32(0), initial)
+    lane = started(jnp.zeros(lanes, jnp.int32), jnp.zeros(lanes, bool))
+    lane, taken = jax.lax.fori_loop(
+        0, -(-lanes // batch), lambda _, c: refill(*c), (lane, jnp.int32(0))
     )
-    lane, _, results, _ = jax.lax.while_loop(cond, body, (*carry, jnp.int32(0)))
-    return write(lane, results)
+    _, _, results = jax.lax.while_loop(cond, body, (lane, taken, initial))
+    return results

@@ -35,4 +35,7 @@ def vhip_acceleration(state, u, g):
 
 def normalized_leg_force(state, u, g):
     """Leg force divided by the weight, ``u |q| / g`` [-] (Figs 3 and 4 of the paper)."""
+    # hypot, not sqrt(x * x + z * z): XLA may contract the latter into a fused
+    # multiply-add in one compiled program and not in another, which changed the last bit
+    # between runs on one and two devices.
     return u * jnp.hypot(state[0], state[1]) / g

@@ -52,10 +52,11 @@ PROGRESS_GROUP = "sweep_progress"
 SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]
 
 
-def _attach_scales(dataset, root):
-    for dim, name in enumerate(AXIS_NAMES):
-        dataset.dims[dim].attach_scale(root[name])
-        dataset.dims[dim].label = name
+def _attach_scales(dataset, scales):
+    # h5py's low-level calls: the ``dataset.dims`` proxies cost most of a file's creation.
+    for dim, (name, scale) in enumerate(zip(AXIS_NAMES, scales)):
+        h5py.h5ds.attach_scale(dataset.id, scale.id, dim)
+        h5py.h5ds.set_label(dataset.id, dim, name.encode())
 
 
 def storage_chunks(shape, target: int = 1 << 15) -> tuple[int, ...]:
@@ -73,7 +74,7 @@ def storage_chunks(shape, target: int = 1 << 15) -> tuple[int, ...]:
     return tuple(chunks)
 
 
-def _new_variable(group, name, spec, shape, root):
+def _new_variable(group, name, spec, shape, scales):
     dtype, units, long_name = spec
     chunks = storage_chunks(shape)
     fill = -1 if dtype == "i1" else 0
@@ -83,7 +84,7 @@ def _new_variable(group, name, spec, shape, root):
     )
     dataset.attrs["units"] = units
     dataset.attrs["long_name"] = long_name
-    _attach_scales(dataset, root)
+    _attach_scales(dataset, scales)
     return dataset
 
 
@@ -91,17 +92,19 @@ def create_result_file(path, config, num_chunks: int) -> None:
     """Create an empty, incomplete result file for ``config`` (a SweepConfig)."""
     grid, settings = config.grid, config.settings
     with h5py.File(path, "w") as f:
+        scales = []
         for name in AXIS_NAMES:
             axis = f.create_dataset(name, data=grid.axes[name])
             axis.make_scale(name)
             axis.attrs["units"] = AXIS_UNITS[name]
             axis.attrs["long_name"] = AXIS_LONG_NAMES[name]
+            scales.append(axis)
         shape = grid.shape
         for controller_name in config.controllers:
             group = f.create_group(controller_name)
             group.attrs["description"] = get_controller(controller_name).description
             for name, spec in STATE_VARIABLES.items():
-                dataset = _new_variable(group, name, spec, shape, f)
+                dataset = _new_variable(group, name, spec, shape, scales)
                 if name == "outcome":
                     dataset.attrs["flag_values"] = np.array([int(o) for o in Outcome], "i1")
                     dataset.attrs["flag_meanings"] = " ".join(o.name for o in Outcome)
@@ -109,7 +112,7 @@ def create_result_file(path, config, num_chunks: int) -> None:
                         dataset.attrs[f"meaning_{outcome.name}"] = outcome.meaning
         closed = f.create_group("closed_form")
         for name, spec in CLOSED_FORM_VARIABLES.items():
-            _new_variable(closed, name, spec, shape, f)
+            _new_variable(closed, name, spec, shape, scales)
         progress = f.create_group(PROGRESS_GROUP)
         for controller_name in (*config.controllers, "closed_form"):
             progress.create_dataset(controller_name, shape=(num_chunks,), dtype="u1", fillvalue=0)

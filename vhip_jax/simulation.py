@@ -144,8 +144,9 @@ def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettin
         u = controller.command(state, args.params)
         return u, normalized_leg_force(state, u, args.params.g), state[1]
 
-    def decide(state, args):
-        u = controller.command(state, args.params)
+    def decide(state, args, u=None):
+        # ``u``: the input at ``state`` when the caller has it already.
+        u = controller.command(state, args.params) if u is None else u
         z_target = controller.balance_height(args.params)
         margin = controller.singularity_margin(state, args.params)
         return classify_state(
