@@ -103,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default=list(PORTED_CONTROLLERS), help="controllers to run")
     p.add_argument("--fig6-size", type=int, default=101,
                    help="points per axis of the Fig 6 slice (x0 and xd0)")
-    p.add_argument("--grid4d-shape", type=int, nargs=4, default=[15, 4, 15, 3],
+    p.add_argument("--grid4d-shape", type=int, nargs=4, default=[25, 5, 25, 5],
                    metavar=("NX0", "NZ0", "NXD0", "NZD0"),
                    help="points per axis of the 4D grid: x0 in [-0.5, 0.5] m, z0 in "
                         "[0.8, 1.2] m, xd0 in [-1.5, 1.5] m/s, zd0 in [-0.3, 0.3] m/s")

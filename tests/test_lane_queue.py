@@ -15,9 +15,9 @@ from vhip_jax.lane_queue import integrate_queue
 from vhip_jax.outcomes import Outcome
 from vhip_jax.simulation import (
     SolverSettings,
-    _augment,
-    _make_args,
-    _problem,
+    augmented_state,
+    trajectory_args,
+    problem_functions,
     _solve,
     _solve_outcome,
     simulate_trajectory,
@@ -42,11 +42,11 @@ def _sample_states(rng, count):
 def _diffeqsolve_reference(states, controller_name):
     """Outcome, t_end, final state and steps of one vmapped ``diffeqsolve`` per state."""
     controller = get_controller(controller_name)
-    _, _, decide = _problem(controller, False, SETTINGS)
+    _, _, decide = problem_functions(controller, False, SETTINGS)
 
     def one(state0):
-        args = _make_args(controller, state0, G, Z_FINAL)
-        sol = _solve(_augment(state0), args, controller, False, SETTINGS, diffrax.SaveAt(t1=True))
+        args = trajectory_args(controller, state0, G, Z_FINAL)
+        sol = _solve(augmented_state(state0), args, controller, False, SETTINGS, diffrax.SaveAt(t1=True))
         final = sol.ys[-1][:4]
         return _solve_outcome(sol, decide(final, args)), sol.ts[-1], final, sol.stats["num_steps"]
 

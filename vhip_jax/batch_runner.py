@@ -37,6 +37,63 @@ def _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devi
     return jax.pmap(one, in_axes=(0, 0, None, None), devices=jax.local_devices()[:num_devices])
 
 
+class PendingStates:
+    """States handed to the devices (JAX dispatches asynchronously); :meth:`result` waits."""
+
+    def __init__(self, num_states: int, calls: list):
+        self._num_states = num_states
+        self._calls = calls  # (row offset, per-device rows, device outputs)
+
+    def result(self) -> BatchResult:
+        """NumPy per-state results, in the order of the states given."""
+        result = None
+        for offset, shares, out in self._calls:
+            out = jax.tree.map(np.asarray, out)
+            if result is None:
+                result = jax.tree.map(
+                    lambda a: np.empty((self._num_states,) + a.shape[2:], a.dtype), out
+                )
+            for d, share in enumerate(shares):
+                for field, values in zip(result, out):
+                    field[offset + share] = values[d, : share.size]
+        return result
+
+
+def dispatch_states(
+    states,
+    g: float,
+    z_final: float,
+    *,
+    controller_name: str,
+    allow_pulling: bool = False,
+    settings: SolverSettings = SolverSettings(),
+    batch_size: int = DEFAULT_BATCH_SIZE,
+    num_devices: int | None = None,
+) -> PendingStates:
+    """Start simulating ``states`` and return at once (arguments as :func:`simulate_states`),
+    so that the caller can write earlier results while the devices work."""
+    dtype = PRECISIONS[settings.precision]
+    states = np.asarray(states, dtype=dtype).reshape(-1, 4)
+    num_devices = num_devices or jax.local_device_count()
+    run = _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devices)
+    g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
+    capacity = QUEUE_DEPTH * batch_size
+    calls = []
+    for start in range(0, max(len(states), 1), capacity * num_devices):
+        block = states[start : start + capacity * num_devices]
+        # Dealt out in a fixed shuffled order: every device gets about as many states to
+        # integrate (not decided at t = 0) whatever the grid's pattern.
+        order = np.random.default_rng(0).permutation(len(block))
+        shares = [order[d::num_devices] for d in range(num_devices)]
+        filler = block[:1] if len(block) else np.ones((1, 4), dtype)
+        queues = np.repeat(filler[None], num_devices, axis=0).repeat(capacity, axis=1)
+        for d, share in enumerate(shares):
+            queues[d, : share.size] = block[share]
+        counts = np.array([share.size for share in shares], np.int32)
+        calls.append((start, shares, run(queues, counts, g_, zf_)))
+    return PendingStates(len(states), calls)
+
+
 def simulate_states(
     states,
     g: float,
@@ -62,26 +119,7 @@ def simulate_states(
     Returns:
         NumPy per-state results.
     """
-    dtype = PRECISIONS[settings.precision]
-    states = np.asarray(states, dtype=dtype).reshape(-1, 4)
-    num_devices = num_devices or jax.local_device_count()
-    run = _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devices)
-    g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
-    capacity = QUEUE_DEPTH * batch_size
-    parts = []
-    for start in range(0, max(len(states), 1), capacity * num_devices):
-        block = states[start : start + capacity * num_devices]
-        # Dealt out in turn: neighbouring grid states cost about the same.
-        shares = [np.arange(d, len(block), num_devices) for d in range(num_devices)]
-        filler = block[:1] if len(block) else np.ones((1, 4), dtype)
-        queues = np.repeat(filler[None], num_devices, axis=0).repeat(capacity, axis=1)
-        for d, share in enumerate(shares):
-            queues[d, : share.size] = block[share]
-        counts = np.array([share.size for share in shares], np.int32)
-        out = jax.tree.map(np.asarray, run(queues, counts, g_, zf_))
-        part = jax.tree.map(lambda a: np.empty((len(block),) + a.shape[2:], a.dtype), out)
-        for d, share in enumerate(shares):
-            for field, values in zip(part, out):
-                field[share] = values[d, : share.size]
-        parts.append(part)
-    return jax.tree.map(lambda *a: np.concatenate(a), *parts)
+    return dispatch_states(
+        states, g, z_final, controller_name=controller_name, allow_pulling=allow_pulling,
+        settings=settings, batch_size=batch_size, num_devices=num_devices,
+    ).result()

@@ -8,7 +8,7 @@ worker on another machine, and always give the same numbers.
 import functools
 import time
 
-from vhip_jax.batch_runner import simulate_states
+from vhip_jax.batch_runner import dispatch_states
 from vhip_jax.config import SweepConfig, parse_config
 from vhip_jax.outcomes import Outcome
 
@@ -21,14 +21,38 @@ def _config(config_text: str) -> SweepConfig:
     return parse_config(config_text)
 
 
-def compute_chunk(
+class PendingChunk:
+    """A chunk handed to the devices; :meth:`finish` waits for its arrays."""
+
+    def __init__(self, pending, started: float):
+        self._pending = pending
+        self._started = started
+
+    def finish(self, since: float | None = None) -> tuple[dict, float]:
+        """The chunk's per-state arrays and the seconds from its start (or from ``since``,
+        a ``time.perf_counter()`` when the devices finished the chunk before it, if later)
+        to its results."""
+        result = self._pending.result()
+        arrays = {
+            "outcome": result.outcome.astype("i1"),
+            "balanced": (result.outcome == Outcome.BALANCED).astype("u1"),
+            "min_u": result.min_u,
+            "max_leg_force": result.max_leg_force,
+            "max_z": result.max_z,
+            "t_end": result.t_end,
+            "num_steps": result.num_steps.astype("i4"),
+        }
+        return arrays, time.perf_counter() - max(self._started, since or self._started)
+
+
+def start_chunk(
     config_text: str, controller_name: str, chunk: int, num_devices: int | None = None
-) -> tuple[dict, float]:
-    """Simulate one chunk; returns its per-state arrays and the seconds it took."""
+) -> PendingChunk:
+    """Start simulating one chunk and return at once."""
     config = _config(config_text)
     started = time.perf_counter()
     start, stop = config.grid.chunk_bounds(chunk, config.chunk_size)
-    result = simulate_states(
+    pending = dispatch_states(
         config.grid.states(start, stop),
         config.g,
         config.z_final,
@@ -38,13 +62,11 @@ def compute_chunk(
         batch_size=config.batch_size,
         num_devices=num_devices,
     )
-    arrays = {
-        "outcome": result.outcome.astype("i1"),
-        "balanced": (result.outcome == Outcome.BALANCED).astype("u1"),
-        "min_u": result.min_u,
-        "max_leg_force": result.max_leg_force,
-        "max_z": result.max_z,
-        "t_end": result.t_end,
-        "num_steps": result.num_steps.astype("i4"),
-    }
-    return arrays, time.perf_counter() - started
+    return PendingChunk(pending, started)
+
+
+def compute_chunk(
+    config_text: str, controller_name: str, chunk: int, num_devices: int | None = None
+) -> tuple[dict, float]:
+    """Simulate one chunk; returns its per-state arrays and the seconds it took."""
+    return start_chunk(config_text, controller_name, chunk, num_devices).finish()

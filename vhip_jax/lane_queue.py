@@ -6,9 +6,9 @@ the loop over solver steps is written at batch level. Each lane integrates one t
 with diffrax's own parts (the solver's ``step``, the PID controller's ``init`` and
 ``adapt_step_size``, the clipping of the last step to ``t_max`` as in ``diffeqsolve``),
 and a lane whose trajectory is decided takes the next state of the queue. Refills come
-every ``refill_every`` loop iterations, inside a ``lax.cond``, so that their cost (the
-initial step-size heuristic and the first vector-field evaluations of every lane) is paid
-only then; a finished lane idles for at most that many iterations.
+every ``refill_every`` steps and start at most ``refill_lanes`` lanes, so that their cost
+(the initial step-size heuristic and the first vector-field evaluations) stays a small
+fraction of the stepping; a finished lane idles for at most ``refill_every`` steps.
 
 A trajectory's steps are those of ``diffeqsolve`` with the same solver, step-size
 controller and stopping event (``tests/test_lane_queue.py`` compares the two).
@@ -28,12 +28,13 @@ from vhip_jax.simulation import (
     SOLVERS,
     BatchResult,
     SolverSettings,
-    _Args,
-    _augment,
-    _error_norm,
-    _make_args,
-    _problem,
+    TrajectoryArgs,
+    augmented_state,
+    error_norm,
+    trajectory_args,
+    problem_functions,
 )
+
 
 class Extrema(NamedTuple):
     """Running extrema over a trajectory's accepted step ends and its initial state.
@@ -59,7 +60,7 @@ class _Lane(NamedTuple):
     """One lane's trajectory between solver steps (every field has the lane axis first)."""
 
     slot: jnp.ndarray  # queue position of the trajectory; ``capacity`` when idle
-    args: _Args
+    args: TrajectoryArgs
     y: jnp.ndarray  # (x, z, xd, zd, ln|x|)
     t: jnp.ndarray  # time reached [s]
     t_next: jnp.ndarray  # end of the next step tried [s]
@@ -79,9 +80,9 @@ class _Parts(NamedTuple):
 
 
 def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
-    vector_field, measure, decide = _problem(controller, allow_pulling, settings)
+    vector_field, measure, decide = problem_functions(controller, allow_pulling, settings)
     pid = diffrax.PIDController(
-        rtol=settings.rtol, atol=settings.atol, norm=_error_norm(controller.foot_guard)
+        rtol=settings.rtol, atol=settings.atol, norm=error_norm(controller.foot_guard)
     )
     return _Parts(diffrax.ODETerm(vector_field), SOLVERS[settings.solver](), pid, measure, decide)
 
@@ -90,8 +91,8 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
     """A lane at ``t = 0`` of ``state0`` (a state not decided there), as ``diffeqsolve``
     starts: the PID controller's initial step on the bare term, the solver's first stage."""
     term, solver = parts.term, parts.solver
-    args = _make_args(controller, state0, g, z_final)
-    y0 = _augment(state0)
+    args = trajectory_args(controller, state0, g, z_final)
+    y0 = augmented_state(state0)
     t0 = jnp.zeros_like(state0[0])
     t_next, (error_1, error_2, _) = parts.pid.init(
         term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
@@ -192,8 +193,8 @@ _STATIC = (
 def _initial_result(state0, g, z_final, parts: _Parts, controller) -> BatchResult:
     """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
     input), or ``UNDECIDED``."""
-    args = _make_args(controller, state0, g, z_final)
-    u, leg_force, z = parts.measure(_augment(state0), args)
+    args = trajectory_args(controller, state0, g, z_final)
+    u, leg_force, z = parts.measure(augmented_state(state0), args)
     return BatchResult(
         outcome=parts.decide(state0, args),
         min_u=u,

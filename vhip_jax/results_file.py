@@ -59,7 +59,7 @@ def _attach_scales(dataset, scales):
         h5py.h5ds.set_label(dataset.id, dim, name.encode())
 
 
-def storage_chunks(shape, target: int = 1 << 15) -> tuple[int, ...]:
+def storage_chunks(shape, target: int = 1 << 13) -> tuple[int, ...]:
     """HDF5 chunk shape of about ``target`` elements along the C-order flat index, so that
     writing a contiguous range of states touches few HDF5 chunks."""
     chunks = [1] * len(shape)
@@ -81,6 +81,7 @@ def _new_variable(group, name, spec, shape, scales):
     dataset = group.create_dataset(
         name, shape=shape, dtype=dtype, chunks=chunks, fillvalue=fill, compression="gzip",
         compression_opts=1,  # most of the size gain of gzip at a fraction of its time
+        shuffle=True,  # byte shuffling: smaller and faster to compress on these arrays
     )
     dataset.attrs["units"] = units
     dataset.attrs["long_name"] = long_name

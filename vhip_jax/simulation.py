@@ -1,4 +1,8 @@
-"""Simulation of the VHIP under a controller with diffrax: one state or a vmapped batch.
+"""The VHIP under a controller as a diffrax problem, and the simulation of one trajectory.
+
+The problem (vector field, measurements, stopping rule) is shared with the sweeps, which
+integrate it on refilled lanes (:mod:`vhip_jax.lane_queue`); a single trajectory with every
+step kept is one ``diffrax.diffeqsolve`` here.
 
 The integrated vector is ``(x, z, xd, zd, p)`` with ``p = ln|x|`` (``dp/dt = xd / x``) for
 controllers with a foot guard (``Controller.foot_guard``), a constant otherwise.
@@ -9,7 +13,7 @@ step grow until it jumps past the moment the clipped controller switches on, or 
 ``x = 0``, and the state is wrongly declared failed.
 
 Each trajectory stops at the first accepted step end where
-:func:`vhip_jax.outcomes.classify_state` decides its fate (a diffrax event).
+:func:`vhip_jax.outcomes.classify_state` decides its fate (a diffrax event here).
 """
 
 import dataclasses
@@ -64,7 +68,7 @@ class SolverSettings:
     tolerances: BalanceTolerances = BalanceTolerances()
 
 
-def _error_norm(foot_guard: bool):
+def error_norm(foot_guard: bool):
     """RMS norm of the scaled error that reads NaN as infinity.
 
     diffrax maps a NaN error estimate to inf, but the PID controller divides it by a
@@ -86,23 +90,33 @@ def _error_norm(foot_guard: bool):
 TRAJECTORY_SETTINGS = SolverSettings(rtol=1e-8, atol=1e-10)
 
 
-class _Args(NamedTuple):
+class TrajectoryArgs(NamedTuple):
+    """Per-trajectory constants of the vector field and the stopping rule.
+
+    Attributes:
+        params: g, z_final, z0 of the controller.
+        x_initial: initial x [m], to tell DIVERGED from PASSED_FOOT.
+        margin_initial: the controller's singularity margin at the start [-].
+        defined_at_foot: whether the controller's input is finite at x = 0.
+    """
+
     params: ControlParameters
     x_initial: jnp.ndarray
     margin_initial: jnp.ndarray
     defined_at_foot: jnp.ndarray
 
 
-def _make_args(controller: Controller, state0, g, z_final) -> _Args:
+def trajectory_args(controller: Controller, state0, g, z_final) -> TrajectoryArgs:
     """Per-trajectory constants: parameters and what the decision rule needs of the start."""
     params = ControlParameters(g, z_final, state0[1])
     # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once.
     at_foot = jnp.isfinite(controller.command(state0.at[0].set(0.0), params))
-    return _Args(params, state0[0], controller.singularity_margin(state0, params), at_foot)
+    return TrajectoryArgs(params, state0[0], controller.singularity_margin(state0, params), at_foot)
 
 
 class BatchResult(NamedTuple):
-    """Per-state results of a batch (:func:`vhip_jax.batch_runner.simulate_states`) (each of shape ``(N,)``, state ``(N, 4)``).
+    """Per-state results of :func:`vhip_jax.batch_runner.simulate_states`, each of shape
+    ``(N,)`` (``final_state``: ``(N, 4)``).
 
     Attributes:
         outcome: :class:`vhip_jax.outcomes.Outcome` code (int8).
@@ -128,8 +142,13 @@ def _effective_pulling(controller: Controller, allow_pulling: bool) -> bool:
     return allow_pulling and controller.may_pull
 
 
-def _problem(controller: Controller, allow_pulling: bool, settings: SolverSettings):
-    """Vector field, step-end measurement and stopping rule for one controller."""
+def problem_functions(controller: Controller, allow_pulling: bool, settings: SolverSettings):
+    """``(vector_field, measure, decide)`` of one controller.
+
+    ``vector_field(t, y, args)``: derivative of the augmented vector ``y``;
+    ``measure(y, args)``: ``(u, leg force, z)`` for the running extrema;
+    ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``.
+    """
     pulling = _effective_pulling(controller, allow_pulling)
 
     def vector_field(t, y, args):
@@ -166,17 +185,18 @@ def _benign_state(controller, params, tolerances):
     )
 
 
-def _augment(state):
+def augmented_state(state):
+    """``(x, z, xd, zd, ln|x|)``: the integrated vector of ``state``."""
     return jnp.concatenate([state, jnp.log(jnp.abs(state[:1]))])
 
 
 def _solve(y0, args, controller, allow_pulling, settings, saveat):
     """One diffrax solve of the augmented vector ``y0`` from ``t = 0`` until decided."""
-    vector_field, _, decide = _problem(controller, allow_pulling, settings)
+    vector_field, _, decide = problem_functions(controller, allow_pulling, settings)
     term = diffrax.ODETerm(vector_field)
     solver = SOLVERS[settings.solver]()
     controller_pid = diffrax.PIDController(
-        rtol=settings.rtol, atol=settings.atol, norm=_error_norm(controller.foot_guard)
+        rtol=settings.rtol, atol=settings.atol, norm=error_norm(controller.foot_guard)
     )
     # The initial step from diffrax's own heuristic, computed here on the bare ODETerm:
     # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
@@ -256,12 +276,12 @@ def simulate_trajectory(
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller_name, allow_pulling, settings):
     controller = get_controller(controller_name)
-    _, measure, decide = _problem(controller, allow_pulling, settings)
-    args = _make_args(controller, state0, g, z_final)
+    _, measure, decide = problem_functions(controller, allow_pulling, settings)
+    args = trajectory_args(controller, state0, g, z_final)
     initial = decide(state0, args)
     started = initial == UNDECIDED
     benign = _benign_state(controller, args.params, settings.tolerances)
-    y0 = _augment(jnp.where(started, state0, benign))
+    y0 = augmented_state(jnp.where(started, state0, benign))
     saveat = diffrax.SaveAt(t0=True, steps=True)
     sol = _solve(y0, args, controller, allow_pulling, settings, saveat)
     finite = jnp.isfinite(sol.ts)

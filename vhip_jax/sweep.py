@@ -8,6 +8,7 @@ the grid size. An interrupted sweep (Ctrl-C, ``kill -9``, power loss) is continu
 this process (on every local JAX device) or on a Dask cluster (``executor``).
 """
 
+import time
 from pathlib import Path
 
 import h5py
@@ -15,7 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from vhip_jax import closed_forms
-from vhip_jax.chunk_task import CHUNK_VARIABLES, compute_chunk
+from vhip_jax.chunk_task import CHUNK_VARIABLES, start_chunk
 from vhip_jax.config import SweepConfig
 from vhip_jax.errors import ResultFileError
 from vhip_jax.journal import Journal
@@ -41,16 +42,24 @@ def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
 
 
 class LocalExecutor:
-    """Runs chunk tasks one after the other in this process, on all local JAX devices."""
+    """Runs chunk tasks in this process, on all local JAX devices, one chunk ahead: the
+    next chunk is already on the devices while the caller writes the last one's results."""
 
     def __init__(self, num_devices: int | None = None):
         self.num_devices = num_devices
 
     def run(self, config_text: str, tasks):
         """Yield ``(controller, chunk, arrays, seconds)`` for each ``(controller, chunk)``."""
-        for controller, chunk in tasks:
-            arrays, seconds = compute_chunk(config_text, controller, chunk, self.num_devices)
-            yield controller, chunk, arrays, seconds
+        previous, finished = None, None
+        for task in [*tasks, None]:
+            pending = None if task is None else start_chunk(config_text, *task, self.num_devices)
+            if previous is not None:
+                # A chunk's seconds count from when the devices were done with the one
+                # before it: they are its compute time, not the time it waited in line.
+                arrays, seconds = previous[1].finish(since=finished)
+                finished = time.perf_counter()
+                yield *previous[0], arrays, seconds
+            previous = None if task is None else (task, pending)
 
 
 def _write_chunk(f, config: SweepConfig, controller: str, chunk: int, arrays: dict, seconds):
