@@ -49,10 +49,18 @@ class LocalExecutor:
         self.num_devices = num_devices
 
     def run(self, config_text: str, tasks):
-        """Yield ``(controller, chunk, arrays, seconds)`` for each ``(controller, chunk)``."""
+        """An iterator of ``(controller, chunk, arrays, seconds)`` for each
+        ``(controller, chunk)``; the first chunk is started before this returns."""
+        tasks = list(tasks)
+        first = start_chunk(config_text, *tasks[0], self.num_devices) if tasks else None
+        return self._results(config_text, tasks, first)
+
+    def _results(self, config_text, tasks, first):
         previous, finished = None, None
-        for task in [*tasks, None]:
-            pending = None if task is None else start_chunk(config_text, *task, self.num_devices)
+        for i, task in enumerate([*tasks, None]):
+            pending = first if i == 0 else (
+                None if task is None else start_chunk(config_text, *task, self.num_devices)
+            )
             if previous is not None:
                 # A chunk's seconds count from when the devices were done with the one
                 # before it: they are its compute time, not the time it waited in line.
@@ -96,7 +104,8 @@ def _journal_finished_chunks(path: Path, config: SweepConfig, journal: Journal) 
 
 
 def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, resume: bool):
-    """Create, refuse, or rebuild the output file, and start or keep its journal."""
+    """Refuse, or rebuild the output file, and start or keep its journal. Returns True for a
+    fresh sweep, whose file the caller creates (once the first chunk is on its way)."""
     num_chunks = config.grid.num_chunks(config.chunk_size)
     different = (
         f"cannot resume {str(path)!r}: it was made from a different config (or with other "
@@ -133,7 +142,15 @@ def _prepare(config: SweepConfig, path: Path, journal: Journal, force: bool, res
         )
     path.parent.mkdir(parents=True, exist_ok=True)
     journal.start(config.fingerprint())
-    create_result_file(path, config, num_chunks)
+    return True
+
+
+def _tasks(config: SweepConfig, done_flags) -> list:
+    """``(controller, chunk)`` of every chunk not done (``done_flags(controller)``: its
+    per-chunk done flags)."""
+    return [
+        (c, int(k)) for c in config.controllers for k in np.flatnonzero(done_flags(c) == 0)
+    ]
 
 
 def run_sweep(
@@ -158,9 +175,15 @@ def run_sweep(
     """
     path = Path(path)
     journal = Journal(path)
-    _prepare(config, path, journal, force, resume)
     executor = executor or LocalExecutor()
     grid, chunk_size = config.grid, config.chunk_size
+    results = None
+    if _prepare(config, path, journal, force, resume):
+        # Every chunk is to do: start them before creating the file, which then costs
+        # nothing while the devices work.
+        num_chunks = grid.num_chunks(chunk_size)
+        results = executor.run(config.text, _tasks(config, lambda _: np.zeros(num_chunks)))
+        create_result_file(path, config, num_chunks)
 
     with h5py.File(path, "r+") as f:
         done = {name: f[PROGRESS_GROUP][name][()] for name in (*config.controllers, "closed_form")}
@@ -171,13 +194,15 @@ def run_sweep(
                 write_flat_range(f["closed_form"][name], start, array)
             f[PROGRESS_GROUP]["closed_form"][chunk] = 1
         f.flush()
-        tasks = [(c, int(k)) for c in config.controllers for k in np.flatnonzero(done[c] == 0)]
+        tasks = _tasks(config, done.get)
+        if results is None:
+            results = executor.run(config.text, tasks)
         total = sum(np.subtract(*grid.chunk_bounds(k, chunk_size)[::-1]) for _, k in tasks)
         with tqdm(
             total=int(total), unit="state", unit_scale=True, disable=not progress,
             desc="sweep", dynamic_ncols=True, smoothing=0.1,
         ) as bar:
-            for controller, chunk, arrays, seconds in executor.run(config.text, tasks):
+            for controller, chunk, arrays, seconds in results:
                 journal.record(controller, chunk, {**arrays, "_seconds": np.float64(seconds)})
                 _write_chunk(f, config, controller, chunk, arrays, seconds)
                 bar.set_description(controller)
