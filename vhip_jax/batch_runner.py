@@ -70,8 +70,18 @@ def dispatch_states(
     batch_size: int = DEFAULT_BATCH_SIZE,
     num_devices: int | None = None,
 ) -> PendingStates:
-    """Start simulating ``states`` and return at once (arguments as :func:`simulate_states`),
-    so that the caller can write earlier results while the devices work."""
+    """Start simulating ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]) and
+    return at once, so that the caller can write earlier results while the devices work.
+
+    Args:
+        g: gravitational acceleration [m/s^2].
+        z_final: desired final height [m].
+        controller_name: a key of ``vhip_jax.controllers.CONTROLLERS``.
+        allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
+        settings: solver settings and tolerances.
+        batch_size: vmapped lanes per device (the compile shape).
+        num_devices: local devices to use (default: all).
+    """
     dtype = PRECISIONS[settings.precision]
     states = np.asarray(states, dtype=dtype).reshape(-1, 4)
     num_devices = num_devices or jax.local_device_count()
@@ -94,32 +104,9 @@ def dispatch_states(
     return PendingStates(len(states), calls)
 
 
-def simulate_states(
-    states,
-    g: float,
-    z_final: float,
-    *,
-    controller_name: str,
-    allow_pulling: bool = False,
-    settings: SolverSettings = SolverSettings(),
-    batch_size: int = DEFAULT_BATCH_SIZE,
-    num_devices: int | None = None,
-) -> BatchResult:
-    """Simulate ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]).
-
-    Args:
-        g: gravitational acceleration [m/s^2].
-        z_final: desired final height [m].
-        controller_name: a key of ``vhip_jax.controllers.CONTROLLERS``.
-        allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
-        settings: solver settings and tolerances.
-        batch_size: vmapped lanes per device (the compile shape).
-        num_devices: local devices to use (default: all).
-
-    Returns:
-        NumPy per-state results.
-    """
-    return dispatch_states(
-        states, g, z_final, controller_name=controller_name, allow_pulling=allow_pulling,
-        settings=settings, batch_size=batch_size, num_devices=num_devices,
-    ).result()
+def simulate_states(states, g: float, z_final: float, **options) -> BatchResult:
+    """Simulate ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]) and wait for
+    the NumPy per-state results; ``g`` [m/s^2], ``z_final`` [m] and the keyword ``options``
+    (``controller_name``, ``allow_pulling``, ``settings``, ``batch_size``, ``num_devices``)
+    as for :func:`dispatch_states`."""
+    return dispatch_states(states, g, z_final, **options).result()
