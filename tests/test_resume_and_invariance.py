@@ -149,3 +149,21 @@ def test_resume_from_a_result_file_without_journal_keeps_its_chunks(tmp_path, re
     assert len(list(journal_dir(out).glob("*.npz"))) == 5 + 2
     run_sweep(config(), out, resume=True, progress=False)
     assert_same_results(reference, out)
+
+
+def test_a_second_sweep_on_the_same_output_is_refused_while_the_first_runs(tmp_path):
+    from vhip_jax.output_lock import lock_path, output_lock
+
+    out = tmp_path / "busy.h5"
+    with output_lock(out):  # what a running sweep holds
+        with pytest.raises(ResultFileError, match="another sweep .* is writing"):
+            run_sweep(config(), out, progress=False)
+        with pytest.raises(ResultFileError, match="another sweep"):
+            run_sweep(config(), out, force=True, progress=False)
+    assert not out.exists()  # the refused sweeps touched nothing
+    run_sweep(config(), out, progress=False)  # free again
+    assert read_result_file(out).complete
+    assert not lock_path(out).exists() and not journal_dir(out).exists()
+    with pytest.raises(ResultFileError, match="exists"):
+        run_sweep(config(), out, progress=False)
+    assert not lock_path(out).exists()

@@ -20,6 +20,7 @@ from vhip_jax.chunk_task import CHUNK_VARIABLES, start_chunk
 from vhip_jax.config import SweepConfig
 from vhip_jax.errors import ResultFileError
 from vhip_jax.journal import Journal
+from vhip_jax.output_lock import output_lock
 from vhip_jax.results_file import (
     PROGRESS_GROUP,
     SECONDS_GROUP,
@@ -153,29 +154,8 @@ def _tasks(config: SweepConfig, done_flags) -> list:
     ]
 
 
-def run_sweep(
-    config: SweepConfig,
-    path,
-    *,
-    force: bool = False,
-    resume: bool = False,
-    progress: bool = True,
-    executor=None,
-) -> Path:
-    """Run a sweep into the HDF5 file ``path``; returns the path.
-
-    Args:
-        config: the validated sweep configuration.
-        path: output file; an existing one is refused unless ``force`` or ``resume``.
-        force: overwrite an existing file.
-        resume: continue an interrupted sweep of the same config (finished chunks kept).
-        progress: show a progress bar (states done, states per second, ETA).
-        executor: where chunks run: :class:`LocalExecutor` (default) or
-            :class:`vhip_jax.dask_executor.DaskExecutor`.
-    """
-    path = Path(path)
-    journal = Journal(path)
-    executor = executor or LocalExecutor()
+def _run(config, path: Path, journal: Journal, executor, force, resume, progress) -> bool:
+    """The sweep itself (with the output locked); returns whether the file is complete."""
     grid, chunk_size = config.grid, config.chunk_size
     results = None
     if _prepare(config, path, journal, force, resume):
@@ -209,8 +189,39 @@ def run_sweep(
                 bar.update(len(arrays["outcome"]))
         complete = all(f[PROGRESS_GROUP][n][()].all() for n in done)
         f.attrs["complete"] = bool(complete)
-    if complete:
-        journal.remove()
+    return complete
+
+
+def run_sweep(
+    config: SweepConfig,
+    path,
+    *,
+    force: bool = False,
+    resume: bool = False,
+    progress: bool = True,
+    executor=None,
+) -> Path:
+    """Run a sweep into the HDF5 file ``path``; returns the path.
+
+    Args:
+        config: the validated sweep configuration.
+        path: output file; an existing one is refused unless ``force`` or ``resume``.
+        force: overwrite an existing file.
+        resume: continue an interrupted sweep of the same config (finished chunks kept).
+        progress: show a progress bar (states done, states per second, ETA).
+        executor: where chunks run: :class:`LocalExecutor` (default) or
+            :class:`vhip_jax.dask_executor.DaskExecutor`.
+    """
+    path = Path(path)
+    with output_lock(path) as remove_lock:
+        journal = Journal(path)
+        try:
+            if _run(config, path, journal, executor or LocalExecutor(), force, resume, progress):
+                journal.remove()
+        finally:
+            # The lock file stays only beside an unfinished sweep (where it says who ran it).
+            if not journal.exists():
+                remove_lock()
     return path
 
 
