@@ -58,7 +58,7 @@ import scipy  # noqa: E402
 
 import vhip_jax  # noqa: E402  (turns on float64)
 from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
-from vhip_jax.config import parse_config  # noqa: E402
+from vhip_jax.config import FLOAT32_TOLERANCES, parse_config  # noqa: E402
 from vhip_jax.outcomes import Outcome  # noqa: E402
 from vhip_jax.results_file import read_result_file  # noqa: E402
 from vhip_jax.simulation import SolverSettings  # noqa: E402
@@ -118,8 +118,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="timed sweep runs per problem; states/s is from the first, the "
                         "best is reported beside it (the first also pays per-grid-shape "
                         "compiles outside the batch solve)")
-    p.add_argument("--rtol", type=float, default=defaults.rtol, help="relative tolerance")
-    p.add_argument("--atol", type=float, default=defaults.atol, help="absolute tolerance")
+    p.add_argument("--rtol", type=float, default=None,
+                   help=f"relative tolerance (default: the config's for the precision, "
+                        f"{defaults.rtol:g} in float64, {FLOAT32_TOLERANCES[0]:g} in float32)")
+    p.add_argument("--atol", type=float, default=None,
+                   help=f"absolute tolerance (default: {defaults.atol:g} in float64, "
+                        f"{FLOAT32_TOLERANCES[1]:g} in float32)")
     p.add_argument("--t-max", type=float, default=defaults.t_max, help="horizon [s]")
     p.add_argument("--scipy-max-step", type=float, default=math.inf,
                    help="largest RK45 step [s] (inf: scipy's default; the ballistic phases "
@@ -513,9 +517,21 @@ def to_json(value):
     return value
 
 
+def parse_args(argv=None) -> argparse.Namespace:
+    """Command-line options, with the tolerances the config would give the precision."""
+    args = build_parser().parse_args(argv)
+    defaults = SolverSettings()
+    rtol, atol = FLOAT32_TOLERANCES if args.precision == "float32" else (
+        defaults.rtol, defaults.atol
+    )
+    args.rtol = rtol if args.rtol is None else args.rtol
+    args.atol = atol if args.atol is None else args.atol
+    return args
+
+
 def main(argv=None) -> dict:
     """Run the benchmark; prints a report and returns every figure (JSON-ready)."""
-    args = build_parser().parse_args(argv)
+    args = parse_args(argv)
     header = machine_header()
     print_header(header, args)
     warmups = {}

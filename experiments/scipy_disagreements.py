@@ -35,7 +35,7 @@ def main(argv=None) -> None:
     parser.add_argument("--max-step", type=float, default=0.01,
                         help="RK45 step bound of the re-judging scipy run [s]")
     args = parser.parse_args(argv)
-    bench_args = bench.build_parser().parse_args([])
+    bench_args = bench.parse_args([])
     axes = bench.problem_axes(args.problem, bench_args)
     config = parse_config(bench.config_text(axes, args.controller, bench_args))
     states = config.grid.states(0, config.grid.size)
