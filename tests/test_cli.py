@@ -1,5 +1,6 @@
 """The command line end to end, in-process and as a real subprocess."""
 
+import os
 import subprocess
 import sys
 
@@ -79,3 +80,19 @@ def test_bench_forwards_its_arguments():
     with pytest.raises(SystemExit) as exit_info:
         main(["bench", "--help"])
     assert exit_info.value.code == 0
+
+
+def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):
+    config = tmp_path / "small.toml"
+    config.write_text(CONFIG)
+    cache = tmp_path / "cache"
+    environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(cache)}
+    command = [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o",
+               str(tmp_path / "out.h5"), "-q", "--force"]
+    subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
+    entries = list(cache.iterdir())
+    assert entries, "no compiled program was cached"
+    # A second run finds them: the folder does not grow.
+    subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
+    assert sorted(cache.iterdir()) == sorted(entries)
+

@@ -249,8 +249,27 @@ def use_every_cpu_core() -> None:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count or 1}".strip()
 
 
+def use_compilation_cache() -> None:
+    """Keep compiled XLA programs on disk between runs (about 2 s saved per controller and
+    settings), in ``$VHIP_JAX_COMPILE_CACHE`` (``off`` to disable) or
+    ``~/.cache/vhip_jax/xla``; a cache JAX was already told to use is left alone."""
+    import jax
+
+    choice = os.environ.get("VHIP_JAX_COMPILE_CACHE", "")
+    if choice.lower() == "off" or jax.config.jax_compilation_cache_dir:
+        return
+    path = Path(choice) if choice else Path.home() / ".cache" / "vhip_jax" / "xla"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return  # an unwritable cache only costs the compile time
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+
+
 def main(argv=None) -> int:
     use_every_cpu_core()
+    use_compilation_cache()
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     if argv[:1] == ["bench"]:  # every later argument, --help included, is the benchmark's
