@@ -39,14 +39,15 @@ def _sample_states(rng, count):
     )
 
 
-def _diffeqsolve_reference(states, controller_name):
+def _diffeqsolve_reference(states, controller_name, settings=SETTINGS):
     """Outcome, t_end, final state and steps of one vmapped ``diffeqsolve`` per state."""
     controller = get_controller(controller_name)
-    _, _, decide = problem_functions(controller, False, SETTINGS)
+    _, _, decide = problem_functions(controller, False, settings)
 
     def one(state0):
         args = trajectory_args(controller, state0, G, Z_FINAL)
-        sol = _solve(augmented_state(state0), args, controller, False, SETTINGS, diffrax.SaveAt(t1=True))
+        saveat = diffrax.SaveAt(t1=True)
+        sol = _solve(augmented_state(state0), args, controller, False, settings, saveat)
         final = sol.ys[-1][:4]
         return _solve_outcome(sol, decide(final, args)), sol.ts[-1], final, sol.stats["num_steps"]
 
@@ -138,3 +139,17 @@ def test_step_budget_and_horizon_end_a_trajectory_as_in_diffeqsolve():
         assert batch.outcome[0] == expected == trajectory.outcome
         np.testing.assert_allclose(batch.t_end[0], trajectory.t[-1], rtol=1e-8)
     assert batch.t_end[0] == pytest.approx(0.2)
+
+
+def test_a_first_step_past_the_horizon_is_clipped_to_it(rng):
+    # The initial step-size guess is of order 1e-2 s here: longer than this horizon.
+    settings = dataclasses.replace(SETTINGS, t_max=1e-3)
+    states = _sample_states(rng, 16)
+    batch = simulate_states(states, G, Z_FINAL, controller_name="orbital_energy",
+                            settings=settings, batch_size=8)
+    outcome, t_end, final_state, _ = _diffeqsolve_reference(states, "orbital_energy", settings)
+    np.testing.assert_array_equal(batch.outcome, outcome)
+    assert np.all(batch.t_end <= settings.t_max)
+    np.testing.assert_allclose(batch.t_end, t_end, rtol=1e-12)
+    np.testing.assert_allclose(batch.final_state, final_state, rtol=1e-9, atol=1e-12)
+

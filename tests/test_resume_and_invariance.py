@@ -167,3 +167,20 @@ def test_a_second_sweep_on_the_same_output_is_refused_while_the_first_runs(tmp_p
     with pytest.raises(ResultFileError, match="exists"):
         run_sweep(config(), out, progress=False)
     assert not lock_path(out).exists()
+
+
+def test_a_lock_file_removed_by_the_sweep_before_is_not_trusted(tmp_path):
+    import fcntl
+
+    from vhip_jax.output_lock import _same_file, lock_path, output_lock
+
+    out = tmp_path / "race.h5"
+    with output_lock(out) as remove_lock_file:
+        late = open(lock_path(out), "a+")  # a second sweep opens the file ...
+        remove_lock_file()  # ... which the first removes as it completes
+    fcntl.flock(late.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)  # ... and then gets the lock
+    assert not _same_file(late, lock_path(out))  # the lock it holds guards nothing
+    late.close()
+    with output_lock(out) as remove_lock_file:  # a fresh lock file is made and held
+        assert lock_path(out).exists()
+        remove_lock_file()

@@ -84,7 +84,13 @@ def dispatch_states(
     """
     dtype = PRECISIONS[settings.precision]
     states = np.asarray(states, dtype=dtype).reshape(-1, 4)
-    num_devices = num_devices or jax.local_device_count()
+    available = jax.local_device_count()
+    num_devices = available if num_devices is None else num_devices
+    if not 1 <= num_devices <= available:
+        raise ValueError(
+            f"num_devices = {num_devices}: this process has {available} local JAX device(s); "
+            "on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N sets how many"
+        )
     run = _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devices)
     g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
     capacity = QUEUE_DEPTH * batch_size

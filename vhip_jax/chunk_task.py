@@ -22,16 +22,26 @@ def _config(config_text: str) -> SweepConfig:
 
 
 class PendingChunk:
-    """A chunk handed to the devices; :meth:`finish` waits for its arrays."""
+    """A chunk handed to the devices; :meth:`finish` waits for its arrays.
 
-    def __init__(self, pending, started: float):
+    Attributes:
+        dispatch_seconds: time the dispatch itself took (host preparation, any compile) [s].
+    """
+
+    def __init__(self, pending, dispatch_seconds: float):
         self._pending = pending
-        self._started = started
+        self.dispatch_seconds = dispatch_seconds
+        self._dispatched = time.perf_counter()
 
-    def finish(self, since: float | None = None) -> tuple[dict, float]:
-        """The chunk's per-state arrays and the seconds from its start (or from ``since``,
-        a ``time.perf_counter()`` when the devices finished the chunk before it, if later)
-        to its results."""
+    def finish(self, since: float | None = None, hidden: float = 0.0) -> tuple[dict, float]:
+        """The chunk's per-state arrays and its share of the wall time [s].
+
+        The share is the dispatch time plus the wait for the results from the end of the
+        dispatch, or from ``since`` if later (a ``time.perf_counter()``, e.g. when the chunk
+        before it was written), less ``hidden`` seconds spent meanwhile on other work (the
+        next chunk's dispatch). With chunks in flight side by side the shares of all chunks
+        add up to the wall time less what was spent outside them.
+        """
         result = self._pending.result()
         arrays = {
             "outcome": result.outcome.astype("i1"),
@@ -42,7 +52,8 @@ class PendingChunk:
             "t_end": result.t_end,
             "num_steps": result.num_steps.astype("i4"),
         }
-        return arrays, time.perf_counter() - max(self._started, since or self._started)
+        waited = time.perf_counter() - max(self._dispatched, since or self._dispatched)
+        return arrays, self.dispatch_seconds + max(waited - hidden, 0.0)
 
 
 def start_chunk(
@@ -62,7 +73,7 @@ def start_chunk(
         batch_size=config.batch_size,
         num_devices=num_devices,
     )
-    return PendingChunk(pending, started)
+    return PendingChunk(pending, time.perf_counter() - started)
 
 
 def compute_chunk(

@@ -8,7 +8,8 @@ with diffrax's own parts (the solver's ``step``, the PID controller's ``init`` a
 and a lane whose trajectory is decided takes the next state of the queue. Refills come
 every ``refill_every`` steps and start at most ``refill_lanes`` lanes, so that their cost
 (the initial step-size heuristic and the first vector-field evaluations) stays a small
-fraction of the stepping; a finished lane idles for at most ``refill_every`` steps.
+fraction of the stepping; a finished lane idles until a refill has room for it (at most
+``refill_every`` steps while fewer than ``refill_lanes`` lanes end between two refills).
 
 A trajectory's steps are those of ``diffeqsolve`` with the same solver, step-size
 controller and stopping event (``tests/test_lane_queue.py`` compares the two).
@@ -97,6 +98,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
     t_next, (error_1, error_2, _) = parts.pid.init(
         term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
     )
+    t_next = jnp.minimum(t_next, jnp.asarray(settings.t_max, t0.dtype))  # as diffeqsolve
     return _Lane(
         slot=jnp.int32(0),
         args=args,
@@ -252,6 +254,11 @@ def integrate_queue(
     """
     if queue.shape[0] % lanes:
         raise ValueError(f"queue capacity {queue.shape[0]} is not a multiple of lanes {lanes}")
+    if min(lanes, refill_every, refill_lanes) < 1:
+        raise ValueError(
+            f"lanes, refill_every and refill_lanes must be >= 1, got {lanes}, {refill_every}, "
+            f"{refill_lanes}"
+        )
     controller = get_controller(controller_name)
     parts = _parts(controller, allow_pulling, settings)
     capacity = queue.shape[0]

@@ -4,7 +4,9 @@ Two sweeps writing the same ``OUT.h5`` (or one of them restarting it with ``--fo
 which empties the other's journal) would leave a file that matches neither. A sweep holds an
 exclusive ``flock`` on ``OUT.h5.lock`` for as long as it runs; the operating system drops
 the lock when the process ends, however it ends (Ctrl-C, ``kill -9``, a crash), so a lock
-can never be left stale. The lock file is removed once the sweep is complete.
+can never be left stale. The lock file is removed when the sweep leaves nothing to resume
+(complete, or refused before it started). ``flock`` is local to one machine: it does not
+guard a result file on a network file system against a sweep on another machine.
 """
 
 import contextlib
@@ -21,36 +23,61 @@ def lock_path(result_path) -> Path:
     return result_path.with_name(result_path.name + ".lock")
 
 
-@contextlib.contextmanager
-def output_lock(result_path):
-    """Hold the lock of ``result_path`` for the ``with`` block; refuse at once (a
-    :class:`ResultFileError`) if another process holds it.
-
-    The block may call the yielded function ``release_and_remove()`` when the output is
-    complete, to drop the lock file as well.
-    """
-    path = lock_path(result_path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = open(path, "a+")
+def _same_file(handle, path: Path) -> bool:
     try:
+        return os.fstat(handle.fileno()).st_ino == os.stat(path).st_ino
+    except FileNotFoundError:
+        return False
+
+
+def _acquire(path: Path, result_path):
+    """An open handle of ``path`` holding its lock; the file it locked is still ``path``
+    (one removed by the sweep before, between our open and our lock, is retried)."""
+    while True:
+        handle = open(path, "a+")
         try:
             fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             handle.seek(0)
             holder = handle.read().strip() or "unknown"
+            handle.close()
             raise ResultFileError(
                 f"another sweep (process {holder}) is writing {str(result_path)!r}: wait for it "
                 f"to finish or stop it, or choose another output file (lock: {str(path)!r})"
             ) from None
+        except OSError as error:
+            handle.close()
+            raise ResultFileError(
+                f"cannot lock {str(path)!r} ({error.strerror}): the file system may not "
+                "support locks; write the result file to a local disk"
+            ) from None
+        if _same_file(handle, path):
+            return handle
+        handle.close()
+
+
+@contextlib.contextmanager
+def output_lock(result_path):
+    """Hold the lock of ``result_path`` for the ``with`` block; refuse at once (a
+    :class:`ResultFileError`) if another process holds it.
+
+    Yields ``remove_lock_file()``: called inside the block (the lock still held), it deletes
+    the lock file, which the end of the block then releases.
+    """
+    path = lock_path(result_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle = _acquire(path, result_path)
+    try:
         handle.seek(0)
         handle.truncate()
         handle.write(f"{os.getpid()}\n")
         handle.flush()
 
-        def release_and_remove():
-            # Unlinked while still held, so that no other sweep can have locked it since.
+        def remove_lock_file():
+            # Unlinked while still held: a sweep that opened it meanwhile sees, once it gets
+            # the lock, that the file it locked is gone, and starts again on a new one.
             path.unlink(missing_ok=True)
 
-        yield release_and_remove
+        yield remove_lock_file
     finally:
         handle.close()  # releases the lock

@@ -57,17 +57,19 @@ class LocalExecutor:
         return self._results(config_text, tasks, first)
 
     def _results(self, config_text, tasks, first):
-        previous, finished = None, None
+        previous, resumed = None, None
         for i, task in enumerate([*tasks, None]):
             pending = first if i == 0 else (
                 None if task is None else start_chunk(config_text, *task, self.num_devices)
             )
             if previous is not None:
-                # A chunk's seconds count from when the devices were done with the one
-                # before it: they are its compute time, not the time it waited in line.
-                arrays, seconds = previous[1].finish(since=finished)
-                finished = time.perf_counter()
+                # Shares of the wall time: from when the caller was done with the chunk
+                # before, less the next chunk's dispatch (its compile included).
+                arrays, seconds = previous[1].finish(
+                    since=resumed, hidden=pending.dispatch_seconds if pending else 0.0
+                )
                 yield *previous[0], arrays, seconds
+                resumed = time.perf_counter()
             previous = None if task is None else (task, pending)
 
 
@@ -159,8 +161,8 @@ def _run(config, path: Path, journal: Journal, executor, force, resume, progress
     grid, chunk_size = config.grid, config.chunk_size
     results = None
     if _prepare(config, path, journal, force, resume):
-        # Every chunk is to do: start them before creating the file, which then costs
-        # nothing while the devices work.
+        # Every chunk is to do: the executor may start the first one before the file is
+        # created, which then costs nothing while the devices work.
         num_chunks = grid.num_chunks(chunk_size)
         results = executor.run(config.text, _tasks(config, lambda _: np.zeros(num_chunks)))
         create_result_file(path, config, num_chunks)
