@@ -297,7 +297,8 @@ def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> d
 
 
 def sweep_warmup(controller: str, args, workdir: Path) -> float:
-    """Seconds of a sweep over a tiny grid (padded to the same batch shape): the compile."""
+    """Seconds of a sweep over a tiny grid (the same compiled lane program as any grid):
+    the compile."""
     return timed_sweep(WARMUP_AXES, controller, args, workdir, "warmup")["run_s"]
 
 

@@ -177,7 +177,8 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
 
 
 def _benign_state(controller, params, tolerances):
-    """A converged state: what a lane that needs no solve integrates, so it stops at once."""
+    """A converged state: what a trajectory decided at t = 0 integrates instead, so that its
+    solve stops at once."""
     z = controller.balance_height(params)
     omega = jnp.sqrt(params.g / jnp.abs(z))
     return jnp.stack(
