@@ -38,7 +38,7 @@ def main(argv=None) -> None:
                 states, jnp.int32(size), g, zf, controller_name="clipped",
                 allow_pulling=False, settings=settings, lanes=lanes,
                 refill_every=DEFAULT_REFILL_EVERY,
-                refill_lanes=min(DEFAULT_REFILL_LANES, lanes),
+                refill_lanes=DEFAULT_REFILL_LANES,
             ))
 
         out = run()

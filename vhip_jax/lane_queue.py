@@ -198,7 +198,7 @@ def _initial_result(state0, g, z_final, parts: _Parts, controller) -> BatchResul
     args = trajectory_args(controller, state0, g, z_final)
     u, leg_force, z = parts.measure(augmented_state(state0), args)
     return BatchResult(
-        outcome=parts.decide(state0, args),
+        outcome=parts.decide(state0, args, u),
         min_u=u,
         max_leg_force=leg_force,
         max_z=z,
@@ -275,7 +275,9 @@ def integrate_queue(
 
     def started(position, gets):
         """Lanes at the start of row ``order[position]`` where ``gets``, idle elsewhere."""
-        slot = jnp.where(gets, order[jnp.minimum(position, capacity - 1)], capacity)
+        slot = jnp.where(gets, order[jnp.minimum(position, capacity - 1)], capacity).astype(
+            jnp.int32
+        )
         fresh = start(queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts,
                       settings)
         return fresh._replace(
@@ -328,9 +330,16 @@ def integrate_queue(
         )
         return lane, taken, results
 
-    # Every lane starts idle and is filled by refills, so that every trajectory starts
-    # from the same compiled code (a start at another batch width rounds differently).
-    lane = started(jnp.zeros(lanes, jnp.int32), jnp.zeros(lanes, bool))
+    # Every lane starts idle (zeros, never stepped or written) and is filled by refills, so
+    # that every trajectory starts from the same compiled code (a start at another batch
+    # width rounds differently).
+    shapes = jax.eval_shape(
+        lambda rows: start(rows, g, z_final, controller, parts, settings), queue[:lanes]
+    )
+    lane = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)._replace(
+        slot=jnp.full(lanes, capacity, jnp.int32),
+        outcome=jnp.full(lanes, Outcome.BALANCED, jnp.int8),
+    )
     lane, taken = jax.lax.fori_loop(
         0, -(-lanes // batch), lambda _, c: refill(*c), (lane, jnp.int32(0))
     )
