@@ -2,38 +2,61 @@
 
 Koolen, Posa and Tedrake, "Balance control using center of mass height variation:
 limitations imposed by unilateral contact", IEEE-RAS Humanoids 2016.
+
+The public API is listed here. Names load on first use, so that reading a config or a
+result file does not start JAX; the numerics switch JAX to float64 when they load
+(:mod:`vhip_jax.float64`).
 """
 
-import jax
+import importlib
 
-# The solver runs at tight tolerances: float64 is the default (float32 is an option per run).
-jax.config.update("jax_enable_x64", True)
+#: Public name -> module that defines it.
+_PUBLIC = {
+    "CLOSED_FORMS": "vhip_jax.closed_forms",
+    "CONTROLLERS": "vhip_jax.controllers",
+    "RESULT_FIELDS": "vhip_jax.result_fields",
+    "BalanceTolerances": "vhip_jax.outcomes",
+    "ClosedForm": "vhip_jax.closed_forms",
+    "ConfigError": "vhip_jax.errors",
+    "ControlParameters": "vhip_jax.model",
+    "Controller": "vhip_jax.controllers",
+    "DaskExecutor": "vhip_jax.sweep.dask_executor",
+    "LocalExecutor": "vhip_jax.sweep.local_executor",
+    "Outcome": "vhip_jax.outcomes",
+    "ResultField": "vhip_jax.result_fields",
+    "ResultFileError": "vhip_jax.errors",
+    "SolverSettings": "vhip_jax.solve.settings",
+    "SweepConfig": "vhip_jax.sweep.config",
+    "SweepResult": "vhip_jax.sweep.result_file",
+    "Trajectory": "vhip_jax.solve.trajectory",
+    "UnknownNameError": "vhip_jax.errors",
+    "UsageError": "vhip_jax.errors",
+    "VhipError": "vhip_jax.errors",
+    "compare_result": "vhip_jax.analysis.comparison",
+    "get_closed_form": "vhip_jax.closed_forms",
+    "get_controller": "vhip_jax.controllers",
+    "load_config": "vhip_jax.sweep.config",
+    "parse_config": "vhip_jax.sweep.config",
+    "read_result_file": "vhip_jax.sweep.result_file",
+    "run_sweep": "vhip_jax.sweep.run",
+    "simulate_states": "vhip_jax.solve.dispatch",
+    "simulate_trajectory": "vhip_jax.solve.trajectory",
+}
 
-__version__ = "0.1.0"
+__all__ = sorted(_PUBLIC) + ["__version__"]
 
-# The public API in one place.
-from vhip_jax.batch_runner import simulate_states  # noqa: E402
-from vhip_jax.config import SweepConfig, load_config, parse_config  # noqa: E402
-from vhip_jax.controllers import CONTROLLERS, Controller, get_controller  # noqa: E402
-from vhip_jax.outcomes import BalanceTolerances, Outcome  # noqa: E402
-from vhip_jax.results_file import SweepResult, read_result_file  # noqa: E402
-from vhip_jax.simulation import SolverSettings, Trajectory, simulate_trajectory  # noqa: E402
-from vhip_jax.sweep import run_sweep  # noqa: E402
 
-__all__ = [
-    "CONTROLLERS",
-    "BalanceTolerances",
-    "Controller",
-    "Outcome",
-    "SolverSettings",
-    "SweepConfig",
-    "SweepResult",
-    "Trajectory",
-    "get_controller",
-    "load_config",
-    "parse_config",
-    "read_result_file",
-    "run_sweep",
-    "simulate_states",
-    "simulate_trajectory",
-]
+def __getattr__(name: str):
+    if name == "__version__":
+        from vhip_jax.sweep.result_file import package_version
+
+        return package_version()
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value  # later lookups skip this function
+        return value
+    raise AttributeError(f"module 'vhip_jax' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

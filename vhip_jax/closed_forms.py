@@ -1,12 +1,19 @@
 """Closed-form conditions of the paper, the targets the simulated maps are compared with.
 
-Nothing here is used to classify a simulated state. All functions broadcast and accept
+Each is one :class:`ClosedForm` entry of ``CLOSED_FORMS`` (its function, its boundary as a
+ratio for the bisection, its dataset name and how plots draw it): adding a closed form is
+one entry, and a controller names the one it is compared with. Nothing here is used to
+classify a simulated state. All functions broadcast and accept
 NumPy arrays. ``a0 = xd0 / x0`` [1/s], ``b0 = zd0 - a0 z0`` [m/s] as in (21).
 """
 
+import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
+
+from vhip_jax.errors import UnknownNameError
 
 #: (26) steepest balancing ratio of the orbital energy controller at z0 = zf, zd0 = 0, in
 #: units of sqrt(g / z0): a0 <= -sqrt((5 + sqrt(15)) / 10) ~ -0.94197.
@@ -74,15 +81,91 @@ def orbital_energy_ratio_threshold(z0, zd0, g, z_final, iterations=200):
     return -np.exp(high)
 
 
-RATIO_THRESHOLDS = {
-    "orbital_energy_25": lambda z0, zd0, g, zf: orbital_energy_ratio_threshold(z0, zd0, g, zf),
-    "necessary_7": lambda z0, zd0, g, zf: necessary_ratio_threshold(z0, zd0, g),
+REGION = "region"  #: a closed form that is a set of states (stored as a uint8 mask)
+LINE = "line"  #: a closed form that is a line, stored as a signed distance, zero on it
+KINDS = (REGION, LINE)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ClosedForm:
+    """A closed-form condition of the paper, computed beside the simulated maps.
+
+    Attributes:
+        name: registry key and dataset name under ``/closed_form`` in result files.
+        equation: the paper's equation numbers, e.g. ``"(25)"``.
+        description: one line for files, tables and legends.
+        kind: ``REGION`` (``evaluate`` gives a mask, compared state by state with the
+            simulated balanced set) or ``LINE`` (``evaluate`` gives a signed distance
+            whose zero level is the line, drawn but not compared: a line has no area).
+        evaluate: ``(x0, z0, xd0, zd0, g, z_final) -> values`` on NumPy arrays.
+        ratio_threshold: ``(z0, zd0, g, z_final) -> a0*`` [1/s], the boundary on each
+            xd0 ray as a ratio ``xd0* / x0`` (the bisection's reference), or None.
+        units: units of the stored values.
+        color, linestyle: how plots draw its boundary (matplotlib names).
+    """
+
+    name: str
+    equation: str
+    description: str
+    kind: str = REGION
+    evaluate: Callable | None = None
+    ratio_threshold: Callable | None = None
+    units: str = "1"
+    color: str = "black"
+    linestyle: str = "-"
+
+    @property
+    def dtype(self) -> str:
+        """Stored data type: a uint8 mask for a region, float64 for a line's distance."""
+        return "u1" if self.kind == REGION else "f8"
+
+    @property
+    def label(self) -> str:
+        """Legend text, e.g. ``"(25): region of attraction of ..."``."""
+        return f"{self.equation}: {self.description}"
+
+
+CLOSED_FORMS: dict[str, ClosedForm] = {
+    c.name: c
+    for c in (
+        ClosedForm(
+            name="orbital_energy_25",
+            equation="(25)",
+            description="region of attraction of the orbital energy controller",
+            evaluate=orbital_energy_condition,
+            ratio_threshold=orbital_energy_ratio_threshold,
+            color="darkred",
+            linestyle="--",
+        ),
+        ClosedForm(
+            name="necessary_7",
+            equation="(5) and (7)",
+            description="necessary condition zcrit > 0, the clipped controller's region",
+            evaluate=lambda x0, z0, xd0, zd0, g, z_final: necessary_condition(x0, z0, xd0, zd0, g),
+            ratio_threshold=lambda z0, zd0, g, z_final: necessary_ratio_threshold(z0, zd0, g),
+            color="navy",
+        ),
+        ClosedForm(
+            name="capture_point_offset",
+            equation="(15)",
+            description="the LIP's capture-point line x0 + sqrt(z0 / g) xd0 = 0",
+            kind=LINE,
+            evaluate=lambda x0, z0, xd0, zd0, g, z_final: capture_point_offset(x0, z0, xd0, g),
+            units="m",
+            linestyle=":",
+        ),
+    )
 }
 
-REGION_DESCRIPTIONS = {
-    "orbital_energy_25": "(25): region of attraction of the orbital energy controller",
-    "necessary_7": "(5) and (7): necessary condition, the clipped controller's region",
-}
+
+def get_closed_form(name: str) -> ClosedForm:
+    """The registered closed form called ``name``; an :class:`UnknownNameError` otherwise."""
+    try:
+        return CLOSED_FORMS[name]
+    except KeyError:
+        raise UnknownNameError(
+            f"unknown closed form {name!r}; known closed forms: {', '.join(CLOSED_FORMS)}"
+        ) from None
 
 
 def cop_shift_equivalent(x0, slope):

@@ -1,16 +1,26 @@
-"""Balance controllers: pure functions ``u = command(state, params)`` [1/s^2].
+"""Balance controllers: a :class:`Controller` record per law, and the built-in registry.
 
-To add a controller, write its command function and register it in ``CONTROLLERS``. A
-controller also says at which height it balances (the fixed point it converges to), since
-the LIP keeps its initial height while the VHIP controllers aim for ``z_final``.
+A controller is a pure function ``u = command(state, params)`` [1/s^2] with what the
+simulation needs to know about it: where it balances (the LIP keeps its initial height,
+the VHIP controllers aim for ``z_final``), which closed form it is compared with, whether
+it can command ``u < 0`` and where it is undefined. Built-in controllers are registered in
+``CONTROLLERS``; a user's own is a ``Controller`` in any importable module, named in a
+config by its import path (:mod:`vhip_jax.controller_plugins`).
+
+The commands must trace under ``jax.vmap`` (in float64 and float32). The built-in ones
+import ``jax.numpy`` where they run, so that reading a config, which looks names up here,
+does not start JAX.
 """
 
 import dataclasses
 from collections.abc import Callable
 
-import jax.numpy as jnp
-
+from vhip_jax.closed_forms import CLOSED_FORMS
+from vhip_jax.errors import ConfigError, UnknownNameError
 from vhip_jax.model import ControlParameters
+
+#: Group names a result file keeps for itself (a controller may not be called so).
+RESERVED_NAMES = ("closed_form", "sweep_progress", "x0", "z0", "xd0", "zd0")
 
 
 def orbital_energy_input(state, params: ControlParameters):
@@ -35,14 +45,11 @@ def orbital_energy_singularity_margin(state, params: ControlParameters):
     ``b / (|zd| + |a z|)``: zero where the velocity points along ``q`` (radially). Near
     ``b = 0`` the input of (20) is unbounded; the simulation stops there as SINGULAR.
     """
+    import jax.numpy as jnp
+
     x, z, xd, zd = state[0], state[1], state[2], state[3]
     a = xd / x
     return (zd - a * z) / (jnp.abs(zd) + jnp.abs(a * z))
-
-
-def no_singularity(state, params: ControlParameters):
-    """For a law that is defined everywhere: a margin that never vanishes."""
-    return jnp.ones_like(state[0])
 
 
 def clipped_orbital_energy_input(state, params: ControlParameters):
@@ -51,6 +58,8 @@ def clipped_orbital_energy_input(state, params: ControlParameters):
     ``u = 0`` is a ballistic phase (6). NaN (at ``x = 0`` or ``b = 0``) stays NaN, and
     ``-inf`` becomes 0 like any negative value.
     """
+    import jax.numpy as jnp
+
     return jnp.maximum(orbital_energy_input(state, params), 0.0)
 
 
@@ -65,22 +74,40 @@ def lip_input(state, params: ControlParameters):
     return params.g / params.z_initial + 0.0 * state[0]
 
 
-@dataclasses.dataclass(frozen=True)
+def final_height(params: ControlParameters):
+    """Balance at the desired final height ``z_final`` [m] (the VHIP controllers)."""
+    return params.z_final
+
+
+def initial_height(params: ControlParameters):
+    """Balance at the initial height ``z0`` [m] (the constant-height LIP)."""
+    return params.z_initial
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Controller:
-    """A registered balance controller.
+    """A balance controller and what the simulation needs to know about it.
+
+    Only ``name`` and ``command`` are required, for example
+    ``Controller(name="pd_height", command=my_law)``.
 
     Attributes:
         name: registry key, used in configs and as the HDF5 group name.
-        description: one line for help texts and plots.
-        command: ``u = command(state, params)`` [1/s^2].
-        balance_height: height [m] of the fixed point this controller converges to.
-        closed_form: name of the closed-form region the simulated map is compared with
-            (a key of ``vhip_jax.closed_forms.REGION_DESCRIPTIONS``), or None.
+        command: ``u = command(state, params)`` [1/s^2], with ``state = (x, z, xd, zd)``
+            [m, m, m/s, m/s] and ``params`` a :class:`vhip_jax.model.ControlParameters`;
+            traceable by JAX under ``vmap``.
+        description: one line for help texts, files and plots.
+        balance_height: ``params -> z`` [m], the height of the fixed point the controller
+            converges to (default: ``z_final``).
+        closed_form: name of the closed form (a key of
+            ``vhip_jax.closed_forms.CLOSED_FORMS``) the simulated map is compared with,
+            or None.
         may_pull: whether the law can command ``u < 0`` at all; only then does
-            ``allow_pulling`` change anything.
+            ``allow_pulling`` change anything (and a closed form derived under unilateral
+            contact no longer applies).
         singularity_margin: ``(state, params) -> m`` [-], a relative distance to where the
             law is undefined; the state is SINGULAR where ``|m|`` falls below the
-            tolerance or ``m`` changes sign.
+            tolerance or ``m`` changes sign. None: defined everywhere.
         foot_guard: integrate ``ln|x|`` beside the state so that step-size control sees
             the approach to the foot. Needed where a ballistic phase (a polynomial, zero
             error estimate) could let a step jump past a switch or past ``x = 0`` (the
@@ -88,52 +115,68 @@ class Controller:
     """
 
     name: str
-    description: str
     command: Callable
-    balance_height: Callable[[ControlParameters], jnp.ndarray]
-    closed_form: str | None
-    may_pull: bool
-    singularity_margin: Callable = no_singularity
+    description: str = ""
+    balance_height: Callable[[ControlParameters], object] = final_height
+    closed_form: str | None = None
+    may_pull: bool = True
+    singularity_margin: Callable | None = None
     foot_guard: bool = True
 
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name or "/" in self.name:
+            raise ConfigError(
+                f"controller name {self.name!r}: must be a non-empty string without '/'"
+            )
+        if self.name in RESERVED_NAMES or self.name.startswith("."):
+            raise ConfigError(
+                f"controller name {self.name!r} is reserved in result files; choose another"
+            )
+        for field in ("command", "balance_height"):
+            if not callable(getattr(self, field)):
+                raise ConfigError(f"controller {self.name!r}: {field} must be a function")
+        if self.singularity_margin is not None and not callable(self.singularity_margin):
+            raise ConfigError(
+                f"controller {self.name!r}: singularity_margin must be a function or None"
+            )
+        if self.closed_form is not None and self.closed_form not in CLOSED_FORMS:
+            raise UnknownNameError(
+                f"controller {self.name!r}: unknown closed form {self.closed_form!r}; "
+                f"known closed forms: {', '.join(CLOSED_FORMS)}"
+            )
 
-def _final_height(params):
-    return params.z_final
-
-
-def _initial_height(params):
-    return params.z_initial
+    def closed_form_for(self, allow_pulling: bool) -> str | None:
+        """The closed form the simulated map is compared with, or None: a closed form
+        holds under unilateral contact only, so it does not apply to a law that pulls."""
+        return None if allow_pulling and self.may_pull else self.closed_form
 
 
 CONTROLLERS: dict[str, Controller] = {
     c.name: c
     for c in (
         Controller(
-            "orbital_energy",
-            "orbital energy controller (20), fails as soon as it needs u < 0",
-            orbital_energy_input,
-            _final_height,
-            "orbital_energy_25",
-            True,
-            orbital_energy_singularity_margin,
+            name="orbital_energy",
+            description="orbital energy controller (20), fails as soon as it needs u < 0",
+            command=orbital_energy_input,
+            closed_form="orbital_energy_25",
+            may_pull=True,
+            singularity_margin=orbital_energy_singularity_margin,
         ),
         Controller(
-            "clipped",
-            "clipped orbital energy controller (22), u = max(U, 0)",
-            clipped_orbital_energy_input,
-            _final_height,
-            "necessary_7",
-            False,
-            orbital_energy_singularity_margin,
+            name="clipped",
+            description="clipped orbital energy controller (22), u = max(U, 0)",
+            command=clipped_orbital_energy_input,
+            closed_form="necessary_7",
+            may_pull=False,
+            singularity_margin=orbital_energy_singularity_margin,
         ),
         Controller(
-            "lip",
-            "constant-height LIP with a fixed point foot, u = g / z0",
-            lip_input,
-            _initial_height,
-            None,
-            False,
-            no_singularity,
+            name="lip",
+            description="constant-height LIP with a fixed point foot, u = g / z0",
+            command=lip_input,
+            balance_height=initial_height,
+            closed_form="capture_point_offset",
+            may_pull=False,
             foot_guard=False,
         ),
     )
@@ -141,10 +184,12 @@ CONTROLLERS: dict[str, Controller] = {
 
 
 def get_controller(name: str) -> Controller:
-    """The registered controller called ``name``; raises KeyError listing the known names."""
+    """The built-in controller called ``name``; an :class:`UnknownNameError` (listing the
+    known names) otherwise."""
     try:
         return CONTROLLERS[name]
     except KeyError:
-        raise KeyError(
-            f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}"
+        raise UnknownNameError(
+            f"unknown controller {name!r}; built-in controllers: {', '.join(CONTROLLERS)}, "
+            "or a plug-in 'package.module:attribute'"
         ) from None

@@ -15,3 +15,7 @@ class ResultFileError(VhipError):
 
 class UsageError(VhipError):
     """A command-line argument is invalid."""
+
+
+class UnknownNameError(VhipError):
+    """A controller or closed form that no registry knows was asked for."""

@@ -2,12 +2,12 @@
 
 State ``s = (x, z, xd, zd)``: centre-of-mass (CoM) position relative to the point foot [m]
 and its velocity [m/s]. The input ``u`` [1/s^2] scales the leg force ``m q u``, so
-``xdd = x u`` and ``zdd = -g + z u``.
+``xdd = x u`` and ``zdd = -g + z u``. The functions work on JAX arrays (and NumPy ones);
+this module itself imports no array library, so that configs can name its types without
+starting JAX.
 """
 
-from typing import NamedTuple
-
-import jax.numpy as jnp
+from typing import Any, NamedTuple
 
 STATE_NAMES = ("x", "z", "xd", "zd")
 STATE_UNITS = ("m", "m", "m/s", "m/s")
@@ -22,9 +22,9 @@ class ControlParameters(NamedTuple):
         z_initial: CoM height of the initial state [m] (the LIP keeps it).
     """
 
-    g: jnp.ndarray
-    z_final: jnp.ndarray
-    z_initial: jnp.ndarray
+    g: Any
+    z_final: Any
+    z_initial: Any
 
 
 def vhip_acceleration(state, u, g):
@@ -35,6 +35,8 @@ def vhip_acceleration(state, u, g):
 
 def normalized_leg_force(state, u, g):
     """Leg force divided by the weight, ``u |q| / g`` [-] (Figs 3 and 4 of the paper)."""
+    import jax.numpy as jnp
+
     # hypot, not sqrt(x * x + z * z): XLA may contract the latter into a fused
     # multiply-add in one compiled program and not in another, which changed the last bit
     # between runs on one and two devices.

@@ -18,37 +18,24 @@ controller and stopping event (``tests/test_lane_queue.py`` compares the two).
 import functools
 from typing import NamedTuple
 
+from vhip_jax import float64  # noqa: F401  (before any array is made)
+
 import diffrax
 import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
 
-from vhip_jax.controllers import get_controller
-from vhip_jax.outcomes import UNDECIDED, Outcome
-from vhip_jax.simulation import (
+from vhip_jax.outcomes import IDLE_LANE, UNDECIDED, Outcome
+from vhip_jax.result_fields import MAX, MEASURED_FIELDS
+from vhip_jax.solve.problem import (
     SOLVERS,
-    BatchResult,
-    SolverSettings,
     TrajectoryArgs,
     augmented_state,
     error_norm,
-    trajectory_args,
     problem_functions,
+    trajectory_args,
 )
-
-
-class Extrema(NamedTuple):
-    """Running extrema over a trajectory's accepted step ends and its initial state.
-
-    Attributes:
-        min_input: smallest input u commanded [1/s^2].
-        max_leg_force: largest normalized leg force u |q| / g [-].
-        max_height: largest CoM height z [m].
-    """
-
-    min_input: jnp.ndarray
-    max_leg_force: jnp.ndarray
-    max_height: jnp.ndarray
+from vhip_jax.solve.settings import SolverSettings
 
 
 #: Loop iterations between refills (measured in ``experiments/refill_cost.py``).
@@ -67,7 +54,7 @@ class _Lane(NamedTuple):
     t_next: jnp.ndarray  # end of the next step tried [s]
     solver_state: object  # the solver's own (the FSAL stage)
     error_history: tuple  # the PID controller's two previous inverse scaled errors
-    extrema: Extrema
+    extrema: dict  # running extremum of each measured result field
     num_steps: jnp.ndarray  # steps tried, accepted and rejected
     outcome: jnp.ndarray  # UNDECIDED while it runs
 
@@ -107,7 +94,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
         t_next=t_next,
         solver_state=solver.init(term, t0, t_next, y0, args),
         error_history=(error_1, error_2),
-        extrema=Extrema(*parts.measure(y0, args)),
+        extrema=parts.measure(y0, args)[1],
         num_steps=jnp.int32(0),
         outcome=jnp.int8(UNDECIDED),
     )
@@ -139,13 +126,15 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
 
     y = jnp.where(keep, y1, lane.y)
     # Measured at the kept state: equal to y1 where the extrema change.
-    u, leg_force, z = parts.measure(y, lane.args)
-    extrema = Extrema(
-        jnp.where(keep, jnp.minimum(lane.extrema.min_input, u), lane.extrema.min_input),
-        jnp.where(keep, jnp.maximum(lane.extrema.max_leg_force, leg_force),
-                  lane.extrema.max_leg_force),
-        jnp.where(keep, jnp.maximum(lane.extrema.max_height, z), lane.extrema.max_height),
-    )
+    u, measured = parts.measure(y, lane.args)
+    extrema = {
+        field.name: jnp.where(
+            keep,
+            reduce_extremum(field, lane.extrema[field.name], measured[field.name]),
+            lane.extrema[field.name],
+        )
+        for field in MEASURED_FIELDS
+    }
     num_steps = lane.num_steps + 1
     decided = parts.decide(y[:4], lane.args, u)
     # As ``diffeqsolve`` ends: the event first, then the horizon, then the step budget.
@@ -166,16 +155,19 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
     )
 
 
-def _lane_result(lane: _Lane) -> BatchResult:
-    return BatchResult(
-        outcome=lane.outcome,
-        min_u=lane.extrema.min_input,
-        max_leg_force=lane.extrema.max_leg_force,
-        max_z=lane.extrema.max_height,
-        t_end=lane.t,
-        num_steps=lane.num_steps,
-        final_state=lane.y[..., :4],
-    )
+def reduce_extremum(field, running, value):
+    """The running extremum of a measured result field after one more value."""
+    return jnp.maximum(running, value) if field.reduction == MAX else jnp.minimum(running, value)
+
+
+def _lane_result(lane: _Lane) -> dict:
+    return {
+        "outcome": lane.outcome,
+        **lane.extrema,
+        "t_end": lane.t,
+        "num_steps": lane.num_steps,
+        "final_state": lane.y[..., :4],
+    }
 
 
 def _select(mask, new, old):
@@ -187,28 +179,24 @@ def _select(mask, new, old):
     return jax.tree.map(one, new, old)
 
 
-_STATIC = (
-    "controller_name", "allow_pulling", "settings", "lanes", "refill_every", "refill_lanes",
-)
+_STATIC = ("controller", "allow_pulling", "settings", "lanes", "refill_every", "refill_lanes")
 
 
-def _initial_result(state0, g, z_final, parts: _Parts, controller) -> BatchResult:
+def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
     """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
     input), or ``UNDECIDED``."""
     args = trajectory_args(controller, state0, g, z_final)
-    u, leg_force, z = parts.measure(augmented_state(state0), args)
-    return BatchResult(
-        outcome=parts.decide(state0, args, u),
-        min_u=u,
-        max_leg_force=leg_force,
-        max_z=z,
-        t_end=jnp.zeros_like(state0[0]),
-        num_steps=jnp.int32(0),
-        final_state=state0,
-    )
+    u, measured = parts.measure(augmented_state(state0), args)
+    return {
+        "outcome": parts.decide(state0, args, u),
+        **measured,
+        "t_end": jnp.zeros_like(state0[0]),
+        "num_steps": jnp.int32(0),
+        "final_state": state0,
+    }
 
 
-def _initial_results(queue, count, g, z_final, parts, controller, block) -> BatchResult:
+def _initial_results(queue, count, g, z_final, parts, controller, block) -> dict:
     """:func:`_initial_result` of the first ``count`` rows, ``block`` rows at a time (so a
     short queue costs little); rows past the last block are left zero."""
     def one_block(rows):
@@ -230,9 +218,9 @@ def _initial_results(queue, count, g, z_final, parts, controller, block) -> Batc
 
 @functools.partial(jax.jit, static_argnames=_STATIC)
 def integrate_queue(
-    queue, count, g, z_final, *, controller_name, allow_pulling, settings, lanes, refill_every,
+    queue, count, g, z_final, *, controller, allow_pulling, settings, lanes, refill_every,
     refill_lanes,
-) -> BatchResult:
+) -> dict:
     """Simulate the first ``count`` states of ``queue`` on ``lanes`` vmapped lanes.
 
     States decided at ``t = 0`` take no lane; the others are integrated in queue order.
@@ -243,14 +231,16 @@ def integrate_queue(
         count: number of states to simulate (dynamic: one compile per capacity).
         g: gravitational acceleration [m/s^2].
         z_final: desired final height [m].
-        controller_name, allow_pulling, settings: as for
-            :func:`vhip_jax.batch_runner.simulate_states`.
+        controller: the :class:`vhip_jax.Controller` (static).
+        allow_pulling, settings: as for :func:`vhip_jax.solve.dispatch.simulate_states`.
         lanes: trajectories integrated side by side.
         refill_every: loop iterations between refills of finished lanes.
         refill_lanes: most lanes refilled at once (the others wait for the next refill).
 
     Returns:
-        Per-state results of shape ``(capacity,)``; rows from ``count`` on are undefined.
+        Per-state results keyed by the solver's result fields
+        (``vhip_jax.result_fields.SOLVER_FIELDS``) and ``final_state``, each of shape
+        ``(capacity,)`` (``(capacity, 4)``); rows from ``count`` on are undefined.
     """
     if queue.shape[0] % lanes:
         raise ValueError(f"queue capacity {queue.shape[0]} is not a multiple of lanes {lanes}")
@@ -259,7 +249,6 @@ def integrate_queue(
             f"lanes, refill_every and refill_lanes must be >= 1, got {lanes}, {refill_every}, "
             f"{refill_lanes}"
         )
-    controller = get_controller(controller_name)
     parts = _parts(controller, allow_pulling, settings)
     capacity = queue.shape[0]
     batch = min(refill_lanes, lanes)
@@ -281,7 +270,7 @@ def integrate_queue(
         fresh = start(queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts,
                       settings)
         return fresh._replace(
-            slot=slot, outcome=jnp.where(gets, fresh.outcome, jnp.int8(Outcome.BALANCED))
+            slot=slot, outcome=jnp.where(gets, fresh.outcome, jnp.int8(IDLE_LANE))
         )
 
     def write(lane, results):
@@ -292,7 +281,11 @@ def integrate_queue(
         results = jax.tree.map(
             lambda out, value: out.at[index].set(value, mode="drop"), results, _lane_result(lane)
         )
-        return lane._replace(slot=jnp.where(ended, capacity, lane.slot)), results
+        idle = lane._replace(
+            slot=jnp.where(ended, capacity, lane.slot),
+            outcome=jnp.where(ended, jnp.int8(IDLE_LANE), lane.outcome),
+        )
+        return idle, results
 
     def refill(lane, taken):
         """Up to ``batch`` idle lanes take the next states; the others wait for the next
@@ -338,7 +331,7 @@ def integrate_queue(
     )
     lane = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)._replace(
         slot=jnp.full(lanes, capacity, jnp.int32),
-        outcome=jnp.full(lanes, Outcome.BALANCED, jnp.int8),
+        outcome=jnp.full(lanes, IDLE_LANE, jnp.int8),
     )
     lane, taken = jax.lax.fori_loop(
         0, -(-lanes // batch), lambda _, c: refill(*c), (lane, jnp.int32(0))

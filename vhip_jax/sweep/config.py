@@ -13,15 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from vhip_jax.batch_runner import DEFAULT_BATCH_SIZE
-from vhip_jax.controllers import CONTROLLERS
+from vhip_jax.controller_plugins import ControllerReference, parse_reference, resolve
+from vhip_jax.controllers import CONTROLLERS, Controller
+from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 from vhip_jax.errors import ConfigError
-from vhip_jax.grid import AXIS_NAMES, Grid
 from vhip_jax.outcomes import BalanceTolerances
-from vhip_jax.simulation import PRECISIONS, SOLVERS, SolverSettings
+from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
+from vhip_jax.sweep.grid import AXIS_NAMES, Grid
 
-FLOAT32_TOLERANCES = (1e-5, 1e-6)  # default (rtol, atol) with precision = "float32"
-DEFAULT_CHUNK_SIZE = 16384  # states per checkpointed chunk (well under a second of work)
+#: Where a sweep's chunks ran: part of the fingerprint, since float fields may differ in
+#: their last bits between the two (see the README, "Devices and clusters").
+EXECUTORS = ("local", "dask")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,38 +33,60 @@ class SweepConfig:
     Attributes:
         g: gravitational acceleration [m/s^2].
         z_final: desired final CoM height [m].
-        controllers: controller names, keys of ``vhip_jax.controllers.CONTROLLERS``.
+        controllers: the controllers as the config names them (built-in names or plug-in
+            import paths with their options); :meth:`resolve_controllers` gives the
+            :class:`vhip_jax.Controller` objects.
         allow_pulling: apply ``u < 0`` (as if pulling on the ground were possible).
         grid: the grid of initial states.
         settings: solver settings and convergence tolerances.
         chunk_size: states per chunk, the unit of work, of writing and of resuming.
-        batch_size: states per vmapped solve (one compile for this shape); at most
-            ``chunk_size``.
+        lanes_per_device: vmapped lanes per device (the compile shape); at most
+            ``chunk_size``. Float results may differ in their last bits between lane
+            counts, so it is part of the fingerprint.
         text: the TOML text the config was read from (stored with the results).
     """
 
     g: float
     z_final: float
-    controllers: tuple[str, ...]
+    controllers: tuple[ControllerReference, ...]
     allow_pulling: bool
     grid: Grid
     settings: SolverSettings
     chunk_size: int
-    batch_size: int
+    lanes_per_device: int
     text: str
 
-    def fingerprint(self) -> str:
+    def resolve_controllers(self) -> tuple[Controller, ...]:
+        """The controllers (plug-ins imported and checked); a :class:`ConfigError` naming
+        a plug-in that cannot be loaded, or two controllers with one name."""
+        controllers = tuple(resolve(reference) for reference in self.controllers)
+        names = [c.name for c in controllers]
+        for name in names:
+            if names.count(name) > 1:
+                raise ConfigError(
+                    f"[controllers] names: two controllers are called {name!r} (the HDF5 "
+                    "group name); give one of them another name"
+                )
+        return controllers
+
+    def fingerprint(self, executor: str = "local") -> str:
         """Every resolved setting that changes results, defaults included, as canonical
         JSON: two sweeps with the same fingerprint compute the same numbers (used to refuse
-        a wrong resume). The batch size is left out: results do not depend on it."""
+        a wrong resume). It includes each plug-in's identity (path, options, source hash),
+        the lane count and the executor (``"local"`` or ``"dask"``), whose float results
+        may differ in their last bits."""
+        if executor not in EXECUTORS:
+            raise ValueError(f"executor {executor!r}: one of {', '.join(EXECUTORS)}")
         resolved = {
             "g": self.g,
             "z_final": self.z_final,
-            "controllers": list(self.controllers),
+            "controllers": [reference.identity() for reference in self.controllers],
             "allow_pulling": self.allow_pulling,
             "grid": {name: axis.tolist() for name, axis in self.grid.axes.items()},
             "settings": dataclasses.asdict(self.settings),
             "chunk_size": self.chunk_size,
+            "lanes_per_device": self.lanes_per_device,
+            "executor": executor,
         }
         return json.dumps(resolved, sort_keys=True)
 
@@ -145,21 +169,18 @@ def parse_config(text: str) -> SweepConfig:
     z_final = float(_number(model, "model", "z_final", positive=True))
 
     ctrl = data["controllers"]
-    _check_keys(ctrl, "controllers", ("names", "allow_pulling"))
+    _check_keys(ctrl, "controllers", ("names", "allow_pulling", "options"))
     names = ctrl.get("names")
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise ConfigError(
-            f"[controllers] names = {names!r}: must be a non-empty list of names from "
-            f"{', '.join(CONTROLLERS)}"
+            f"[controllers] names = {names!r}: must be a non-empty list of built-in names "
+            f"({', '.join(CONTROLLERS)}) or plug-in paths 'package.module:attribute'"
         )
-    for name in names:
-        if name not in CONTROLLERS:
-            raise ConfigError(
-                f"[controllers] names: unknown controller {name!r}; allowed: "
-                f"{', '.join(CONTROLLERS)}"
-            )
     if len(set(names)) != len(names):
         raise ConfigError(f"[controllers] names = {names!r}: a name is repeated")
+    options = ctrl.get("options", {})
+    _check_keys(options, "controllers.options", names)
+    references = tuple(parse_reference(name, options.get(name)) for name in names)
     allow_pulling = ctrl.get("allow_pulling", False)
     if not isinstance(allow_pulling, bool):
         raise ConfigError(f"[controllers] allow_pulling = {allow_pulling!r}: must be true or false")
@@ -169,19 +190,23 @@ def parse_config(text: str) -> SweepConfig:
     grid = Grid({name: _axis(grid_table, name) for name in AXIS_NAMES})
 
     solver = data.get("solver", {})
-    _check_keys(solver, "solver", (
-            "method", "rtol", "atol", "t_max", "max_steps", "chunk_size",
-            "batch_size", "precision",
-        ),)
+    if "batch_size" in solver:
+        raise ConfigError(
+            "[solver] batch_size was renamed lanes_per_device (vmapped lanes per device)"
+        )
+    _check_keys(
+        solver,
+        "solver",
+        ("method", "rtol", "atol", "t_max", "max_steps", "chunk_size", "lanes_per_device",
+         "precision"),
+    )
     defaults = SolverSettings()
     method = solver.get("method", defaults.solver)
-    if method not in SOLVERS:
-        raise ConfigError(f"[solver] method = {method!r}: allowed: {', '.join(SOLVERS)}")
+    if method not in METHODS:
+        raise ConfigError(f"[solver] method = {method!r}: allowed: {', '.join(METHODS)}")
     precision = solver.get("precision", defaults.precision)
     if precision not in PRECISIONS:
         raise ConfigError(f"[solver] precision = {precision!r}: allowed: {', '.join(PRECISIONS)}")
-    # float32 cannot resolve the float64 defaults (atol 1e-8 is below its resolution at
-    # 1 m): it gets its own, measured to classify the Fig 6 slice alike in fewer steps.
     rtol_default, atol_default = FLOAT32_TOLERANCES if precision == "float32" else (
         defaults.rtol, defaults.atol
     )
@@ -206,20 +231,22 @@ def parse_config(text: str) -> SweepConfig:
         tolerances=tolerances,
     )
     chunk_size = int(
-        _number(solver, "solver", "chunk_size", DEFAULT_CHUNK_SIZE, positive=True, integer=True)
+        _number(solver, "solver", "chunk_size", CHUNK_SIZE, positive=True, integer=True)
     )
-    batch_size = int(
-        _number(solver, "solver", "batch_size", DEFAULT_BATCH_SIZE, positive=True, integer=True)
+    lanes = int(
+        _number(
+            solver, "solver", "lanes_per_device", LANES_PER_DEVICE, positive=True, integer=True
+        )
     )
     return SweepConfig(
         g=g,
         z_final=z_final,
-        controllers=tuple(names),
+        controllers=references,
         allow_pulling=allow_pulling,
         grid=grid,
         settings=settings,
         chunk_size=chunk_size,
-        batch_size=min(batch_size, chunk_size),
+        lanes_per_device=min(lanes, chunk_size),
         text=text,
     )
 

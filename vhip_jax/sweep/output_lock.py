@@ -34,7 +34,13 @@ def _acquire(path: Path, result_path):
     """An open handle of ``path`` holding its lock; the file it locked is still ``path``
     (one removed by the sweep before, between our open and our lock, is retried)."""
     while True:
-        handle = open(path, "a+")
+        try:
+            handle = open(path, "a+")
+        except OSError as error:
+            raise ResultFileError(
+                f"cannot create the lock file {str(path)!r} beside the output: "
+                f"{error.strerror}; choose an output in a folder you can write to"
+            ) from None
         try:
             fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -65,13 +71,25 @@ def output_lock(result_path):
     the lock file, which the end of the block then releases.
     """
     path = lock_path(result_path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ResultFileError(
+            f"cannot create the output folder {str(path.parent)!r}: {error.strerror}; "
+            "choose an output in a folder you can write to"
+        ) from None
     handle = _acquire(path, result_path)
     try:
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{os.getpid()}\n")
-        handle.flush()
+        try:
+            handle.seek(0)
+            handle.truncate()
+            handle.write(f"{os.getpid()}\n")
+            handle.flush()
+        except OSError as error:
+            raise ResultFileError(
+                f"writing the lock file {str(path)!r} failed: {error.strerror}; free space "
+                "or choose another output folder"
+            ) from None
 
         def remove_lock_file():
             # Unlinked while still held: a sweep that opened it meanwhile sees, once it gets

@@ -1,7 +1,8 @@
 """Running sweep chunks on a Dask distributed cluster.
 
 Each chunk is one task (``compute_chunk`` on plain values), so workers on other machines
-need only ``vhip_jax`` installed. The driver keeps a bounded number of tasks in flight and
+need only ``vhip_jax`` installed, and the modules of any plug-in controller the config
+names (workers import them like any module). The driver keeps a bounded number of tasks in flight and
 writes each result to the HDF5 file and journal as it arrives, so resume works as for a
 local sweep. Start a cluster with::
 
@@ -14,7 +15,7 @@ then ``vhip-roa sweep CONFIG -o OUT.h5 --scheduler tcp://HOST:8786``.
 import hashlib
 import uuid
 
-from vhip_jax.chunk_task import compute_chunk
+from vhip_jax.sweep.chunk_task import compute_chunk
 from vhip_jax.errors import UsageError
 
 
@@ -28,7 +29,13 @@ class DaskExecutor:
         in_flight_per_worker: tasks queued per worker (bounds driver memory).
     """
 
-    def __init__(self, scheduler: str | None = None, workers: int = 2, in_flight_per_worker: int = 2):
+    #: Recorded in the fingerprint (float results may differ in their last bits from a
+    #: local run's).
+    kind = "dask"
+
+    def __init__(
+        self, scheduler: str | None = None, workers: int = 2, in_flight_per_worker: int = 2
+    ):
         try:
             import distributed  # noqa: F401
         except ImportError:

@@ -1,35 +1,44 @@
 """Simulating a set of states on every local JAX device.
 
 States decided at ``t = 0`` (moving away, at the foot, below ground, undefined input)
-never enter a solve. The others are dealt out to the devices and integrated by
-:func:`vhip_jax.lane_queue.integrate_queue`: ``batch_size`` vmapped lanes per device, each
-taking the next state of its device's queue as soon as its trajectory is decided, so no
-lane waits for the slowest trajectory of a batch. Every call reuses one compiled function
-per ``batch_size``; with several devices the queues run side by side through ``jax.pmap``.
-A trajectory's arithmetic depends on its own state only (and on the compile shape), so
-results do not depend on the chunk, the order of the states or the device count.
+never take a lane. The others are dealt out to the devices and integrated by
+:func:`vhip_jax.solve.lane_queue.integrate_queue`: ``lanes_per_device`` vmapped lanes per
+device, each taking the next state of its device's queue as soon as its trajectory is
+decided, so no lane waits for the slowest trajectory of a batch. Every call reuses one
+compiled function per lane count; with several devices the queues run side by side
+through ``jax.pmap``. A trajectory's arithmetic depends on its own state and on the
+compiled program (the lane count), not on the chunk, the order of the states or the
+number of devices.
 """
 
 import functools
+
+from vhip_jax import float64  # noqa: F401  (before any array is made)
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from vhip_jax.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
-from vhip_jax.simulation import PRECISIONS, BatchResult, SolverSettings
+from vhip_jax.defaults import LANES_PER_DEVICE
+from vhip_jax.solve.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
+from vhip_jax.solve.problem import DTYPES
+from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.trajectory import as_controller
 
-DEFAULT_BATCH_SIZE = 256  # vmapped lanes per device (the compile shape)
-QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * batch_size
+QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 
 
 @functools.lru_cache(maxsize=None)
-def _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devices):
-    """``(queues (D, capacity, 4), counts (D,), g, z_final) -> BatchResult`` of shape
+def _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices):
+    """``(queues (D, capacity, 4), counts (D,), g, z_final) -> results`` of shape
     ``(D, capacity)``, one queue per device."""
     one = functools.partial(
-        integrate_queue, controller_name=controller_name, allow_pulling=allow_pulling,
-        settings=settings, lanes=batch_size, refill_every=DEFAULT_REFILL_EVERY,
+        integrate_queue,
+        controller=controller,
+        allow_pulling=allow_pulling,
+        settings=settings,
+        lanes=lanes_per_device,
+        refill_every=DEFAULT_REFILL_EVERY,
         refill_lanes=DEFAULT_REFILL_LANES,
     )
     # pmap even for one device: the same compiled program for every device count, so that
@@ -44,18 +53,19 @@ class PendingStates:
         self._num_states = num_states
         self._calls = calls  # (row offset, per-device rows, device outputs)
 
-    def result(self) -> BatchResult:
-        """NumPy per-state results, in the order of the states given."""
+    def result(self) -> dict:
+        """NumPy per-state results keyed by field name, in the order of the states given."""
         result = None
         for offset, shares, out in self._calls:
             out = jax.tree.map(np.asarray, out)
             if result is None:
-                result = jax.tree.map(
-                    lambda a: np.empty((self._num_states,) + a.shape[2:], a.dtype), out
-                )
+                result = {
+                    name: np.empty((self._num_states,) + a.shape[2:], a.dtype)
+                    for name, a in out.items()
+                }
             for d, share in enumerate(shares):
-                for field, values in zip(result, out):
-                    field[offset + share] = values[d, : share.size]
+                for name, values in out.items():
+                    result[name][offset + share] = values[d, : share.size]
         return result
 
 
@@ -64,10 +74,10 @@ def dispatch_states(
     g: float,
     z_final: float,
     *,
-    controller_name: str,
+    controller,
     allow_pulling: bool = False,
     settings: SolverSettings = SolverSettings(),
-    batch_size: int = DEFAULT_BATCH_SIZE,
+    lanes_per_device: int = LANES_PER_DEVICE,
     num_devices: int | None = None,
 ) -> PendingStates:
     """Start simulating ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]) and
@@ -76,13 +86,14 @@ def dispatch_states(
     Args:
         g: gravitational acceleration [m/s^2].
         z_final: desired final height [m].
-        controller_name: a key of ``vhip_jax.controllers.CONTROLLERS``.
+        controller: a :class:`vhip_jax.Controller`, a built-in name or a plug-in path.
         allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
         settings: solver settings and tolerances.
-        batch_size: vmapped lanes per device (the compile shape).
+        lanes_per_device: vmapped lanes per device (the compile shape).
         num_devices: local devices to use (default: all).
     """
-    dtype = PRECISIONS[settings.precision]
+    controller = as_controller(controller)
+    dtype = DTYPES[settings.precision]
     states = np.asarray(states, dtype=dtype).reshape(-1, 4)
     available = jax.local_device_count()
     num_devices = available if num_devices is None else num_devices
@@ -91,9 +102,9 @@ def dispatch_states(
             f"num_devices = {num_devices}: this process has {available} local JAX device(s); "
             "on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N sets how many"
         )
-    run = _queue_runner(controller_name, allow_pulling, settings, batch_size, num_devices)
+    run = _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices)
     g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
-    capacity = QUEUE_DEPTH * batch_size
+    capacity = QUEUE_DEPTH * lanes_per_device
     calls = []
     for start in range(0, max(len(states), 1), capacity * num_devices):
         block = states[start : start + capacity * num_devices]
@@ -110,9 +121,10 @@ def dispatch_states(
     return PendingStates(len(states), calls)
 
 
-def simulate_states(states, g: float, z_final: float, **options) -> BatchResult:
+def simulate_states(states, g: float, z_final: float, **options) -> dict:
     """Simulate ``states`` (``(N, 4)``: ``x0, z0, xd0, zd0`` [m, m, m/s, m/s]) and wait for
-    the NumPy per-state results; ``g`` [m/s^2], ``z_final`` [m] and the keyword ``options``
-    (``controller_name``, ``allow_pulling``, ``settings``, ``batch_size``, ``num_devices``)
-    as for :func:`dispatch_states`."""
+    the NumPy per-state results, keyed by field name (``outcome``, ``min_u``, ...,
+    ``final_state``); ``g`` [m/s^2], ``z_final`` [m] and the keyword ``options``
+    (``controller``, ``allow_pulling``, ``settings``, ``lanes_per_device``,
+    ``num_devices``) as for :func:`dispatch_states`."""
     return dispatch_states(states, g, z_final, **options).result()

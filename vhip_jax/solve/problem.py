@@ -1,0 +1,144 @@
+"""The VHIP under a controller as a diffrax problem: vector field, measurements, stopping rule.
+
+Shared by the sweeps, which integrate it on refilled lanes (:mod:`.lane_queue`), and by
+single trajectories (:mod:`.trajectory`).
+
+The integrated vector is ``(x, z, xd, zd, p)`` with ``p = ln|x|`` (``dp/dt = xd / x``) for
+controllers with a foot guard (``Controller.foot_guard``), a constant otherwise.
+``p`` is not used by the dynamics: it is there so that the adaptive step-size control
+itself sees the approach to the foot. Without it a ballistic phase (``u = 0``, a
+polynomial in time that Runge-Kutta integrates exactly, with zero error estimate) lets the
+step grow until it jumps past the moment the clipped controller switches on, or past
+``x = 0``, and the state is wrongly declared failed.
+
+Each trajectory stops at the first accepted step end where
+:func:`vhip_jax.solve.decision.classify_state` decides its fate.
+"""
+
+from typing import NamedTuple
+
+from vhip_jax import float64  # noqa: F401  (before any array is made)
+
+import diffrax
+import jax.numpy as jnp
+import optimistix as optx
+
+from vhip_jax.controllers import Controller
+from vhip_jax.model import ControlParameters, vhip_acceleration
+from vhip_jax.result_fields import MEASURED_FIELDS
+from vhip_jax.solve.decision import classify_state
+from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
+
+#: Solver of each of ``vhip_jax.solve.settings.METHODS``.
+SOLVERS = {
+    "tsit5": lambda: UnrolledRungeKutta(diffrax.Tsit5),
+    "dopri5": lambda: UnrolledRungeKutta(diffrax.Dopri5),
+    "dopri8": lambda: UnrolledRungeKutta(diffrax.Dopri8),
+    "tsit5_diffrax": diffrax.Tsit5,
+    "dopri5_diffrax": diffrax.Dopri5,
+}
+DTYPES = {"float64": jnp.float64, "float32": jnp.float32}
+
+
+def error_norm(foot_guard: bool):
+    """RMS norm of the scaled error that reads NaN as infinity.
+
+    diffrax maps a NaN error estimate to inf, but the PID controller divides it by a
+    scale built from the (possibly infinite) candidate state, and inf / inf = NaN would
+    leave a NaN step size that never recovers. An infinite norm rejects the step and
+    shrinks it by the minimum factor instead. Without the foot guard the ``ln|x|``
+    component is constant and left out, so the tolerances mean the same for every law.
+    """
+    components = 5 if foot_guard else 4
+
+    def norm(y):
+        value = optx.rms_norm(y[:components])
+        return jnp.where(jnp.isnan(value), jnp.inf, value)
+
+    return norm
+
+
+def singularity_margin(controller: Controller, state, params):
+    """The controller's singularity margin [-]; 1 for a law defined everywhere."""
+    if controller.singularity_margin is None:
+        return jnp.ones_like(state[0])
+    return controller.singularity_margin(state, params)
+
+
+class TrajectoryArgs(NamedTuple):
+    """Per-trajectory constants of the vector field and the stopping rule.
+
+    Attributes:
+        params: g, z_final, z0 of the controller.
+        x_initial: initial x [m], to tell DIVERGED from PASSED_FOOT.
+        margin_initial: the controller's singularity margin at the start [-].
+        defined_at_foot: whether the controller's input is finite at x = 0.
+    """
+
+    params: ControlParameters
+    x_initial: jnp.ndarray
+    margin_initial: jnp.ndarray
+    defined_at_foot: jnp.ndarray
+
+
+def trajectory_args(controller: Controller, state0, g, z_final) -> TrajectoryArgs:
+    """Per-trajectory constants: parameters and what the decision rule needs of the start."""
+    params = ControlParameters(g, z_final, state0[1])
+    # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once.
+    at_foot = jnp.isfinite(controller.command(state0.at[0].set(0.0), params))
+    margin = singularity_margin(controller, state0, params)
+    return TrajectoryArgs(params, state0[0], margin, at_foot)
+
+
+def effective_pulling(controller: Controller, allow_pulling: bool) -> bool:
+    """Whether ``u < 0`` is applied: pulling only changes anything for a law that can
+    command it."""
+    return allow_pulling and controller.may_pull
+
+
+def problem_functions(controller: Controller, allow_pulling: bool, settings: SolverSettings):
+    """``(vector_field, measure, decide)`` of one controller.
+
+    ``vector_field(t, y, args)``: derivative of the augmented vector ``y``;
+    ``measure(y, args)``: ``(u, measured)``, the input and a dict of the values of the
+    measured result fields (``vhip_jax.result_fields.MEASURED_FIELDS``) at ``y``;
+    ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``.
+    """
+    pulling = effective_pulling(controller, allow_pulling)
+
+    def vector_field(t, y, args):
+        state = y[:4]
+        u = controller.command(state, args.params)
+        xdd, zdd = vhip_acceleration(state, u, args.params.g)
+        log_distance_rate = y[2] / y[0] if controller.foot_guard else jnp.zeros_like(y[4])
+        return jnp.stack([y[2], y[3], xdd, zdd, log_distance_rate])
+
+    def measure(y, args):
+        state = y[:4]
+        u = controller.command(state, args.params)
+        return u, {f.name: f.measure(state, u, args.params.g) for f in MEASURED_FIELDS}
+
+    def decide(state, args, u=None):
+        # ``u``: the input at ``state`` when the caller has it already.
+        u = controller.command(state, args.params) if u is None else u
+        z_target = controller.balance_height(args.params)
+        margin = singularity_margin(controller, state, args.params)
+        return classify_state(
+            state,
+            u,
+            z_target,
+            args.x_initial,
+            margin,
+            args.margin_initial,
+            args.defined_at_foot,
+            pulling,
+            settings.tolerances,
+        )
+
+    return vector_field, measure, decide
+
+
+def augmented_state(state):
+    """``(x, z, xd, zd, ln|x|)``: the integrated vector of ``state``."""
+    return jnp.concatenate([state, jnp.log(jnp.abs(state[:1]))])

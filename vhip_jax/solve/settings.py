@@ -1,0 +1,44 @@
+"""Integration settings of a sweep or a trajectory (read from configs without JAX)."""
+
+import dataclasses
+
+from vhip_jax.outcomes import BalanceTolerances
+
+#: Runge-Kutta methods by config name. The plain names run diffrax's tableaus with unrolled
+#: stages (several times faster under vmap, see ``unrolled_runge_kutta``); ``*_diffrax``
+#: are diffrax's own solver classes, kept for comparison.
+METHODS = ("tsit5", "dopri5", "dopri8", "tsit5_diffrax", "dopri5_diffrax")
+PRECISIONS = ("float64", "float32")
+#: Default ``(rtol, atol)`` with ``precision = "float32"``: float32 cannot resolve the
+#: float64 defaults (atol 1e-8 is below its resolution at 1 m); measured to classify the
+#: Fig 6 slice alike in fewer steps.
+FLOAT32_TOLERANCES = (1e-5, 1e-6)
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverSettings:
+    """Integration settings (hashable: they are static arguments of the jitted loops).
+
+    Attributes:
+        solver: explicit Runge-Kutta method, one of ``METHODS``.
+        rtol, atol: relative and absolute tolerances of the PID step-size controller.
+        t_max: horizon [s]; a state still undecided then is TIMEOUT.
+        max_steps: step budget per trajectory (accepted and rejected); SOLVER_FAILED past it.
+        precision: ``"float64"`` (default) or ``"float32"``; float32 is faster on GPUs but
+            may need more steps at tight tolerances.
+        tolerances: convergence and decision thresholds.
+    """
+
+    solver: str = "tsit5"
+    # Chosen by measured step counts: on the Fig 6 slice rtol 1e-6 takes ~100 steps per
+    # state against ~210 at 1e-8, with no state classified differently (experiments/).
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    t_max: float = 200.0
+    max_steps: int = 20_000
+    precision: str = "float64"
+    tolerances: BalanceTolerances = BalanceTolerances()
+
+
+#: Tighter settings for single trajectories (time series, plots, energy checks).
+TRAJECTORY_SETTINGS = SolverSettings(rtol=1e-8, atol=1e-10)

@@ -1,0 +1,166 @@
+"""One trajectory with every accepted step kept: one ``diffrax.diffeqsolve``."""
+
+import dataclasses
+import functools
+from typing import NamedTuple
+
+from vhip_jax import float64  # noqa: F401  (before any array is made)
+
+import diffrax
+import jax
+import jax.numpy as jnp
+
+from vhip_jax.controller_plugins import ControllerReference, resolve
+from vhip_jax.controllers import Controller
+from vhip_jax.model import normalized_leg_force
+from vhip_jax.outcomes import UNDECIDED, Outcome
+from vhip_jax.solve.problem import (
+    SOLVERS,
+    augmented_state,
+    error_norm,
+    problem_functions,
+    trajectory_args,
+)
+from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
+
+
+def as_controller(controller) -> Controller:
+    """A :class:`Controller`, or the built-in or plug-in one a name or import path gives."""
+    if isinstance(controller, Controller):
+        return controller
+    if isinstance(controller, str):
+        from vhip_jax.controller_plugins import parse_reference
+
+        return resolve(parse_reference(controller))
+    if isinstance(controller, ControllerReference):
+        return resolve(controller)
+    raise TypeError(f"expected a Controller or a controller name, got {controller!r}")
+
+
+def benign_state(controller: Controller, params, tolerances):
+    """A converged state: what a trajectory decided at t = 0 integrates instead, so that its
+    solve stops at once."""
+    z = controller.balance_height(params)
+    omega = jnp.sqrt(params.g / jnp.abs(z))
+    return jnp.stack([-0.1 * tolerances.position, z, 0.1 * tolerances.position * omega, 0.0 * z])
+
+
+def solve_trajectory(y0, args, controller, allow_pulling, settings, saveat):
+    """One diffrax solve of the augmented vector ``y0`` from ``t = 0`` until decided."""
+    vector_field, _, decide = problem_functions(controller, allow_pulling, settings)
+    term = diffrax.ODETerm(vector_field)
+    solver = SOLVERS[settings.solver]()
+    controller_pid = diffrax.PIDController(
+        rtol=settings.rtol, atol=settings.atol, norm=error_norm(controller.foot_guard)
+    )
+    # The initial step from diffrax's own heuristic, computed here on the bare ODETerm:
+    # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
+    # which at large |a| overflows and leaves a NaN step size that never recovers.
+    t0 = jnp.zeros_like(y0[0])
+    first_step_end, _ = controller_pid.init(
+        term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
+    )
+    event = diffrax.Event(lambda t, y, args, **kwargs: decide(y[:4], args) != UNDECIDED)
+    return diffrax.diffeqsolve(
+        term,
+        solver,
+        t0=t0,
+        t1=settings.t_max,
+        dt0=first_step_end - t0,
+        y0=y0,
+        args=args,
+        saveat=saveat,
+        stepsize_controller=controller_pid,
+        event=event,
+        max_steps=settings.max_steps,
+        throw=False,
+    )
+
+
+def solve_outcome(sol, decided):
+    """Outcome after a solve: decided by the event, or why it stopped."""
+    timed_out = sol.result == diffrax.RESULTS.successful  # reached t_max, no event
+    stopped = jnp.where(timed_out, Outcome.TIMEOUT, Outcome.SOLVER_FAILED)
+    return jnp.where(decided != UNDECIDED, decided, stopped).astype(jnp.int8)
+
+
+class Trajectory(NamedTuple):
+    """Time series of one simulation (accepted step ends).
+
+    Attributes:
+        t: times [s], shape ``(K,)``.
+        state: ``(K, 4)`` states ``(x, z, xd, zd)`` [m, m, m/s, m/s].
+        u: commanded input [1/s^2].
+        leg_force: normalized leg force u |q| / g [-].
+        outcome: final :class:`Outcome`.
+    """
+
+    t: jnp.ndarray
+    state: jnp.ndarray
+    u: jnp.ndarray
+    leg_force: jnp.ndarray
+    outcome: Outcome
+
+
+def simulate_trajectory(
+    initial_state,
+    g: float,
+    z_final: float,
+    *,
+    controller,
+    allow_pulling: bool = False,
+    settings: SolverSettings = TRAJECTORY_SETTINGS,
+    max_points: int = 20_000,
+) -> Trajectory:
+    """Simulate one initial state ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s] and keep every
+    accepted step.
+
+    Args:
+        g: gravitational acceleration [m/s^2].
+        z_final: desired final height [m].
+        controller: a :class:`Controller`, a built-in name or a plug-in import path.
+        allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
+        settings: solver settings (tighter than a sweep's by default).
+        max_points: bound on the saved steps (and the step budget) of this one solve.
+    """
+    settings = dataclasses.replace(settings, max_steps=max_points)
+    controller = as_controller(controller)
+    state0 = jnp.asarray(initial_state, dtype=float)
+    result = _trajectory_arrays(
+        state0,
+        jnp.asarray(g, float),
+        jnp.asarray(z_final, float),
+        controller,
+        allow_pulling,
+        settings,
+    )
+    t, ys, u, leg, outcome = (jax.device_get(v) for v in result)
+    keep = jnp.isfinite(t)
+    return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)))
+
+
+@functools.partial(jax.jit, static_argnums=(3, 4, 5))
+def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
+    _, _, decide = problem_functions(controller, allow_pulling, settings)
+    args = trajectory_args(controller, state0, g, z_final)
+    initial = decide(state0, args)
+    started = initial == UNDECIDED
+    benign = benign_state(controller, args.params, settings.tolerances)
+    y0 = augmented_state(jnp.where(started, state0, benign))
+    saveat = diffrax.SaveAt(t0=True, steps=True)
+    sol = solve_trajectory(y0, args, controller, allow_pulling, settings, saveat)
+    finite = jnp.isfinite(sol.ts)
+    last = jnp.max(jnp.where(finite, jnp.arange(sol.ts.shape[0]), 0))
+    final = sol.ys[last]
+    outcome = solve_outcome(sol, decide(final[:4], args))
+    outcome = jnp.where(started, outcome, initial)
+    # A state decided at the start keeps only its initial point.
+    ts = jnp.where(started | (jnp.arange(sol.ts.shape[0]) == 0), sol.ts, jnp.inf)
+    ys = sol.ys.at[0, :4].set(state0)
+
+    def input_and_force(y):
+        u = controller.command(y[:4], args.params)
+        return u, normalized_leg_force(y[:4], u, args.params.g)
+
+    u, leg = jax.vmap(input_and_force)(ys)
+    return ts, ys, u, leg, outcome

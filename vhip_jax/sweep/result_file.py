@@ -1,0 +1,395 @@
+"""The HDF5 result file of a sweep (a contract: other tools and users' scripts read it).
+
+Layout:
+- root datasets ``x0``, ``z0``, ``xd0``, ``zd0``: 1-D increasing dimension scales with
+  ``units`` and ``long_name``;
+- one group per controller (``/orbital_energy``, ...; a plug-in's group is its ``name``)
+  holding one dataset per result field (``vhip_jax.result_fields.RESULT_FIELDS``: ``outcome``
+  as int8 with ``flag_values``/``flag_meanings``, ``balanced``, ``min_u``, ...), each of
+  shape ``(len(x0), len(z0), len(xd0), len(zd0))`` with the four scales attached and
+  ``units``, ``long_name`` and the fill value of states not computed yet; group attributes
+  ``description``, ``reference`` (built-in name or plug-in import path), ``options``
+  (JSON), ``closed_form`` (the closed form the map is compared with, ``""`` for none) and
+  ``may_pull``, so that a reader never imports a plug-in;
+- ``/closed_form/<name>``: every registered closed form
+  (``vhip_jax.closed_forms.CLOSED_FORMS``) with ``kind``, ``equation`` and ``description``;
+- ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written, and
+  ``/sweep_progress/seconds/<controller>``: the compute time of each chunk [s];
+- root attributes: ``g``, ``z_final``, ``allow_pulling``, ``controllers`` (group names),
+  ``config`` (the TOML text), ``resolved_config`` (the fingerprint, JSON),
+  ``vhip_jax_version``, the solver settings, ``chunk_size``, ``lanes_per_device`` and
+  ``complete``.
+
+Every failure to read is a :class:`vhip_jax.errors.ResultFileError` naming the file and
+what it lacks.
+"""
+
+import dataclasses
+import json
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
+from vhip_jax.controllers import CONTROLLERS, Controller
+from vhip_jax.errors import ResultFileError
+from vhip_jax.outcomes import Outcome
+from vhip_jax.result_fields import FIELDS_BY_NAME, RESULT_FIELDS
+from vhip_jax.sweep.grid import (
+    AXIS_LONG_NAMES,
+    AXIS_NAMES,
+    AXIS_UNITS,
+    Grid,
+    flat_range_slabs,
+    slab_shape,
+)
+
+CLOSED_FORM_GROUP = "closed_form"
+PROGRESS_GROUP = "sweep_progress"
+SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]
+#: Fields every controller group must have to be read at all.
+REQUIRED_FIELDS = ("outcome", "balanced")
+
+
+def package_version() -> str:
+    """The installed vhip_jax version (``"unknown"`` when run from an uninstalled tree)."""
+    try:
+        return version("vhip_jax")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _attach_scales(dataset, scales):
+    # h5py's low-level calls: the ``dataset.dims`` proxies cost most of a file's creation.
+    for dim, (name, scale) in enumerate(zip(AXIS_NAMES, scales)):
+        h5py.h5ds.attach_scale(dataset.id, scale.id, dim)
+        h5py.h5ds.set_label(dataset.id, dim, name.encode())
+
+
+def storage_chunks(shape, target: int = 1 << 13) -> tuple[int, ...]:
+    """HDF5 chunk shape of about ``target`` elements along the C-order flat index, so that
+    writing a contiguous range of states touches few HDF5 chunks."""
+    chunks = [1] * len(shape)
+    size = 1
+    for dim in reversed(range(len(shape))):
+        if size * shape[dim] <= target:
+            chunks[dim] = shape[dim]
+            size *= shape[dim]
+        else:
+            chunks[dim] = max(1, target // size)
+            break
+    return tuple(chunks)
+
+
+def _new_variable(group, name, dtype, units, long_name, fill, shape, scales):
+    dataset = group.create_dataset(
+        name,
+        shape=shape,
+        dtype=dtype,
+        chunks=storage_chunks(shape),
+        fillvalue=fill,
+        compression="gzip",
+        compression_opts=1,  # most of the size gain of gzip at a fraction of its time
+        shuffle=True,  # byte shuffling: smaller and faster to compress on these arrays
+    )
+    dataset.attrs["units"] = units
+    dataset.attrs["long_name"] = long_name
+    _attach_scales(dataset, scales)
+    return dataset
+
+
+def _controller_group(f, controller: Controller, reference, config, scales):
+    group = f.create_group(controller.name)
+    group.attrs["description"] = controller.description
+    group.attrs["reference"] = reference.path
+    group.attrs["options"] = reference.options_json
+    group.attrs["closed_form"] = controller.closed_form_for(config.allow_pulling) or ""
+    group.attrs["may_pull"] = controller.may_pull
+    for field in RESULT_FIELDS:
+        dataset = _new_variable(
+            group, field.name, field.dtype, field.units, field.long_name, field.fill,
+            config.grid.shape, scales,
+        )
+        if field.name == "outcome":
+            dataset.attrs["flag_values"] = np.array([int(o) for o in Outcome], "i1")
+            dataset.attrs["flag_meanings"] = " ".join(o.name for o in Outcome)
+            for outcome in Outcome:
+                dataset.attrs[f"meaning_{outcome.name}"] = outcome.meaning
+
+
+def create_result_file(path, config, controllers, fingerprint: str, num_chunks: int) -> None:
+    """Create an empty, incomplete result file.
+
+    Args:
+        config: the :class:`vhip_jax.sweep.config.SweepConfig`.
+        controllers: its resolved controllers (``config.resolve_controllers()``).
+        fingerprint: what a resume must match (``config.fingerprint(executor)``).
+        num_chunks: chunks per controller.
+    """
+    grid, settings = config.grid, config.settings
+    with h5py.File(path, "w") as f:
+        scales = []
+        for name in AXIS_NAMES:
+            axis = f.create_dataset(name, data=grid.axes[name])
+            axis.make_scale(name)
+            axis.attrs["units"] = AXIS_UNITS[name]
+            axis.attrs["long_name"] = AXIS_LONG_NAMES[name]
+            scales.append(axis)
+        for controller, reference in zip(controllers, config.controllers):
+            _controller_group(f, controller, reference, config, scales)
+        closed = f.create_group(CLOSED_FORM_GROUP)
+        for form in CLOSED_FORMS.values():
+            fill = 0 if form.kind == REGION else np.nan
+            dataset = _new_variable(
+                closed, form.name, form.dtype, form.units, form.label, fill, grid.shape, scales
+            )
+            dataset.attrs["kind"] = form.kind
+            dataset.attrs["equation"] = form.equation
+            dataset.attrs["description"] = form.description
+        progress = f.create_group(PROGRESS_GROUP)
+        names = [c.name for c in controllers]
+        for name in (*names, CLOSED_FORM_GROUP):
+            progress.create_dataset(name, shape=(num_chunks,), dtype="u1", fillvalue=0)
+        seconds = progress.create_group(SECONDS_GROUP)
+        for name in names:
+            dataset = seconds.create_dataset(name, shape=(num_chunks,), dtype="f8")
+            dataset.attrs["units"] = "s"
+        attrs = f.attrs
+        attrs["g"] = config.g
+        attrs["z_final"] = config.z_final
+        attrs["allow_pulling"] = config.allow_pulling
+        attrs["controllers"] = names
+        attrs["config"] = config.text
+        attrs["resolved_config"] = fingerprint
+        attrs["vhip_jax_version"] = package_version()
+        attrs["solver"] = settings.solver
+        attrs["rtol"] = settings.rtol
+        attrs["atol"] = settings.atol
+        attrs["t_max"] = settings.t_max
+        attrs["max_steps"] = settings.max_steps
+        attrs["precision"] = settings.precision
+        for key, value in settings.tolerances._asdict().items():
+            attrs[f"tolerance_{key}"] = value
+        attrs["chunk_size"] = config.chunk_size
+        attrs["lanes_per_device"] = config.lanes_per_device
+        attrs["complete"] = False
+
+
+def write_flat_range(dataset, start: int, values: np.ndarray) -> None:
+    """Write ``values`` to the C-order flat index range starting at ``start``."""
+    for selection, offset, length in flat_range_slabs(start, start + len(values), dataset.shape):
+        dataset[selection] = values[offset : offset + length].reshape(slab_shape(selection))
+
+
+def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
+    """Values at the C-order flat index range ``[start, stop)`` of ``dataset``."""
+    values = np.empty(stop - start, dataset.dtype)
+    for selection, offset, length in flat_range_slabs(start, stop, dataset.shape):
+        values[offset : offset + length] = dataset[selection].ravel()
+    return values
+
+
+@dataclasses.dataclass
+class ControllerResult:
+    """One controller's group of a result file, read into memory.
+
+    ``result["outcome"]`` gives a field's 4D array (``(x0, z0, xd0, zd0)`` axes).
+
+    Attributes:
+        name: group name (the controller's name).
+        description: the controller's one-line description.
+        reference: built-in name or plug-in import path it was simulated from.
+        options: a plug-in's options.
+        closed_form: name of the closed form its map is compared with, or None.
+        fields: the result fields the file holds, by name.
+        chunks_done: per chunk, 1 once written.
+        seconds: compute time of its chunks [s], or None if the file does not record it.
+    """
+
+    name: str
+    description: str
+    reference: str
+    options: dict
+    closed_form: str | None
+    fields: dict
+    chunks_done: np.ndarray | None
+    seconds: float | None
+    path: Path
+
+    def __getitem__(self, field: str) -> np.ndarray:
+        try:
+            return self.fields[field]
+        except KeyError:
+            known = ", ".join(self.fields)
+            raise ResultFileError(
+                f"{str(self.path)!r}: controller {self.name!r} has no field {field!r} (it "
+                f"holds {known}); the file may come from another vhip_jax version"
+            ) from None
+
+    @property
+    def computed(self) -> np.ndarray:
+        """Mask of the states computed so far."""
+        return self.fields["outcome"] >= 0
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """A result file read into memory.
+
+    Attributes:
+        path: where it was read from.
+        grid: the grid of initial states.
+        attrs: the root attributes.
+        controllers: per controller, its :class:`ControllerResult`.
+        closed_form: the closed-form arrays (4D) by name.
+        closed_forms: the :class:`vhip_jax.closed_forms.ClosedForm` of each of them (the
+            registered one, or one rebuilt from the file's attributes).
+        progress: per controller (and ``closed_form``), the chunk done flags.
+    """
+
+    path: Path
+    grid: Grid
+    attrs: dict
+    controllers: dict
+    closed_form: dict
+    closed_forms: dict
+    progress: dict
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.attrs.get("complete", False))
+
+    @property
+    def g(self) -> float:
+        return float(self.attrs["g"])
+
+    @property
+    def z_final(self) -> float:
+        return float(self.attrs["z_final"])
+
+    def controller(self, name: str) -> ControllerResult:
+        """The controller called ``name``; a clear error listing those the file holds."""
+        try:
+            return self.controllers[name]
+        except KeyError:
+            raise ResultFileError(
+                f"controller {name!r} is not in {str(self.path)!r}; it holds: "
+                f"{', '.join(self.controllers) or 'none'}"
+            ) from None
+
+    def paired_closed_form(self, name: str) -> tuple[ClosedForm, np.ndarray] | None:
+        """The closed form controller ``name`` is compared with and its values, or None."""
+        region = self.controller(name).closed_form
+        if region is None:
+            return None
+        if region not in self.closed_form:
+            raise ResultFileError(
+                f"{str(self.path)!r}: controller {name!r} is compared with closed form "
+                f"{region!r}, which the file lacks (it holds: "
+                f"{', '.join(self.closed_form) or 'none'})"
+            )
+        return self.closed_forms[region], self.closed_form[region]
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _closed_form_record(name: str, dataset) -> ClosedForm:
+    if name in CLOSED_FORMS:
+        return CLOSED_FORMS[name]
+    # A closed form this version does not know: described by the file itself.
+    kind = _text(dataset.attrs.get("kind", REGION))
+    return ClosedForm(
+        name=name,
+        equation=_text(dataset.attrs.get("equation", "")),
+        description=_text(dataset.attrs.get("description", dataset.attrs.get("long_name", name))),
+        kind=kind if kind in KINDS else REGION,
+        units=_text(dataset.attrs.get("units", "1")),
+    )
+
+
+def _pairing(group, name: str, allow_pulling: bool) -> str | None:
+    if "closed_form" in group.attrs:
+        return _text(group.attrs["closed_form"]) or None
+    # Files written before the pairing was recorded: the built-in controller's.
+    builtin = CONTROLLERS.get(name)
+    return builtin.closed_form_for(allow_pulling) if builtin is not None else None
+
+
+def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult:
+    if name not in f or not isinstance(f[name], h5py.Group):
+        raise ResultFileError(f"{str(path)!r} lists controller {name!r} but has no group for it")
+    group = f[name]
+    missing = [field for field in REQUIRED_FIELDS if field not in group]
+    if missing:
+        raise ResultFileError(
+            f"{str(path)!r}: controller {name!r} lacks {', '.join(missing)}; the file is "
+            "damaged or not a vhip_jax result file"
+        )
+    fields = {
+        key: group[key][()]
+        for key in [*FIELDS_BY_NAME, *group]
+        if key in group and isinstance(group[key], h5py.Dataset)
+    }
+    seconds = f.get(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")
+    try:
+        options = json.loads(_text(group.attrs.get("options", "{}")))
+    except json.JSONDecodeError:
+        options = {}
+    return ControllerResult(
+        name=name,
+        description=_text(group.attrs.get("description", "")),
+        reference=_text(group.attrs.get("reference", name)),
+        options=options,
+        closed_form=_pairing(group, name, allow_pulling),
+        fields=fields,
+        chunks_done=progress.get(name),
+        seconds=float(seconds[()].sum()) if seconds is not None else None,
+        path=path,
+    )
+
+
+def read_result_file(path) -> SweepResult:
+    """Read a result file written by :func:`vhip_jax.run_sweep`."""
+    path = Path(path)
+    if not path.exists():
+        raise ResultFileError(
+            f"result file {str(path)!r} does not exist: run 'vhip-roa sweep' first"
+        )
+    try:
+        f = h5py.File(path, "r")
+    except OSError as error:
+        raise ResultFileError(f"cannot open {str(path)!r} as HDF5: {error}") from None
+    with f:
+        missing = [n for n in AXIS_NAMES if n not in f]
+        lacking = [k for k in ("controllers", "g", "z_final") if k not in f.attrs]
+        if missing or lacking:
+            raise ResultFileError(
+                f"{str(path)!r} is not a vhip_jax result file (missing "
+                f"{', '.join(missing + [f'attribute {k}' for k in lacking])})"
+            )
+        grid = Grid({name: f[name][()] for name in AXIS_NAMES})
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        allow_pulling = bool(attrs.get("allow_pulling", False))
+        group = f.get(PROGRESS_GROUP)
+        progress = (
+            {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
+            if group is not None
+            else {}
+        )
+        names = [_text(n) for n in f.attrs["controllers"]]
+        controllers = {
+            n: _read_controller(f, path, n, allow_pulling, progress) for n in names
+        }
+        closed = f.get(CLOSED_FORM_GROUP)
+        datasets = (
+            {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}
+            if closed is not None
+            else {}
+        )
+        closed_form = {k: d[()] for k, d in datasets.items()}
+        closed_forms = {k: _closed_form_record(k, d) for k, d in datasets.items()}
+    return SweepResult(path, grid, attrs, controllers, closed_form, closed_forms, progress)

@@ -1,0 +1,103 @@
+"""Grid sweeps: every controller over every initial state, chunk by chunk, into HDF5.
+
+A chunk (``chunk_size`` states) is the unit of work and of checkpointing. Each finished
+chunk goes to the :class:`~vhip_jax.sweep.store.ResultStore` (journal, then HDF5 file), so
+memory stays bounded whatever the grid size. An interrupted sweep (Ctrl-C, ``kill -9``,
+power loss, a full disk) is continued with ``resume=True``: finished chunks are kept and
+only the others are computed. Chunks run in this process (on every local JAX device) or
+on a Dask cluster (``executor``).
+"""
+
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from vhip_jax.errors import ResultFileError
+from vhip_jax.sweep.config import SweepConfig
+from vhip_jax.sweep.local_executor import LocalExecutor
+from vhip_jax.sweep.output_lock import output_lock
+from vhip_jax.sweep.store import ResultStore, stored_fingerprint
+
+
+def _run(store: ResultStore, executor, force, resume, progress) -> bool:
+    """The sweep itself (with the output locked); returns whether the file is complete."""
+    config = store.config
+    grid, chunk_size = config.grid, config.chunk_size
+    results = None
+    if store.prepare(force=force, resume=resume):
+        # Every chunk is to do: the executor may start the first one before the file is
+        # created, which then costs nothing while the devices work.
+        tasks = [(n, k) for n in store.names for k in range(store.num_chunks)]
+        results = executor.run(config.text, tasks)
+        store.create()
+    with store.writing():
+        store.write_closed_forms()
+        tasks = store.pending_tasks()
+        if results is None:
+            results = executor.run(config.text, tasks)
+        total = sum(np.subtract(*grid.chunk_bounds(k, chunk_size)[::-1]) for _, k in tasks)
+        with tqdm(
+            total=int(total),
+            unit="state",
+            unit_scale=True,
+            disable=not progress,
+            desc="sweep",
+            dynamic_ncols=True,
+            smoothing=0.1,
+        ) as bar:
+            for name, chunk, arrays, seconds in results:
+                store.record(name, chunk, arrays, seconds)
+                bar.set_description(name)
+                bar.update(len(arrays["outcome"]))
+        return store.finish()
+
+
+def run_sweep(
+    config: SweepConfig,
+    path,
+    *,
+    force: bool = False,
+    resume: bool = False,
+    progress: bool = True,
+    executor=None,
+) -> Path:
+    """Run a sweep into the HDF5 file ``path``; returns the path.
+
+    Args:
+        config: the validated sweep configuration.
+        path: output file; an existing one is refused unless ``force`` or ``resume``.
+        force: overwrite an existing file.
+        resume: continue an interrupted sweep of the same config (finished chunks kept).
+        progress: show a progress bar (states done, states per second, ETA).
+        executor: where chunks run: :class:`LocalExecutor` (default) or
+            :class:`vhip_jax.sweep.dask_executor.DaskExecutor`.
+
+    Raises:
+        ConfigError: a controller cannot be loaded.
+        ResultFileError: the output is refused, or reading or writing it failed (then the
+            finished chunks are kept and ``resume=True`` continues).
+    """
+    path = Path(path)
+    if force and resume:
+        raise ResultFileError("force and resume exclude each other: pick one")
+    executor = executor or LocalExecutor()
+    controllers = config.resolve_controllers()  # before any file is touched
+    store = ResultStore(path, config, controllers, config.fingerprint(executor.kind))
+    with output_lock(path) as remove_lock:
+        try:
+            if _run(store, executor, force, resume, progress):
+                store.remove_journal()
+        finally:
+            # The lock file stays only beside an unfinished sweep (where it says who ran it).
+            if not store.journal.exists():
+                remove_lock()
+    return path
+
+
+def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> Path:
+    """Reuse ``path`` if it holds this very sweep (resuming it if unfinished), otherwise
+    compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
+    path = Path(path)
+    same = stored_fingerprint(path) == config.fingerprint()
+    return run_sweep(config, path, resume=same, force=not same, progress=progress)

@@ -1,0 +1,262 @@
+"""A sweep's result file and its journal, owned together.
+
+The sweep asks the store what is done, hands it each finished chunk and tells it when it
+is complete; the store keeps the crash-safe journal (:mod:`.journal`) and the HDF5 file
+(:mod:`.result_file`) in step and checks the fingerprint on resume. A chunk goes to the
+journal first and then to the HDF5 file, so whatever fails (a full disk, a lost
+permission, a vanished folder) the finished chunks survive and ``--resume`` continues.
+Every such failure is one :class:`vhip_jax.errors.ResultFileError` line naming the file,
+what failed and how to continue.
+"""
+
+import contextlib
+import re
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from vhip_jax.closed_forms import CLOSED_FORMS
+from vhip_jax.errors import ResultFileError
+from vhip_jax.result_fields import RESULT_FIELDS
+from vhip_jax.sweep.journal import Journal
+from vhip_jax.sweep.result_file import (
+    CLOSED_FORM_GROUP,
+    PROGRESS_GROUP,
+    SECONDS_GROUP,
+    create_result_file,
+    read_flat_range,
+    write_flat_range,
+)
+
+_HDF5_REASON = re.compile(r"error message = '([^']+)'")
+
+
+def failure_reason(error: BaseException) -> str:
+    """The operating system's words for an I/O failure (also out of HDF5's messages)."""
+    if isinstance(error, OSError) and error.strerror:
+        return error.strerror
+    text = str(error)
+    found = _HDF5_REASON.search(text)
+    if found:
+        return found.group(1)
+    return text.strip().splitlines()[0] if text.strip() else type(error).__name__
+
+
+def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
+    """Every registered closed form at the given initial states (for comparison only)."""
+    x0, z0, xd0, zd0 = states.T
+    return {
+        form.name: np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final)).astype(form.dtype)
+        for form in CLOSED_FORMS.values()
+    }
+
+
+class ResultStore:
+    """The result file ``path`` and its journal for one sweep.
+
+    Args:
+        path: the HDF5 result file.
+        config: the :class:`vhip_jax.sweep.config.SweepConfig`.
+        controllers: its resolved controllers.
+        fingerprint: the sweep's fingerprint (``config.fingerprint(executor)``).
+    """
+
+    def __init__(self, path, config, controllers, fingerprint: str):
+        self.path = Path(path)
+        self.config = config
+        self.controllers = tuple(controllers)
+        self.names = tuple(c.name for c in self.controllers)
+        self.fingerprint = fingerprint
+        self.journal = Journal(self.path)
+        self.num_chunks = config.grid.num_chunks(config.chunk_size)
+        self._file = None
+
+    # ----------------------------------------------------------------------------------
+    # Errors
+
+    def failed(self, what: str, error: BaseException, target=None) -> ResultFileError:
+        """The one-line error of an I/O failure while doing ``what``."""
+        target = self.path if target is None else target
+        return ResultFileError(
+            f"{what} {str(target)!r} failed: {failure_reason(error)}. Finished chunks are "
+            f"kept in {str(self.journal.path)!r}: fix the cause (free space, permissions), "
+            "then run the same sweep with --resume"
+        )
+
+    @contextlib.contextmanager
+    def _io(self, what: str, target=None):
+        try:
+            yield
+        except ResultFileError:
+            raise
+        except (OSError, RuntimeError, ValueError) as error:  # h5py raises all three
+            self._abandon_file()
+            raise self.failed(what, error, target) from None
+
+    def _abandon_file(self):
+        """Close the HDF5 file after a failure without letting its close fail again."""
+        handle, self._file = self._file, None
+        if handle is not None:
+            with contextlib.suppress(Exception):
+                handle.close()
+
+    # ----------------------------------------------------------------------------------
+    # Starting
+
+    def prepare(self, *, force: bool, resume: bool) -> bool:
+        """Refuse, or rebuild the result file, and start or keep the journal. Returns True
+        for a fresh sweep, whose file :meth:`create` makes (once the first chunk is on its
+        way)."""
+        path, journal = self.path, self.journal
+        different = (
+            f"cannot resume {str(path)!r}: it was made from a different config (or with other "
+            "defaults, lane count or executor); use the same config, or --force to start again"
+        )
+        if resume and journal.exists():
+            if journal.fingerprint() != self.fingerprint:
+                raise ResultFileError(different)
+            # The HDF5 file may have been left half-written: rebuild it from the journal.
+            self.create()
+            with self.writing():
+                for name in self.names:
+                    for chunk in journal.chunks(name):
+                        arrays = journal.load(name, chunk)
+                        seconds = float(arrays.pop("_seconds"))
+                        self._write_chunk(name, chunk, arrays, seconds)
+            return False
+        if resume and path.exists():
+            stored, complete = self._stored_fingerprint()
+            if stored is None:
+                raise ResultFileError(
+                    f"cannot resume {str(path)!r}: it is unreadable and has no journal; use "
+                    "--force to start again"
+                )
+            if stored != self.fingerprint:
+                raise ResultFileError(different)
+            with self._io("starting the journal of", journal.path):
+                journal.start(self.fingerprint)
+                if not complete:
+                    self._journal_finished_chunks()
+            return False
+        if path.exists() and not force and not resume:
+            raise ResultFileError(
+                f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
+            )
+        with self._io("starting the journal of", journal.path):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            journal.start(self.fingerprint)
+        return True
+
+    def create(self) -> None:
+        """Create the empty result file."""
+        with self._io("creating"):
+            create_result_file(
+                self.path, self.config, self.controllers, self.fingerprint, self.num_chunks
+            )
+
+    def _stored_fingerprint(self):
+        try:
+            with h5py.File(self.path, "r") as f:
+                return f.attrs.get("resolved_config", ""), bool(f.attrs.get("complete", False))
+        except OSError:
+            return None, False
+
+    def _journal_finished_chunks(self) -> None:
+        """Copy the chunks a readable result file already holds into the fresh journal, so
+        that a later crash and resume cannot lose them."""
+        grid, chunk_size = self.config.grid, self.config.chunk_size
+        with h5py.File(self.path, "r") as f:
+            for name in self.names:
+                seconds = f[PROGRESS_GROUP][SECONDS_GROUP][name][()]
+                for chunk in np.flatnonzero(f[PROGRESS_GROUP][name][()]):
+                    start, stop = grid.chunk_bounds(int(chunk), chunk_size)
+                    arrays = {
+                        field.name: read_flat_range(f[name][field.name], start, stop)
+                        for field in RESULT_FIELDS
+                    }
+                    self.journal.record(
+                        name, int(chunk), {**arrays, "_seconds": seconds[chunk]}
+                    )
+
+    # ----------------------------------------------------------------------------------
+    # Writing
+
+    @contextlib.contextmanager
+    def writing(self):
+        """Keep the result file open for writing inside the block."""
+        with self._io("opening"):
+            self._file = h5py.File(self.path, "r+")
+        try:
+            yield self
+        finally:
+            if self._file is not None:
+                with self._io("closing"):
+                    self._file.close()
+                self._file = None
+
+    def done_flags(self, name: str) -> np.ndarray:
+        """Per chunk of controller ``name`` (or ``"closed_form"``), 1 once written."""
+        with self._io("reading"):
+            return self._file[PROGRESS_GROUP][name][()]
+
+    def pending_tasks(self) -> list:
+        """``(controller name, chunk)`` of every chunk not written yet."""
+        return [(n, int(k)) for n in self.names for k in np.flatnonzero(self.done_flags(n) == 0)]
+
+    def write_closed_forms(self) -> None:
+        """Compute and write the closed forms of every chunk that lacks them."""
+        grid, chunk_size = self.config.grid, self.config.chunk_size
+        with self._io("writing the closed forms to"):
+            f = self._file
+            for chunk in np.flatnonzero(f[PROGRESS_GROUP][CLOSED_FORM_GROUP][()] == 0):
+                start, stop = grid.chunk_bounds(int(chunk), chunk_size)
+                values = closed_form_chunk(grid.states(start, stop), self.config.g,
+                                           self.config.z_final)
+                for name, array in values.items():
+                    write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
+                f[PROGRESS_GROUP][CLOSED_FORM_GROUP][chunk] = 1
+            f.flush()
+
+    def record(self, name: str, chunk: int, arrays: dict, seconds: float) -> None:
+        """Keep one finished chunk: in the journal first, then in the result file."""
+        with self._io("writing the journal of", self.journal.path):
+            self.journal.record(name, chunk, {**arrays, "_seconds": np.float64(seconds)})
+        with self._io("writing"):
+            self._write_chunk(name, chunk, arrays, seconds)
+
+    def _write_chunk(self, name, chunk, arrays, seconds):
+        f = self._file
+        start, _ = self.config.grid.chunk_bounds(chunk, self.config.chunk_size)
+        for field, values in arrays.items():
+            write_flat_range(f[name][field], start, values)
+        f[PROGRESS_GROUP][SECONDS_GROUP][name][chunk] = seconds
+        f[PROGRESS_GROUP][name][chunk] = 1
+        # One flush per chunk: the journal, not the HDF5 file, is what a resume trusts.
+        f.flush()
+
+    def finish(self) -> bool:
+        """Mark the file complete if every chunk is written; returns whether it is."""
+        with self._io("finishing"):
+            f = self._file
+            complete = all(
+                f[PROGRESS_GROUP][n][()].all() for n in (*self.names, CLOSED_FORM_GROUP)
+            )
+            f.attrs["complete"] = bool(complete)
+            f.flush()
+        return complete
+
+    def remove_journal(self) -> None:
+        self.journal.remove()
+
+
+def stored_fingerprint(path) -> str | None:
+    """The fingerprint a result file or its journal holds, or None."""
+    journal = Journal(path)
+    if journal.exists():
+        return journal.fingerprint()
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("resolved_config", None)
+    except OSError:
+        return None
