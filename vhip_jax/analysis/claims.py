@@ -9,17 +9,13 @@ import math
 import numpy as np
 
 from vhip_jax import closed_forms
+from vhip_jax.analysis.thresholds import empirical_ratio_threshold
+from vhip_jax.defaults import G, Z_FINAL
 from vhip_jax.outcomes import Outcome
-from vhip_jax.simulation import (
-    TRAJECTORY_SETTINGS,
-    SolverSettings,
-    simulate_trajectory,
-)
-from vhip_jax.batch_runner import simulate_states
-from vhip_jax.thresholds import empirical_ratio_threshold
+from vhip_jax.solve.dispatch import simulate_states
+from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
+from vhip_jax.solve.trajectory import simulate_trajectory
 
-G = 9.8  # [m/s^2] the paper's gravity
-Z_FINAL = 1.0  # [m] the paper's final height
 X0_COP = -0.4  # [m] where the paper states its CoP equivalents
 SLOPE_RAYS_X0 = (-0.4, -0.25, -0.1, 0.1, 0.25, 0.4)  # [m] rays used to measure the slopes
 
@@ -84,7 +80,7 @@ def figure_case_claims(settings: SolverSettings = TRAJECTORY_SETTINGS) -> list[d
     ]
     for name, controller, xd0, pulling, expected in cases:
         trajectory = simulate_trajectory(
-            (-0.3, 1.0, xd0, 0.0), G, Z_FINAL, controller_name=controller,
+            (-0.3, 1.0, xd0, 0.0), G, Z_FINAL, controller=controller,
             allow_pulling=pulling, settings=settings,
         )
         note = f"min u = {float(trajectory.u.min()):.4g} 1/s^2"
@@ -93,8 +89,8 @@ def figure_case_claims(settings: SolverSettings = TRAJECTORY_SETTINGS) -> list[d
 
 
 def _outcomes(controller, states, settings):
-    result = simulate_states(states, G, Z_FINAL, controller_name=controller, settings=settings)
-    return np.asarray(result.outcome)
+    result = simulate_states(states, G, Z_FINAL, controller=controller, settings=settings)
+    return result["outcome"]
 
 
 def dilation_claims(num_rays: int = 2048, seed: int = 2016,

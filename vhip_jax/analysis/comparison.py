@@ -2,25 +2,18 @@
 
 import numpy as np
 
-from vhip_jax.controllers import get_controller
-from vhip_jax.outcomes import Outcome
-
-
-def closed_form_name(controller_name: str, allow_pulling: bool) -> str | None:
-    """The closed form a controller's simulated map should match, or None.
-
-    (25) describes the orbital energy controller under unilateral contact only.
-    """
-    controller = get_controller(controller_name)
-    return None if allow_pulling and controller.may_pull else controller.closed_form
+from vhip_jax.closed_forms import REGION, ClosedForm
+from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 
 
 def outcome_counts(outcome: np.ndarray) -> dict:
-    """Number of states with each outcome, by outcome name."""
-    counts = np.bincount(outcome.ravel().astype(np.int64) + 1, minlength=len(Outcome) + 1)
-    result = {o.name: int(counts[int(o) + 1]) for o in Outcome}
-    if counts[0]:
-        result["NOT_COMPUTED"] = int(counts[0])
+    """Number of states with each outcome, by outcome name (``NOT_COMPUTED`` if any)."""
+    codes = outcome.ravel().astype(np.int64)
+    counts = np.bincount(codes[codes >= 0], minlength=len(Outcome))
+    result = {o.name: int(counts[int(o)]) for o in Outcome}
+    missing = int(np.sum(codes == NOT_COMPUTED))
+    if missing:
+        result[NOT_COMPUTED_NAME] = missing
     return result
 
 
@@ -46,76 +39,92 @@ def agreement(balanced: np.ndarray, closed_form: np.ndarray, computed=None) -> d
     }
 
 
-def closed_form_threshold_xd0(region: str, x0, z0, zd0, g: float, z_final: float):
-    """Closed-form boundary ``xd0*`` [m/s] on the xd0 ray through each ``(x0, z0, zd0)``.
+def closed_form_threshold_xd0(form: ClosedForm, x0, z0, zd0, g: float, z_final: float):
+    """Closed-form boundary ``xd0*`` [m/s] on the xd0 ray through each ``(x0, z0, zd0)``,
+    or None when the closed form has no ratio threshold.
 
-    Both regions depend on ``(x0, xd0)`` only through ``a0 = xd0 / x0``, and by the
+    The paper's regions depend on ``(x0, xd0)`` only through ``a0 = xd0 / x0``, and by the
     dilation property each ray crosses the boundary once, at ``xd0* = a0* x0``.
     """
-    from vhip_jax.closed_forms import RATIO_THRESHOLDS
+    if form.ratio_threshold is None:
+        return None
+    return form.ratio_threshold(z0, zd0, g, z_final) * x0
 
-    return RATIO_THRESHOLDS[region](z0, zd0, g, z_final) * x0
 
-
-def relative_boundary_distance(region: str, x0, z0, xd0, zd0, g: float, z_final: float):
-    """``|xd0 - xd0*| / |xd0*|`` [-]: how far along its xd0 ray a state is from the boundary."""
-    threshold = closed_form_threshold_xd0(region, x0, z0, zd0, g, z_final)
+def relative_boundary_distance(form: ClosedForm, x0, z0, xd0, zd0, g: float, z_final: float):
+    """``|xd0 - xd0*| / |xd0*|`` [-]: how far along its xd0 ray a state is from the
+    closed-form boundary (None when the closed form has no ratio threshold)."""
+    threshold = closed_form_threshold_xd0(form, x0, z0, zd0, g, z_final)
+    if threshold is None:
+        return None
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.abs(xd0 - threshold) / np.abs(threshold)
+
+
+def controller_comparison(result, name: str, axes_mesh) -> dict:
+    """The comparison entry of one controller of a result file (see :func:`compare_result`)."""
+    data = result.controller(name)
+    pairing = result.paired_closed_form(name)
+    form, values = pairing if pairing is not None else (None, None)
+    entry = {
+        "description": data.description,
+        "reference": data.reference,
+        "closed_form": form.name if form is not None else None,
+        "closed_form_kind": form.kind if form is not None else None,
+        "states": int(data["outcome"].size),
+        "computed": int(data.computed.sum()),
+        "outcome_counts": outcome_counts(data["outcome"]),
+    }
+    if form is None or form.kind != REGION:
+        return entry
+    computed = data.computed
+    stats = agreement(data["balanced"], values, computed)
+    disagree = computed & (data["balanced"].astype(bool) != values.astype(bool))
+    x0, z0, xd0, zd0 = (axis[disagree] for axis in axes_mesh)
+    distance = relative_boundary_distance(form, x0, z0, xd0, zd0, result.g, result.z_final)
+    entry["confusion"] = {
+        k: stats[k] for k in ("both", "simulated_only", "closed_form_only", "neither")
+    }
+    entry["agreement"] = stats["agreement"]
+    entry["iou"] = stats["iou"]
+    entry["disagreements"] = int(disagree.sum())
+    have = distance is not None and distance.size > 0
+    entry["boundary_distance"] = {
+        "max": float(np.max(distance)) if have else None,
+        "median": float(np.median(distance)) if have else None,
+    }
+    return entry
 
 
 def compare_result(result) -> dict:
     """Every comparison number of a result file under stable keys (``vhip-roa compare --json``).
 
     Keys: ``file``, ``complete``, ``grid_shape``, ``g``, ``z_final``, ``allow_pulling`` and
-    ``controllers``: per controller ``closed_form`` (region name or None), ``states``,
-    ``outcome_counts`` (by outcome name) and, where a closed form applies, ``confusion``
-    (``both``, ``simulated_only``, ``closed_form_only``, ``neither``), ``agreement`` and
-    ``iou`` (fractions; IoU None if both regions are empty), ``disagreements`` (count) and ``boundary_distance`` (``max`` and
-    ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none).
+    ``controllers``: per controller ``description``, ``reference`` (built-in name or
+    plug-in import path), ``closed_form`` (name or None) and ``closed_form_kind``
+    (``"region"``, ``"line"`` or None), ``states``, ``computed`` (states simulated so far),
+    ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any) and, where the closed form
+    is a region, ``confusion`` (``both``, ``simulated_only``, ``closed_form_only``,
+    ``neither``), ``agreement`` and ``iou`` (fractions of the computed states; IoU None if
+    both regions are empty), ``disagreements`` (count) and ``boundary_distance`` (``max``
+    and ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none
+    or if the closed form has no ratio threshold). A line (the LIP's (15)) has no area:
+    nothing is compared with it.
     """
-    g, z_final = float(result.attrs["g"]), float(result.attrs["z_final"])
-    pulling = bool(result.attrs["allow_pulling"])
-    x0, z0, xd0, zd0 = np.meshgrid(*result.grid.axes.values(), indexing="ij")
-    report = {
+    mesh = np.meshgrid(*result.grid.axes.values(), indexing="ij")
+    return {
         "file": str(result.path),
         "complete": result.complete,
         "grid_shape": list(result.grid.shape),
-        "g": g,
-        "z_final": z_final,
-        "allow_pulling": pulling,
-        "controllers": {},
+        "g": result.g,
+        "z_final": result.z_final,
+        "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
+        "controllers": {name: controller_comparison(result, name, mesh) for name in result.controllers},
     }
-    for name, data in result.controllers.items():
-        entry = {
-            "closed_form": closed_form_name(name, pulling),
-            "states": int(data["outcome"].size),
-            "outcome_counts": outcome_counts(data["outcome"]),
-        }
-        region = entry["closed_form"]
-        if region is not None:
-            computed = data["outcome"] >= 0
-            stats = agreement(data["balanced"], result.closed_form[region], computed)
-            disagree = computed & (
-                data["balanced"].astype(bool) != result.closed_form[region].astype(bool)
-            )
-            distance = relative_boundary_distance(
-                region, x0[disagree], z0[disagree], xd0[disagree], zd0[disagree], g, z_final
-            )
-            entry["confusion"] = {k: stats[k] for k in ("both", "simulated_only", "closed_form_only", "neither")}
-            entry["agreement"] = stats["agreement"]
-            entry["iou"] = stats["iou"]
-            entry["disagreements"] = int(disagree.sum())
-            entry["boundary_distance"] = {
-                "max": float(np.max(distance)) if distance.size else None,
-                "median": float(np.median(distance)) if distance.size else None,
-            }
-        report["controllers"][name] = entry
-    return report
 
 
 def comparison_markdown(report: dict) -> str:
-    """The comparison report as a Markdown table (``vhip-roa compare --markdown``)."""
+    """The comparison report as Markdown tables (``vhip-roa compare --markdown``)."""
     lines = [
         f"Comparison for `{report['file']}` (grid {' x '.join(map(str, report['grid_shape']))}, "
         f"g = {report['g']} m/s^2, z_final = {report['z_final']} m"
@@ -130,18 +139,22 @@ def comparison_markdown(report: dict) -> str:
         return "-" if v is None else f"{v:.3g}"
 
     for name, e in report["controllers"].items():
-        if e["closed_form"] is None:
-            lines.append(f"| {name} | none | - | - | - | - | - | - | - | - |")
+        if "confusion" not in e:
+            what = "none" if e["closed_form"] is None else f"{e['closed_form']} (a line)"
+            lines.append(f"| {name} | {what} | - | - | - | - | - | - | - | - |")
             continue
         c = e["confusion"]
+        iou = "-" if e["iou"] is None else format(e["iou"], ".4f")
         lines.append(
-            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {'-' if e['iou'] is None else format(e['iou'], '.4f')} | {c['both']} "
+            f"| {name} | {e['closed_form']} | {e['agreement']:.4%} | {iou} | {c['both']} "
             f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
             f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
         )
-    lines += ["", "| controller | " + " | ".join(o.name for o in Outcome) + " |",
-              "|---|" + "---|" * len(Outcome)]
+    names = [o.name for o in Outcome]
+    if any(NOT_COMPUTED_NAME in e["outcome_counts"] for e in report["controllers"].values()):
+        names.append(NOT_COMPUTED_NAME)
+    lines += ["", "| controller | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     for name, e in report["controllers"].items():
         counts = e["outcome_counts"]
-        lines.append(f"| {name} | " + " | ".join(str(counts[o.name]) for o in Outcome) + " |")
+        lines.append(f"| {name} | " + " | ".join(str(counts.get(n, 0)) for n in names) + " |")
     return "\n".join(lines)

@@ -8,18 +8,21 @@ value and the value measured by simulation.
 import json
 from pathlib import Path
 
-from vhip_jax.claims import (
+from vhip_jax.analysis.claims import (
     claims_markdown,
     dilation_claims,
     figure_case_claims,
     slope_claims,
 )
-from vhip_jax.comparison import compare_result, comparison_markdown
-from vhip_jax.config import load_config
+from vhip_jax.analysis.comparison import compare_result, comparison_markdown
+from vhip_jax.defaults import G, Z_FINAL
 from vhip_jax.errors import UsageError
-from vhip_jax.plotting import plot_result, plot_trajectories
-from vhip_jax.results_file import read_result_file
-from vhip_jax.sweep import run_or_reuse
+from vhip_jax.plotting.roa_figures import plot_result
+from vhip_jax.plotting.trajectory_figures import plot_trajectories
+from vhip_jax.solve.trajectory import simulate_runs
+from vhip_jax.sweep.config import load_config
+from vhip_jax.sweep.result_file import read_result_file
+from vhip_jax.sweep.run import run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
 FIG4_STATES = ((-0.3, 1.0, 0.8, 0.0),)
@@ -52,10 +55,12 @@ def reproduce_paper(
         path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
         results[name] = path
     _say("[paper] figures", quiet)
-    plot_result(results["fig6"], "fig6", output_dir / "fig6.png")
-    plot_result(results["fig5"], "fig5", output_dir / "fig5.png")
-    plot_trajectories(FIG3_STATES, ["orbital_energy"], output_dir / "fig3.png", allow_pulling=True)
-    plot_trajectories(FIG4_STATES, ["clipped"], output_dir / "fig4.png")
+    plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
+    plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
+    fig3 = simulate_runs(FIG3_STATES, ["orbital_energy"], G, Z_FINAL, allow_pulling=True)
+    plot_trajectories(fig3, output_dir / "fig3.png", allow_pulling=True)
+    fig4 = simulate_runs(FIG4_STATES, ["clipped"], G, Z_FINAL, allow_pulling=False)
+    plot_trajectories(fig4, output_dir / "fig4.png")
     _say("[paper] claims: bisection on simulated outcomes, Fig 3/4 cases, dilation, double cone", quiet)
     claims = slope_claims() + figure_case_claims() + dilation_claims(dilation_rays)
     comparisons = {name: compare_result(read_result_file(p)) for name, p in results.items()}

@@ -3,13 +3,13 @@
 import html
 from pathlib import Path
 
-from vhip_jax.comparison import compare_result
-from vhip_jax.config import load_config
+from vhip_jax.analysis.comparison import compare_result
 from vhip_jax.errors import UsageError
-from vhip_jax.grid import AXIS_NAMES
-from vhip_jax.plotting import plot_result
-from vhip_jax.results_file import read_result_file
-from vhip_jax.sweep import run_or_reuse
+from vhip_jax.plotting.roa_figures import plot_slice
+from vhip_jax.sweep.config import load_config
+from vhip_jax.sweep.grid import AXIS_NAMES
+from vhip_jax.sweep.result_file import read_result_file
+from vhip_jax.sweep.run import run_or_reuse
 
 COLUMNS = (
     "controller", "closed form", "agreement", "IoU", "disagreeing", "max boundary dist",
@@ -33,28 +33,31 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     raise UsageError(f"{source}: give TOML configs or .h5 result files")
 
 
-def _slice_fix(result) -> list[str]:
-    """Fix z0 and zd0 at z_final and 0 where the grid holds them, else at a grid value."""
-    wanted = {"z0": float(result.attrs["z_final"]), "zd0": 0.0}
-    fixes = []
+def _slice_values(result) -> dict:
+    """z0 and zd0 at z_final and 0 where the grid holds them, else at a grid value [m, m/s]."""
+    wanted = {"z0": result.z_final, "zd0": 0.0}
+    values = {}
     for name in ("z0", "zd0"):
         axis = result.grid.axes[name]
-        value = wanted[name] if axis[0] <= wanted[name] <= axis[-1] else axis[len(axis) // 2]
-        fixes.append(f"{name}={value}")
-    return fixes
+        inside = axis[0] <= wanted[name] <= axis[-1]
+        values[name] = wanted[name] if inside else float(axis[len(axis) // 2])
+    return values
 
 
 def _rows(result, report) -> list[list[str]]:
     rows = []
     for name, entry in report["controllers"].items():
-        seconds = result.controllers[name]["seconds"]
+        seconds = result.controller(name).seconds
         rate = entry["states"] / seconds if seconds else None
-        cf = entry["closed_form"]
+        compared = "confusion" in entry
+        cf = entry["closed_form"] or "none"
+        if entry["closed_form"] and not compared:
+            cf += " (a line)"
         distance = entry.get("boundary_distance", {})
         rows.append([
-            name, cf or "none",
-            _fmt(entry.get("agreement"), ".4%") if cf else "-",
-            _fmt(entry.get("iou"), ".4f") if cf else "-",
+            name, cf,
+            _fmt(entry.get("agreement"), ".4%") if compared else "-",
+            _fmt(entry.get("iou"), ".4f") if compared else "-",
             str(entry.get("disagreements", "-")),
             _fmt(distance.get("max")), _fmt(distance.get("median")),
             _fmt(seconds, ".1f"), _fmt(rate, ",.0f"),
@@ -72,7 +75,7 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         result = read_result_file(path)
         report = compare_result(result)
         figure = output_dir / f"{path.stem}.png"
-        plot_result(path, "slice", figure, fix=_slice_fix(result))
+        plot_slice(result, figure, fixed=_slice_values(result))
         grid = ", ".join(
             f"{n} {result.grid.axes[n][0]:g}" + (f"..{result.grid.axes[n][-1]:g} ({len(result.grid.axes[n])})" if len(result.grid.axes[n]) > 1 else "")
             for n in AXIS_NAMES

@@ -1,45 +1,74 @@
-"""``vhip-roa info``: a human-readable summary of a result file."""
+"""A human-readable summary of a result file (``vhip-roa info``)."""
 
-from vhip_jax.comparison import agreement, closed_form_name, outcome_counts
-from vhip_jax.grid import AXIS_NAMES, AXIS_UNITS
-from vhip_jax.results_file import read_result_file
+import numpy as np
+
+from vhip_jax.analysis.comparison import compare_result
+from vhip_jax.result_fields import FIELDS_BY_NAME
+from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
 
 
-def describe(path) -> str:
-    """Grid, settings, per-controller outcome counts and closed-form agreement."""
-    result = read_result_file(path)
+def _field_range(name, values, computed) -> str:
+    field = FIELDS_BY_NAME.get(name)
+    units = f" [{field.units}]" if field is not None and field.units != "1" else ""
+    finite = values[computed & np.isfinite(values)] if values.dtype.kind == "f" else values[computed]
+    if not finite.size:
+        return f"{name}{units}: -"
+    return f"{name}{units} {finite.min():.4g} .. {finite.max():.4g}"
+
+
+def describe(result) -> str:
+    """Grid, settings, per-controller chunks done, outcome counts, ranges of the result
+    fields and agreement with the closed forms, of a :class:`vhip_jax.SweepResult`."""
     a = result.attrs
+    status = (
+        "complete" if result.complete else "INCOMPLETE (resume with vhip-roa sweep ... --resume)"
+    )
     lines = [
-        f"{path}: {'complete' if result.complete else 'INCOMPLETE (resume with vhip-roa sweep ... --resume)'}",
-        f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, allow_pulling = {bool(a['allow_pulling'])}",
-        f"solver: {a['solver']}, rtol = {a['rtol']}, atol = {a['atol']}, t_max = {a['t_max']} s, "
-        f"max_steps = {a['max_steps']}, chunk_size = {a['chunk_size']}",
+        f"{result.path}: {status}",
+        f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
+        f"allow_pulling = {bool(a.get('allow_pulling', False))}",
+        f"solver: {a.get('solver')}, rtol = {a.get('rtol')}, atol = {a.get('atol')}, "
+        f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "
+        f"chunk_size = {a.get('chunk_size')}",
         f"grid: {result.grid.size} states, shape {result.grid.shape}",
     ]
     for name in AXIS_NAMES:
         axis = result.grid.axes[name]
-        span = f"{axis[0]:g}" if len(axis) == 1 else f"{axis[0]:g} .. {axis[-1]:g} ({len(axis)} values)"
+        span = (
+            f"{axis[0]:g}" if len(axis) == 1 else f"{axis[0]:g} .. {axis[-1]:g} ({len(axis)} values)"
+        )
         lines.append(f"  {name:>4} [{AXIS_UNITS[name]}]: {span}")
-    for controller, data in result.controllers.items():
-        done = result.progress.get(controller)
+    report = compare_result(result)
+    for name, entry in report["controllers"].items():
+        data = result.controller(name)
+        done = data.chunks_done
         chunks = f"{int(done.sum())}/{len(done)} chunks" if done is not None else ""
-        seconds = data["seconds"]
         rate = (
-            f", {result.grid.size / seconds:,.0f} states/s (compile included)"
-            if seconds and result.complete else ""
+            f", {result.grid.size / data.seconds:,.0f} states/s (compile included)"
+            if data.seconds and result.complete
+            else ""
         )
-        lines.append(f"{controller}: {chunks}{rate}")
-        counts = outcome_counts(data["outcome"])
+        source = f" (plug-in {data.reference})" if data.reference != name else ""
+        lines.append(f"{name}{source}: {chunks}{rate}")
+        counts = entry["outcome_counts"]
         lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
-        reference = closed_form_name(controller, bool(a["allow_pulling"]))
-        if reference is None:
+        computed = data.computed
+        ranges = [
+            _field_range(field, values, computed)
+            for field, values in data.fields.items()
+            if field not in ("outcome", "balanced")
+        ]
+        lines.append("  " + "; ".join(ranges))
+        if entry["closed_form"] is None:
             lines.append("  closed form: none applies")
-            continue
-        stats = agreement(data["balanced"], result.closed_form[reference], data["outcome"] >= 0)
-        iou = "n/a (both empty)" if stats["iou"] is None else f"{stats['iou']:.4f}"
-        lines.append(
-            f"  vs closed form {reference}: agreement {stats['agreement']:.4%}, IoU {iou}, "
-            f"balanced in both {stats['both']}, simulated only {stats['simulated_only']}, "
-            f"closed form only {stats['closed_form_only']}"
-        )
+        elif "confusion" not in entry:
+            lines.append(f"  closed form: {entry['closed_form']} (a line: no area to compare)")
+        else:
+            c = entry["confusion"]
+            iou = "n/a (both empty)" if entry["iou"] is None else f"{entry['iou']:.4f}"
+            lines.append(
+                f"  vs closed form {entry['closed_form']}: agreement {entry['agreement']:.4%}, "
+                f"IoU {iou}, balanced in both {c['both']}, simulated only "
+                f"{c['simulated_only']}, closed form only {c['closed_form_only']}"
+            )
     return "\n".join(lines)

@@ -10,8 +10,9 @@ from typing import NamedTuple
 import numpy as np
 
 from vhip_jax.outcomes import Outcome
-from vhip_jax.batch_runner import simulate_states
-from vhip_jax.simulation import SolverSettings
+from vhip_jax.solve.dispatch import simulate_states
+from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.trajectory import as_controller
 
 
 class RayThresholds(NamedTuple):
@@ -30,17 +31,16 @@ class RayThresholds(NamedTuple):
     bracket_ok: np.ndarray
 
 
-def _balanced(controller_name, x0, z0, a0, zd0, g, z_final, allow_pulling, settings):
+def _balanced(controller, x0, z0, a0, zd0, g, z_final, allow_pulling, settings):
     states = np.stack([x0, z0, a0 * x0, zd0], axis=1)
     result = simulate_states(
-        states, g, z_final, controller_name=controller_name, allow_pulling=allow_pulling,
-        settings=settings,
+        states, g, z_final, controller=controller, allow_pulling=allow_pulling, settings=settings
     )
-    return np.asarray(result.outcome) == Outcome.BALANCED
+    return result["outcome"] == Outcome.BALANCED
 
 
 def empirical_ratio_threshold(
-    controller_name: str,
+    controller,
     x0,
     z0,
     zd0,
@@ -53,14 +53,16 @@ def empirical_ratio_threshold(
     slow: float = 0.05,
     fast: float = 50.0,
 ) -> RayThresholds:
-    """Bisect ``a0*`` on every ray ``(x0, z0, zd0)`` by simulating ``controller_name``.
+    """Bisect ``a0*`` on every ray ``(x0, z0, zd0)`` by simulating ``controller``.
 
     Args:
+        controller: a :class:`vhip_jax.Controller`, built-in name or plug-in path.
         x0, z0, zd0: ray definitions [m, m, m/s], broadcast together (``x0 != 0``).
         g, z_final: model [m/s^2, m].
         iterations: bisection steps in ``log(-a0)``; 40 gives ~1e-11 relative width.
         slow, fast: bracket ``-a0`` in units of ``sqrt(g / z0)``.
     """
+    controller = as_controller(controller)
     x0, z0, zd0 = (np.asarray(v, float) for v in np.broadcast_arrays(x0, z0, zd0))
     shape = x0.shape
     x0, z0, zd0 = x0.ravel(), z0.ravel(), zd0.ravel()
@@ -69,7 +71,7 @@ def empirical_ratio_threshold(
     high = np.log(fast * scale)  # balanced
 
     def balanced(log_speed):
-        return _balanced(controller_name, x0, z0, -np.exp(log_speed), zd0, g, z_final,
+        return _balanced(controller, x0, z0, -np.exp(log_speed), zd0, g, z_final,
                          allow_pulling, settings)
 
     bracket_ok = ~balanced(low) & balanced(high)
@@ -84,3 +86,54 @@ def empirical_ratio_threshold(
         ratio.reshape(shape), (ratio * x0).reshape(shape), width.reshape(shape),
         bracket_ok.reshape(shape),
     )
+
+
+def threshold_table(
+    controller,
+    x0,
+    z0,
+    zd0,
+    g: float,
+    z_final: float,
+    *,
+    allow_pulling: bool = False,
+    settings: SolverSettings = SolverSettings(),
+    iterations: int = 40,
+) -> list[dict]:
+    """The simulated boundary ``xd0*`` of every ray of the grid ``x0 x z0 x zd0`` beside
+    the closed-form one (``vhip-roa threshold``).
+
+    Returns one dict per ray: ``x0``, ``z0``, ``zd0``, ``xd0_simulated`` (None where the
+    bracket failed), ``xd0_closed_form`` and ``closed_form`` (None without a closed-form
+    ratio threshold), ``relative_error`` and ``slope_simulated`` (``a0* / sqrt(g / z0)``).
+    """
+    from vhip_jax.analysis.comparison import closed_form_threshold_xd0
+    from vhip_jax.closed_forms import get_closed_form
+
+    controller = as_controller(controller)
+    x0, z0, zd0 = (np.ravel(v) for v in np.meshgrid(x0, z0, zd0, indexing="ij"))
+    found = empirical_ratio_threshold(
+        controller, x0, z0, zd0, g, z_final,
+        allow_pulling=allow_pulling, settings=settings, iterations=iterations,
+    )
+    name = controller.closed_form_for(allow_pulling)
+    form = get_closed_form(name) if name is not None else None
+    closed = closed_form_threshold_xd0(form, x0, z0, zd0, g, z_final) if form else None
+    rows = []
+    for i in range(len(x0)):
+        simulated = None if np.isnan(found.xd0[i]) else float(found.xd0[i])
+        reference = None if closed is None else float(closed[i])
+        error = None
+        if simulated is not None and reference is not None:
+            error = abs(simulated - reference) / abs(reference)
+        rows.append({
+            "x0": float(x0[i]),
+            "z0": float(z0[i]),
+            "zd0": float(zd0[i]),
+            "xd0_simulated": simulated,
+            "xd0_closed_form": reference,
+            "closed_form": form.name if closed is not None else None,
+            "relative_error": error,
+            "slope_simulated": float(found.ratio[i] / np.sqrt(g / z0[i])),
+        })
+    return rows

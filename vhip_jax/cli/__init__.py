@@ -1,117 +1,16 @@
-"""Command-line interface: ``vhip-roa`` (also ``python -m vhip_jax``)."""
+"""Command-line interface: ``vhip-roa`` (also ``python -m vhip_jax``).
+
+All argument parsing, usage errors and printing live in this package; the library
+functions it calls take parsed values and return data or figures.
+"""
 
 import argparse
 import os
 import sys
 from pathlib import Path
 
-from vhip_jax.cli_types import finite_float, positive_float, positive_int
-from vhip_jax.errors import UsageError, VhipError
-
-
-def cmd_sweep(args) -> int:
-    from vhip_jax.config import load_config
-    from vhip_jax.sweep import run_sweep
-
-    if args.force and args.resume:
-        raise UsageError("--force and --resume exclude each other: pick one")
-    config = load_config(args.config)
-    executor = None
-    if args.scheduler or args.dask_workers:
-        from vhip_jax.dask_executor import DaskExecutor
-
-        executor = DaskExecutor(scheduler=args.scheduler, workers=args.dask_workers or 2)
-    try:
-        path = run_sweep(
-            config, args.output, force=args.force, resume=args.resume,
-            progress=not args.quiet, executor=executor,
-        )
-    except KeyboardInterrupt:
-        print(
-            f"\ninterrupted: finished chunks are kept in {args.output}; continue with\n"
-            f"  vhip-roa sweep {args.config} -o {args.output} --resume",
-            file=sys.stderr,
-        )
-        return 130
-    print(f"wrote {path}")
-    return 0
-
-
-def cmd_info(args) -> int:
-    from vhip_jax.info import describe
-
-    print(describe(args.result))
-    return 0
-
-
-def cmd_simulate(args) -> int:
-    from vhip_jax.controllers import get_controller
-    from vhip_jax.simulation import SolverSettings, simulate_trajectory
-    from vhip_jax.trajectory_io import write_trajectory
-
-    try:
-        get_controller(args.controller)
-    except KeyError as error:
-        raise UsageError(error.args[0]) from None
-    if args.output and args.output.suffix.lower() not in (".csv", ".h5", ".hdf5"):
-        raise UsageError(f"output {str(args.output)!r}: use a .h5, .hdf5 or .csv file name")
-    settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
-    state = (args.x0, args.z0, args.xd0, args.zd0)
-    trajectory = simulate_trajectory(
-        state,
-        args.g,
-        args.z_final,
-        controller_name=args.controller,
-        allow_pulling=args.allow_pulling,
-        settings=settings,
-        max_points=args.max_points,
-    )
-    final = trajectory.state[-1]
-    print(
-        f"{args.controller} from (x0, z0, xd0, zd0) = {state}: {trajectory.outcome.name}\n"
-        f"  {trajectory.outcome.meaning}\n"
-        f"  t_end = {trajectory.t[-1]:.4g} s after {len(trajectory.t) - 1} accepted steps; "
-        f"final state = ({', '.join(f'{v:.4g}' for v in final)})\n"
-        f"  min u = {trajectory.u.min():.4g} 1/s^2, max leg force = "
-        f"{trajectory.leg_force.max():.4g} g, max z = {trajectory.state[:, 1].max():.4g} m"
-    )
-    if args.output:
-        metadata = {
-            "controller": args.controller,
-            "x0": args.x0, "z0": args.z0, "xd0": args.xd0, "zd0": args.zd0,
-            "g": args.g, "z_final": args.z_final, "allow_pulling": args.allow_pulling,
-            "outcome": trajectory.outcome.name,
-        }
-        print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
-    return 0
-
-
-def cmd_paper(args) -> int:
-    from vhip_jax.paper import reproduce_paper
-
-    reproduce_paper(
-        args.output, fig6_config=args.fig6_config, fig5_config=args.fig5_config,
-        dilation_rays=args.dilation_rays, quiet=args.quiet,
-    )
-    return 0
-
-
-def cmd_report(args) -> int:
-    from vhip_jax.report import write_report
-
-    print(f"wrote {write_report(args.inputs, args.output, quiet=args.quiet)}")
-    return 0
-
-
-def cmd_bench(args) -> int:
-    import runpy
-
-    script = Path(__file__).resolve().parent.parent / "experiments" / "bench_throughput.py"
-    if not script.exists():
-        raise UsageError(f"{script} not found: 'bench' runs from a source checkout")
-    sys.argv = [str(script), *args.bench_args]
-    runpy.run_path(str(script), run_name="__main__")
-    return 0
+from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
+from vhip_jax.errors import VhipError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,120 +22,9 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    sweep = sub.add_parser(
-        "sweep",
-        help="simulate every state of a grid for each controller into one HDF5 file",
-        description=(
-            "Simulate each controller of CONFIG from every initial state of its grid and "
-            "write outcomes, extrema and the closed-form conditions to one HDF5 file. "
-            "Chunks are written as they finish; an interrupted sweep can be resumed."
-        ),
-    )
-    sweep.add_argument("config", type=Path, help="TOML sweep configuration (see configs/)")
-    sweep.add_argument("-o", "--output", type=Path, required=True, help="output .h5 file")
-    sweep.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    sweep.add_argument(
-        "--resume", action="store_true", help="continue an interrupted sweep of the same config"
-    )
-    sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    cluster = sweep.add_mutually_exclusive_group()
-    cluster.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT",
-        help="run chunks on a Dask distributed cluster with this scheduler",
-    )
-    cluster.add_argument(
-        "--dask-workers", type=positive_int, metavar="N",
-        help="run chunks on a local Dask cluster of N worker processes",
-    )
-    sweep.set_defaults(run=cmd_sweep)
-
-    info = sub.add_parser(
-        "info",
-        help="summarize a result file",
-        description="Grid, controllers, outcome counts and agreement with the closed forms.",
-    )
-    info.add_argument("result", type=Path, help="result .h5 file from 'vhip-roa sweep'")
-    info.set_defaults(run=cmd_info)
-
-    sim = sub.add_parser(
-        "simulate",
-        help="simulate one initial state and print its outcome",
-        description=(
-            "Simulate one initial state under one controller, print the outcome and "
-            "optionally write the time series (t, x, z, xd, zd, u, leg force)."
-        ),
-    )
-    sim.add_argument("--x0", type=finite_float, required=True, help="initial x [m]")
-    sim.add_argument("--z0", type=finite_float, required=True, help="initial z [m]")
-    sim.add_argument("--xd0", type=finite_float, required=True, help="initial xd [m/s]")
-    sim.add_argument("--zd0", type=finite_float, default=0.0, help="initial zd [m/s] (0)")
-    sim.add_argument(
-        "-c", "--controller", default="orbital_energy",
-        help="orbital_energy (default), clipped or lip",
-    )
-    sim.add_argument("--g", type=positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
-    sim.add_argument(
-        "--z-final", type=positive_float, default=1.0, help="desired final height [m] (1.0)"
-    )
-    sim.add_argument(
-        "--allow-pulling", action="store_true", help="apply u < 0 instead of failing (PULLED)"
-    )
-    sim.add_argument("--rtol", type=positive_float, default=1e-8, help="relative tolerance")
-    sim.add_argument("--atol", type=positive_float, default=1e-10, help="absolute tolerance")
-    sim.add_argument("--t-max", type=positive_float, default=200.0, help="horizon [s] (200)")
-    sim.add_argument(
-        "--max-points", type=positive_int, default=20_000, help="most accepted steps kept (20000)"
-    )
-    sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
-    sim.set_defaults(run=cmd_simulate)
-
-    from vhip_jax.analysis_cli import add_analysis_commands
-    from vhip_jax.plot_cli import add_plot_commands
-
-    add_plot_commands(sub)
-    add_analysis_commands(sub)
-
-    paper = sub.add_parser(
-        "paper",
-        help="reproduce the paper: sweeps, Figs 3-6 and the claims table",
-        description=(
-            "Run (or reuse) the Fig 6 and Fig 5 sweeps, render Figs 3, 4, 5 and 6, and write "
-            "claims.md and claims.json: each quantitative claim of the paper with the "
-            "closed-form value and the value measured by simulation. About a minute on 2 cores."
-        ),
-    )
-    paper.add_argument("-o", "--output", type=Path, default=Path("results/paper"),
-                       help="output folder (results/paper)")
-    paper.add_argument("--fig6-config", default="configs/fig6.toml", help="Fig 6 sweep config")
-    paper.add_argument("--fig5-config", default="configs/fig5.toml", help="Fig 5 sweep config")
-    paper.add_argument("--dilation-rays", type=positive_int, default=2048,
-                       help="random rays for the dilation and double-cone checks (2048)")
-    paper.add_argument("-q", "--quiet", action="store_true", help="no progress output")
-    paper.set_defaults(run=cmd_paper)
-
-    report = sub.add_parser(
-        "report",
-        help="run or reuse several sweeps and write one comparison page",
-        description=(
-            "For each TOML config (swept into OUTPUT/data/, reused when complete) or HDF5 "
-            "result: agreement, IoU, boundary error, time and states per second per "
-            "controller, with a slice figure beside it, in OUTPUT/index.md and index.html."
-        ),
-    )
-    report.add_argument("inputs", nargs="+", help="TOML configs and/or .h5 result files")
-    report.add_argument("-o", "--output", type=Path, required=True, help="output folder")
-    report.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
-    report.set_defaults(run=cmd_report)
-
-    bench = sub.add_parser(
-        "bench",
-        help="throughput benchmark against scipy and a naive diffrax vmap",
-        description="Runs experiments/bench_throughput.py; arguments after 'bench' go to it.",
-        add_help=False,
-    )
-    bench.add_argument("bench_args", nargs=argparse.REMAINDER)
-    bench.set_defaults(run=cmd_bench)
+    sweep_commands.add_commands(sub)
+    plot_commands.add_commands(sub)
+    analysis_commands.add_commands(sub)
     return parser
 
 
@@ -252,30 +40,26 @@ def use_every_cpu_core() -> None:
 def use_compilation_cache() -> None:
     """Keep compiled XLA programs on disk between runs (about 2 s saved per controller and
     settings), in ``$VHIP_JAX_COMPILE_CACHE`` (``off`` to disable) or
-    ``~/.cache/vhip_jax/xla``; a cache JAX was already told to use is left alone."""
-    import jax
-
+    ``~/.cache/vhip_jax/xla``; a cache JAX was already told to use is left alone. Set
+    through JAX's environment variables, so that commands that never compute do not
+    import JAX."""
     choice = os.environ.get("VHIP_JAX_COMPILE_CACHE", "")
-    if choice.lower() == "off" or jax.config.jax_compilation_cache_dir:
+    if choice.lower() == "off" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
         return
     path = Path(choice) if choice else Path.home() / ".cache" / "vhip_jax" / "xla"
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError:
         return  # an unwritable cache only costs the compile time
-    jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = str(path)
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 
 
 def main(argv=None) -> int:
     use_every_cpu_core()
     use_compilation_cache()
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
-    if argv[:1] == ["bench"]:  # every later argument, --help included, is the benchmark's
-        args = argparse.Namespace(command="bench", bench_args=argv[1:], run=cmd_bench)
-    else:
-        args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         return args.run(args)
     except VhipError as error:

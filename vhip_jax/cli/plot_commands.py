@@ -1,29 +1,40 @@
-"""``vhip-roa plot`` and ``vhip-roa plot-trajectory`` (registered on the main parser)."""
+"""``vhip-roa plot`` and ``vhip-roa plot-trajectory``."""
 
-import re
 from pathlib import Path
 
-from vhip_jax.cli_types import positive_float
+from vhip_jax.cli.sweep_commands import add_option_argument, controller_from_arguments
+from vhip_jax.cli.types import (
+    NEGATIVE_VALUES,
+    parse_axes,
+    parse_fix,
+    parse_options,
+    parse_state,
+    positive_float,
+)
+from vhip_jax.defaults import G, Z_FINAL
 from vhip_jax.errors import UsageError
 
-#: A comma-separated list of numbers whose first one is negative, e.g. ``-0.3,1,0.8,0``:
-#: read as a value, not as an option (argparse only knows plain negative numbers).
-_NEGATIVE_VALUES = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d*(e[-+]?\d+)?)*$", re.I)
-
 FIGURE_HELP = (
-    "fig6: the (x0, xd0) plane at zd0 = 0, z0 = z_final with the LIP line (15), the closed "
-    "forms (25) and (7) and every simulated controller; fig5: 3D slice at zd0 = 0 (axes x0, "
+    "fig6: the (x0, xd0) plane at zd0 = 0, z0 = z_final with every closed form (the LIP line "
+    "(15), (25), (7)) and every simulated controller; fig5: 3D slice at zd0 = 0 (axes x0, "
     "xd0, z0) of one controller; slice: outcome codes of one controller on any 2D slice"
 )
 
 
 def cmd_plot(args) -> int:
     """Draw one figure of a result file."""
-    from vhip_jax.plotting import plot_result
+    from vhip_jax.plotting.roa_figures import plot_result
+    from vhip_jax.plotting.style import check_output_path
+    from vhip_jax.sweep.result_file import read_result_file
 
+    output = check_output_path(args.output)
+    fixed = parse_fix(args.fix)
+    axes = parse_axes(args.axes) if args.axes else None
+    if axes is not None and args.figure != "slice":
+        raise UsageError(f"--axes applies to --figure slice only, not {args.figure}")
+    result = read_result_file(args.result)
     path = plot_result(
-        args.result, args.figure, args.output,
-        controller=args.controller, fix=args.fix, axes=args.axes,
+        result, args.figure, output, controller=args.controller, fixed=fixed, axes=axes
     )
     print(f"wrote {path}")
     return 0
@@ -31,21 +42,26 @@ def cmd_plot(args) -> int:
 
 def cmd_plot_trajectory(args) -> int:
     """Simulate and draw every combination of --state and --controller."""
-    from vhip_jax.plotting import check_output_path, parse_state, plot_trajectories
+    from vhip_jax.plotting.style import check_output_path
+    from vhip_jax.plotting.trajectory_figures import plot_trajectories
+    from vhip_jax.solve.trajectory import simulate_runs
 
     check_output_path(args.output)
     states = [parse_state(text) for text in args.state]
     if any(state[1] <= 0 for state in states):
         raise UsageError("--state: z0 must be > 0 (the CoM starts above the ground)")
+    parse_options(args.option)  # refused before anything runs
+    controllers = [controller_from_arguments(name, args.option) for name in args.controller]
+    runs = simulate_runs(states, controllers, args.g, args.z_final, args.allow_pulling)
     path = plot_trajectories(
-        states, args.controller, args.output,
-        g=args.g, z_final=args.z_final, allow_pulling=args.allow_pulling,
+        runs, args.output, g=args.g, z_final=args.z_final, allow_pulling=args.allow_pulling
     )
     print(f"wrote {path}")
     return 0
 
 
-def _add_plot(subparsers) -> None:
+def add_commands(subparsers) -> None:
+    """Add plot and plot-trajectory to the ``vhip-roa`` subparsers."""
     plot = subparsers.add_parser(
         "plot",
         help="draw a figure (fig6, fig5 or any 2D slice) of a result file",
@@ -78,8 +94,6 @@ def _add_plot(subparsers) -> None:
     )
     plot.set_defaults(run=cmd_plot)
 
-
-def _add_plot_trajectory(subparsers) -> None:
     traj = subparsers.add_parser(
         "plot-trajectory",
         help="simulate initial states and draw xd, z and leg force against x (Figs 3, 4)",
@@ -89,28 +103,24 @@ def _add_plot_trajectory(subparsers) -> None:
             "the paper's Figs 3 and 4. Each row's title gives the simulated outcome."
         ),
     )
-    traj._negative_number_matcher = _NEGATIVE_VALUES
+    traj._negative_number_matcher = NEGATIVE_VALUES
     traj.add_argument(
         "--state", action="append", required=True, metavar="X0,Z0,XD0,ZD0",
         help="initial state [m, m, m/s, m/s], e.g. --state -0.3,1,0.8,0 (repeatable)",
     )
     traj.add_argument(
         "--controller", action="append", required=True, metavar="NAME",
-        help="orbital_energy, clipped or lip (repeatable)",
+        help="orbital_energy, clipped, lip or a plug-in 'package.module:attribute' (repeatable)",
     )
+    add_option_argument(traj)
     traj.add_argument(
         "--allow-pulling", action="store_true",
         help="apply u < 0 as if pulling on the ground were possible (Fig 3, xd0 = 0.8)",
     )
-    traj.add_argument("--g", type=positive_float, default=9.8, help="gravity [m/s^2] (9.8)")
+    traj.add_argument("--g", type=positive_float, default=G, help=f"gravity [m/s^2] ({G})")
     traj.add_argument(
-        "--z-final", type=positive_float, default=1.0, help="desired final height [m] (1.0)"
+        "--z-final", type=positive_float, default=Z_FINAL,
+        help=f"desired final height [m] ({Z_FINAL})",
     )
     traj.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     traj.set_defaults(run=cmd_plot_trajectory)
-
-
-def add_plot_commands(subparsers) -> None:
-    """Add the plotting subcommands to the ``vhip-roa`` subparsers."""
-    _add_plot(subparsers)
-    _add_plot_trajectory(subparsers)

@@ -1,7 +1,20 @@
-"""Argument types shared by the ``vhip-roa`` subcommands (argparse ``type=`` callables)."""
+"""Argument types of the ``vhip-roa`` subcommands: every string the CLI parses, here.
+
+Each is an argparse ``type=`` callable (raising ``ArgumentTypeError``, which argparse turns
+into a usage message) or a parser of repeated values raising :class:`UsageError`.
+"""
 
 import argparse
 import math
+import re
+import tomllib
+
+from vhip_jax.errors import UsageError
+from vhip_jax.sweep.grid import AXIS_NAMES
+
+#: A comma-separated list of numbers whose first one is negative, e.g. ``-0.3,1,0.8,0``:
+#: read as a value, not as an option (argparse only knows plain negative numbers).
+NEGATIVE_VALUES = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d*(e[-+]?\d+)?)*$", re.I)
 
 
 def finite_float(text: str) -> float:
@@ -32,3 +45,81 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
     return value
+
+
+def float_list(text: str) -> list[float]:
+    """``"-0.4,-0.2"`` -> ``[-0.4, -0.2]``: comma-separated finite numbers."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise UsageError(f"{text!r}: expected comma-separated numbers, e.g. -0.4,-0.2") from None
+    if not all(math.isfinite(v) for v in values):
+        raise UsageError(f"{text!r}: values must be finite")
+    return values
+
+
+def parse_fix(items) -> dict:
+    """``["z0=1.0", "zd0=0"]`` -> ``{"z0": 1.0, "zd0": 0.0}`` [m, m/s]."""
+    fixed = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not text.strip():
+            raise UsageError(f"--fix {item!r}: expected AXIS=VALUE, e.g. --fix z0=1.0")
+        if name not in AXIS_NAMES:
+            known = ", ".join(AXIS_NAMES)
+            raise UsageError(f"--fix {item!r}: unknown axis {name!r}; axes: {known}")
+        try:
+            value = float(text)
+        except ValueError:
+            raise UsageError(f"--fix {item!r}: {text.strip()!r} is not a number") from None
+        if not math.isfinite(value):
+            raise UsageError(f"--fix {item!r}: the value must be finite")
+        if name in fixed:
+            raise UsageError(f"--fix {name} given twice")
+        fixed[name] = value
+    return fixed
+
+
+def parse_axes(text: str) -> tuple:
+    """``"x0,xd0"`` -> ``("x0", "xd0")``: the horizontal and vertical axes of a slice."""
+    names = tuple(n.strip() for n in text.split(","))
+    if len(names) != 2 or len(set(names)) != 2 or not set(names) <= set(AXIS_NAMES):
+        raise UsageError(
+            f"--axes {text!r}: expected two different axes out of {', '.join(AXIS_NAMES)}, "
+            "e.g. --axes x0,xd0"
+        )
+    return names
+
+
+def parse_state(text: str) -> tuple:
+    """``"-0.3,1,0.8,0"`` -> ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s]."""
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise UsageError(
+            f"--state {text!r}: expected four finite numbers x0,z0,xd0,zd0, e.g. -0.3,1,0.8,0"
+        )
+    return values
+
+
+def parse_options(items) -> dict:
+    """``["kp=40", "name='a'"]`` -> ``{"kp": 40, "name": "a"}``: a plug-in's options, each
+    value read as a TOML value (as in a config's ``[controllers.options]`` table)."""
+    options = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise UsageError(f"--option {item!r}: expected NAME=VALUE, e.g. --option kp=40")
+        try:
+            options[key] = tomllib.loads(f"value = {text.strip()}")["value"]
+        except tomllib.TOMLDecodeError:
+            raise UsageError(
+                f"--option {item!r}: {text.strip()!r} is not a TOML value (a number, true, "
+                "false, or a quoted string)"
+            ) from None
+    return options

@@ -257,7 +257,7 @@ def integrate_queue(
     step = jax.vmap(_step_lane, in_axes=(0, None, None, None))
 
     initial = _initial_results(queue, count, g, z_final, parts, controller, lanes)
-    to_solve = (jnp.arange(capacity) < count) & (initial.outcome == UNDECIDED)
+    to_solve = (jnp.arange(capacity) < count) & (initial["outcome"] == UNDECIDED)
     # The rows to integrate, in queue order, then ``capacity`` (no row).
     (order,) = jnp.nonzero(to_solve, size=capacity, fill_value=capacity)
     num_to_solve = jnp.sum(to_solve, dtype=jnp.int32)

@@ -164,3 +164,35 @@ def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
 
     u, leg = jax.vmap(input_and_force)(ys)
     return ts, ys, u, leg, outcome
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryRun:
+    """One simulated trajectory and what it was simulated from.
+
+    Attributes:
+        controller: controller name.
+        initial_state: ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s].
+        trajectory: the :class:`Trajectory`.
+    """
+
+    controller: str
+    initial_state: tuple
+    trajectory: Trajectory
+
+
+def simulate_runs(states, controllers, g: float, z_final: float, allow_pulling: bool) -> list:
+    """Simulate every combination of ``states`` [m, m, m/s, m/s] and ``controllers``
+    (controllers or names), controller by controller; ``g`` [m/s^2], ``z_final`` [m]."""
+    resolved = [as_controller(c) for c in controllers]
+    return [
+        TrajectoryRun(
+            controller.name,
+            tuple(float(v) for v in state),
+            simulate_trajectory(
+                state, g, z_final, controller=controller, allow_pulling=allow_pulling
+            ),
+        )
+        for controller in resolved
+        for state in states
+    ]

@@ -1,0 +1,67 @@
+"""How figures look: colours, labels, output files."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+from vhip_jax.errors import UsageError  # noqa: E402
+from vhip_jax.outcomes import NOT_COMPUTED, Outcome  # noqa: E402
+from vhip_jax.sweep.grid import AXIS_UNITS  # noqa: E402
+
+OUTPUT_SUFFIXES = (".png", ".pdf")
+DPI = 150
+AXIS_SYMBOLS = {"x0": r"$x_0$", "z0": r"$z_0$", "xd0": r"$\dot x_0$", "zd0": r"$\dot z_0$"}
+#: Fill colours of simulated regions, taken in the order of a file's controllers.
+REGION_COLORS = ("#fd8d3c", "#9ecae1", "tab:green", "#bcbddc", "#fdd0a2", "#c7e9c0", "#d9d9d9")
+#: Line and marker colours, in the same order.
+LINE_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive")
+#: Colour of each outcome code and of states not computed yet.
+OUTCOME_COLORS = {
+    NOT_COMPUTED: "white",
+    Outcome.BALANCED: "tab:green",
+    Outcome.PULLED: "tab:red",
+    Outcome.DIVERGED: "tab:orange",
+    Outcome.PASSED_FOOT: "tab:purple",
+    Outcome.FELL: "tab:brown",
+    Outcome.SINGULAR: "black",
+    Outcome.TIMEOUT: "tab:gray",
+    Outcome.SOLVER_FAILED: "tab:pink",
+}
+#: Opacity of a filled simulated region.
+FILL_ALPHA = 0.55
+
+
+def cycled(colors, index: int) -> str:
+    """The colour of the ``index``-th item of a cycle."""
+    return colors[index % len(colors)]
+
+
+def check_output_path(path) -> Path:
+    """The output path, refused unless it ends in ``.png`` or ``.pdf``."""
+    path = Path(path)
+    if path.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise UsageError(f"output {str(path)!r} must end in {' or '.join(OUTPUT_SUFFIXES)}")
+    return path
+
+
+def save_figure(fig, output) -> Path:
+    """Write ``fig`` to ``output`` (``.png`` or ``.pdf``, parent folders created) and close it."""
+    output = check_output_path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(output, dpi=DPI)
+    plt.close(fig)
+    return output
+
+
+def axis_label(name: str) -> str:
+    """E.g. ``"$x_0$ [m]"``."""
+    return f"{AXIS_SYMBOLS[name]} [{AXIS_UNITS[name]}]"
+
+
+def states_text(count: int) -> str:
+    """``"1 state"``, ``"12 states"``."""
+    return f"{count} state" if count == 1 else f"{count} states"
