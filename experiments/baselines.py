@@ -126,8 +126,12 @@ def _events(law, g, zf, state0, tol, may_pull):
 
     def converged(t, y):
         x, z, xd, zd = y.tolist()
-        return max(abs(x) - tol.position, abs(z - zf) - tol.position,
-                   abs(xd) - tol.velocity, abs(zd) - tol.velocity)
+        return max(
+            abs(x) - tol.position,
+            abs(z - zf) - tol.position,
+            abs(xd) - tol.velocity,
+            abs(zd) - tol.velocity,
+        )
 
     def fell(t, y):
         return float(y[1])
@@ -172,8 +176,9 @@ def _event_outcome(sol, codes, x0):
     return UNDECIDED
 
 
-def scipy_one(state0, controller_name, g, zf, settings, *, max_evaluations, max_seconds,
-              max_step=math.inf):
+def scipy_one(
+    state0, controller_name, g, zf, settings, *, max_evaluations, max_seconds, max_step=math.inf
+):
     """Simulate one initial state with ``solve_ivp`` (RK45); returns ``(outcome, nfev)``.
 
     Args:
@@ -215,9 +220,16 @@ def scipy_one(state0, controller_name, g, zf, settings, *, max_evaluations, max_
     events, codes = _events(law, g, zf, state0, tol, may_pull)
     try:
         with np.errstate(all="ignore"):
-            sol = solve_ivp(rhs, (0.0, settings.t_max), np.array(state0), method="RK45",
-                            rtol=settings.rtol, atol=settings.atol, events=events,
-                            max_step=max_step)
+            sol = solve_ivp(
+                rhs,
+                (0.0, settings.t_max),
+                np.array(state0),
+                method="RK45",
+                rtol=settings.rtol,
+                atol=settings.atol,
+                events=events,
+                max_step=max_step,
+            )
     except BudgetExceeded:
         return int(Outcome.SOLVER_FAILED), count[0]
     if sol.status < 0:
@@ -230,8 +242,17 @@ def scipy_one(state0, controller_name, g, zf, settings, *, max_evaluations, max_
     return decided, count[0]
 
 
-def scipy_outcomes(states, controller_name, g, zf, settings, *, max_evaluations=120_000,
-                   max_seconds=10.0, max_step=math.inf):
+def scipy_outcomes(
+    states,
+    controller_name,
+    g,
+    zf,
+    settings,
+    *,
+    max_evaluations=120_000,
+    max_seconds=10.0,
+    max_step=math.inf,
+):
     """Outcome codes (int8) and vector-field evaluations of ``scipy_one`` for each state.
 
     Args:
@@ -245,9 +266,16 @@ def scipy_outcomes(states, controller_name, g, zf, settings, *, max_evaluations=
     nfev = np.empty(len(states), dtype=np.int64)
     exceeded = 0
     for i, state in enumerate(states):
-        code, n = scipy_one(state, controller_name, g, zf, settings,
-                            max_evaluations=max_evaluations, max_seconds=max_seconds,
-                            max_step=max_step)
+        code, n = scipy_one(
+            state,
+            controller_name,
+            g,
+            zf,
+            settings,
+            max_evaluations=max_evaluations,
+            max_seconds=max_seconds,
+            max_step=max_step,
+        )
         outcomes[i], nfev[i] = code, n
         exceeded += int(code == Outcome.SOLVER_FAILED and n > 0)
     return outcomes, nfev, exceeded
@@ -270,8 +298,7 @@ def _naive_one(state0, g, zf, controller_name, settings):
         u = controller.command(state, params)
         at_foot = jnp.isfinite(controller.command(state.at[0].set(0.0), params))
         margin = controller.singularity_margin(state, params)
-        return classify_state(state, u, z_target, state0[0], margin, margin0, at_foot,
-                              False, tol)
+        return classify_state(state, u, z_target, state0[0], margin, margin0, at_foot, False, tol)
 
     def vector_field(t, y, args):
         u = controller.command(y, params)
@@ -279,14 +306,22 @@ def _naive_one(state0, g, zf, controller_name, settings):
 
     event = diffrax.Event(lambda t, y, args, **kwargs: decide(y) != UNDECIDED)
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(vector_field), diffrax.Tsit5(), t0=0.0, t1=settings.t_max, dt0=None,
-        y0=state0, saveat=diffrax.SaveAt(t1=True),
+        diffrax.ODETerm(vector_field),
+        diffrax.Tsit5(),
+        t0=0.0,
+        t1=settings.t_max,
+        dt0=None,
+        y0=state0,
+        saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
-        event=event, max_steps=settings.max_steps, throw=False,
+        event=event,
+        max_steps=settings.max_steps,
+        throw=False,
     )
     decided = decide(sol.ys[-1])
-    fallback = jnp.where(sol.result == diffrax.RESULTS.successful, Outcome.TIMEOUT,
-                         Outcome.SOLVER_FAILED)
+    fallback = jnp.where(
+        sol.result == diffrax.RESULTS.successful, Outcome.TIMEOUT, Outcome.SOLVER_FAILED
+    )
     outcome = jnp.where(decided != UNDECIDED, decided, fallback).astype(jnp.int8)
     return outcome, sol.stats["num_steps"]
 

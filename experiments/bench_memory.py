@@ -23,7 +23,8 @@ def main(argv=None) -> int:
     parser.add_argument("--output", default="/tmp/vhip_bench_memory.h5", help="result file")
     args = parser.parse_args(argv)
 
-    print(f"# bench_memory {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')}")
+    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    print(f"# bench_memory {now}")
     print(f"# machine: {platform.platform()}, python {platform.python_version()}")
     print(f"# config: {args.config}")
     command = [sys.executable, "-m", "vhip_jax", "sweep", args.config, "-o", args.output, "--force"]

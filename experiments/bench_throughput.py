@@ -40,8 +40,11 @@ import numpy as np
 def _host_devices_from_argv(argv) -> None:
     """Apply ``--host-devices N`` before JAX is imported (it only acts at import time)."""
     for i, arg in enumerate(argv):
-        value = arg.split("=", 1)[1] if arg.startswith("--host-devices=") else (
-            argv[i + 1] if arg == "--host-devices" and i + 1 < len(argv) else None)
+        value = (
+            arg.split("=", 1)[1]
+            if arg.startswith("--host-devices=")
+            else (argv[i + 1] if arg == "--host-devices" and i + 1 < len(argv) else None)
+        )
         if value is not None and "jax" not in sys.modules:
             flag = f"--xla_force_host_platform_device_count={int(value)}"
             os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
@@ -97,56 +100,129 @@ def build_parser() -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--problems", nargs="+", choices=("fig6", "grid4d"),
-                   default=["fig6", "grid4d"], help="problems to run")
-    p.add_argument("--controllers", nargs="+", choices=PORTED_CONTROLLERS,
-                   default=list(PORTED_CONTROLLERS), help="controllers to run")
-    p.add_argument("--fig6-size", type=int, default=101,
-                   help="points per axis of the Fig 6 slice (x0 and xd0)")
-    p.add_argument("--grid4d-shape", type=int, nargs=4, default=[25, 5, 25, 5],
-                   metavar=("NX0", "NZ0", "NXD0", "NZD0"),
-                   help="points per axis of the 4D grid: x0 in [-0.5, 0.5] m, z0 in "
-                        "[0.8, 1.2] m, xd0 in [-1.5, 1.5] m/s, zd0 in [-0.3, 0.3] m/s")
-    p.add_argument("--scipy-states", type=int, default=200,
-                   help="random states per problem for the scipy loop")
-    p.add_argument("--scipy-max-seconds", type=float, default=10.0,
-                   help="wall-clock budget per scipy state [s] (then SOLVER_FAILED)")
-    p.add_argument("--scipy-max-evaluations", type=int, default=6 * defaults.max_steps,
-                   help="vector-field evaluations allowed per scipy state")
+    p.add_argument(
+        "--problems",
+        nargs="+",
+        choices=("fig6", "grid4d"),
+        default=["fig6", "grid4d"],
+        help="problems to run",
+    )
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        choices=PORTED_CONTROLLERS,
+        default=list(PORTED_CONTROLLERS),
+        help="controllers to run",
+    )
+    p.add_argument(
+        "--fig6-size", type=int, default=101, help="points per axis of the Fig 6 slice (x0 and xd0)"
+    )
+    p.add_argument(
+        "--grid4d-shape",
+        type=int,
+        nargs=4,
+        default=[25, 5, 25, 5],
+        metavar=("NX0", "NZ0", "NXD0", "NZD0"),
+        help="points per axis of the 4D grid: x0 in [-0.5, 0.5] m, z0 in "
+        "[0.8, 1.2] m, xd0 in [-1.5, 1.5] m/s, zd0 in [-0.3, 0.3] m/s",
+    )
+    p.add_argument(
+        "--scipy-states", type=int, default=200, help="random states per problem for the scipy loop"
+    )
+    p.add_argument(
+        "--scipy-max-seconds",
+        type=float,
+        default=10.0,
+        help="wall-clock budget per scipy state [s] (then SOLVER_FAILED)",
+    )
+    p.add_argument(
+        "--scipy-max-evaluations",
+        type=int,
+        default=6 * defaults.max_steps,
+        help="vector-field evaluations allowed per scipy state",
+    )
     p.add_argument("--no-naive", action="store_true", help="skip the naive diffrax vmap")
-    p.add_argument("--sweep-repeats", type=int, default=1,
-                   help="timed sweep runs per problem; states/s is from the first, the "
-                        "best is reported beside it (the first also pays per-grid-shape "
-                        "compiles outside the batch solve)")
-    p.add_argument("--rtol", type=float, default=None,
-                   help=f"relative tolerance (default: the config's for the precision, "
-                        f"{defaults.rtol:g} in float64, {FLOAT32_TOLERANCES[0]:g} in float32)")
-    p.add_argument("--atol", type=float, default=None,
-                   help=f"absolute tolerance (default: {defaults.atol:g} in float64, "
-                        f"{FLOAT32_TOLERANCES[1]:g} in float32)")
+    p.add_argument(
+        "--sweep-repeats",
+        type=int,
+        default=1,
+        help="timed sweep runs per problem; states/s is from the first, the "
+        "best is reported beside it (the first also pays per-grid-shape "
+        "compiles outside the batch solve)",
+    )
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=None,
+        help=f"relative tolerance (default: the config's for the precision, "
+        f"{defaults.rtol:g} in float64, {FLOAT32_TOLERANCES[0]:g} in float32)",
+    )
+    p.add_argument(
+        "--atol",
+        type=float,
+        default=None,
+        help=f"absolute tolerance (default: {defaults.atol:g} in float64, "
+        f"{FLOAT32_TOLERANCES[1]:g} in float32)",
+    )
     p.add_argument("--t-max", type=float, default=defaults.t_max, help="horizon [s]")
-    p.add_argument("--scipy-max-step", type=float, default=math.inf,
-                   help="largest RK45 step [s] (inf: scipy's default; the ballistic phases "
-                        "of the clipped controller then grow the step past the switch)")
-    p.add_argument("--precision", choices=("float64", "float32"), default="float64",
-                   help="precision of the project's sweep (the baselines stay float64)")
-    p.add_argument("--chunk-size", type=int, default=None,
-                   help="sweep [solver] chunk_size (default: the config's default)")
-    p.add_argument("--batch-size", type=int, default=None,
-                   help="sweep [solver] batch_size, states per vmapped solve "
-                        "(default: the config's default)")
-    p.add_argument("--host-devices", type=int, default=None,
-                   help="number of XLA CPU devices (--xla_force_host_platform_device_count); "
-                        "only when run as a script, applied before JAX is imported")
+    p.add_argument(
+        "--scipy-max-step",
+        type=float,
+        default=math.inf,
+        help="largest RK45 step [s] (inf: scipy's default; the ballistic phases "
+        "of the clipped controller then grow the step past the switch)",
+    )
+    p.add_argument(
+        "--precision",
+        choices=("float64", "float32"),
+        default="float64",
+        help="precision of the project's sweep (the baselines stay float64)",
+    )
+    p.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        help="sweep [solver] chunk_size (default: the config's default)",
+    )
+    p.add_argument(
+        "--batch-size",
+        type=int,
+        default=None,
+        help="sweep [solver] batch_size, states per vmapped solve (default: the config's default)",
+    )
+    p.add_argument(
+        "--host-devices",
+        type=int,
+        default=None,
+        help="number of XLA CPU devices (--xla_force_host_platform_device_count); "
+        "only when run as a script, applied before JAX is imported",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the scipy subset")
-    p.add_argument("--scaling", action="store_true",
-                   help="also report the sweep's throughput on growing Fig 6 style slices")
-    p.add_argument("--scaling-sizes", type=float, nargs="+", default=[1e3, 1e4, 1e5],
-                   help="approximate numbers of states of the scaling slices")
-    p.add_argument("--scaling-controller", choices=PORTED_CONTROLLERS, default="clipped",
-                   help="controller of the scaling runs")
-    p.add_argument("--json", type=Path, default=None, metavar="PATH",
-                   help="write every figure to this JSON file")
+    p.add_argument(
+        "--scaling",
+        action="store_true",
+        help="also report the sweep's throughput on growing Fig 6 style slices",
+    )
+    p.add_argument(
+        "--scaling-sizes",
+        type=float,
+        nargs="+",
+        default=[1e3, 1e4, 1e5],
+        help="approximate numbers of states of the scaling slices",
+    )
+    p.add_argument(
+        "--scaling-controller",
+        choices=PORTED_CONTROLLERS,
+        default="clipped",
+        help="controller of the scaling runs",
+    )
+    p.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write every figure to this JSON file",
+    )
     return p
 
 
@@ -207,10 +283,10 @@ def _jaxlib_version():
 def memory_mib() -> dict:
     """Peak resident memory of the process so far and the current one [MiB]."""
     kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    scale = 1 / 1024 ** 2 if sys.platform == "darwin" else 1 / 1024  # bytes on macOS
+    scale = 1 / 1024**2 if sys.platform == "darwin" else 1 / 1024  # bytes on macOS
     info = {"peak_rss_mib": kib * scale}
     if psutil is not None:
-        info["rss_mib"] = psutil.Process().memory_info().rss / 1024 ** 2
+        info["rss_mib"] = psutil.Process().memory_info().rss / 1024**2
     return info
 
 
@@ -306,8 +382,13 @@ def timed_scipy(states: np.ndarray, controller: str, settings, args) -> dict:
     """The scipy ``solve_ivp`` loop on ``states`` (N, 4)."""
     started = time.perf_counter()
     outcome, nfev, exceeded = scipy_outcomes(
-        states, controller, G, Z_FINAL, settings,
-        max_evaluations=args.scipy_max_evaluations, max_seconds=args.scipy_max_seconds,
+        states,
+        controller,
+        G,
+        Z_FINAL,
+        settings,
+        max_evaluations=args.scipy_max_evaluations,
+        max_seconds=args.scipy_max_seconds,
         max_step=args.scipy_max_step,
     )
     seconds = time.perf_counter() - started
@@ -388,8 +469,10 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
     if controller not in warmups:
         warmups[controller] = sweep_warmup(controller, args, workdir)
     sweep = timed_sweep(axes, controller, args, workdir, problem)
-    reruns = [timed_sweep(axes, controller, args, workdir, problem)["run_s"]
-              for _ in range(args.sweep_repeats - 1)]
+    reruns = [
+        timed_sweep(axes, controller, args, workdir, problem)["run_s"]
+        for _ in range(args.sweep_repeats - 1)
+    ]
     sweep["best_run_s"] = min([sweep["run_s"], *reruns])
     sweep["best_states_per_s"] = sweep["states"] / sweep["best_run_s"]
     sweep["compile_s"] = warmups[controller]
@@ -397,8 +480,9 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
     config = sweep.pop("config")
     states = config.grid.states(0, config.grid.size)
     rng = np.random.default_rng(args.seed)
-    subset = np.sort(rng.choice(len(states), size=min(args.scipy_states, len(states)),
-                                replace=False))
+    subset = np.sort(
+        rng.choice(len(states), size=min(args.scipy_states, len(states)), replace=False)
+    )
     scipy_run = timed_scipy(states[subset], controller, config.settings, args)
     scipy_run["memory"] = memory_mib()
     naive = None
@@ -429,8 +513,10 @@ def bench_scaling(args, workdir: Path, warmups: dict) -> list:
         warmups[controller] = sweep_warmup(controller, args, workdir)
     rows = []
     print(f"\n== scaling: sweep, {controller}, Fig 6 style slices ==")
-    print(f"{'states':>9} {'grid':>11} {'run [s]':>9} {'states/s':>10} {'steps/state':>12}"
-          f" {'peak RSS [MiB]':>15}")
+    print(
+        f"{'states':>9} {'grid':>11} {'run [s]':>9} {'states/s':>10} {'steps/state':>12}"
+        f" {'peak RSS [MiB]':>15}"
+    )
     for target in args.scaling_sizes:
         side = max(2, math.ceil(math.sqrt(target)))
         run = timed_sweep(fig6_axes(side), controller, args, workdir, f"scaling{side}")
@@ -438,9 +524,12 @@ def bench_scaling(args, workdir: Path, warmups: dict) -> list:
         run.pop("outcome")
         run.update(side=side, memory=memory_mib(), compile_s=warmups[controller])
         rows.append(run)
-        print(f"{run['states']:>9} {f'{side}x{side}':>11} {run['run_s']:>9.2f}"
-              f" {run['states_per_s']:>10.0f} {run['mean_steps']:>12.0f}"
-              f" {run['memory']['peak_rss_mib']:>15.0f}", flush=True)
+        print(
+            f"{run['states']:>9} {f'{side}x{side}':>11} {run['run_s']:>9.2f}"
+            f" {run['states_per_s']:>10.0f} {run['mean_steps']:>12.0f}"
+            f" {run['memory']['peak_rss_mib']:>15.0f}",
+            flush=True,
+        )
     return rows
 
 
@@ -456,35 +545,44 @@ def print_header(header: dict, args) -> None:
     v = header["versions"]
     print(f"# bench_throughput {header['date']}")
     print(f"# machine: {header['platform']}, {header['cpu_count']} CPUs, {header['cpu_model']}")
-    print(f"# python {header['python']}, jax {v['jax']} ({header['jax_backend']}, "
-          f"{header['jax_devices']} device(s)), jaxlib {v['jaxlib']}, diffrax {v['diffrax']}, "
-          f"numpy {v['numpy']}, scipy {v['scipy']}, vhip_jax {v['vhip_jax']}")
+    print(
+        f"# python {header['python']}, jax {v['jax']} ({header['jax_backend']}, "
+        f"{header['jax_devices']} device(s)), jaxlib {v['jaxlib']}, diffrax {v['diffrax']}, "
+        f"numpy {v['numpy']}, scipy {v['scipy']}, vhip_jax {v['vhip_jax']}"
+    )
     sizes = ", ".join(f"{k} {v}" for k, v in solver_sizes(args).items()) or "config defaults"
-    print(f"# rtol {args.rtol:g}, atol {args.atol:g}, t_max {args.t_max:g} s, sweep sizes: "
-          f"{sizes}; scipy subset {args.scipy_states} states (seed {args.seed}), "
-          f"max_step {args.scipy_max_step:g} s")
-    print("# peak RSS is the process high-water mark (ru_maxrss) after each method",
-          flush=True)
+    print(
+        f"# rtol {args.rtol:g}, atol {args.atol:g}, t_max {args.t_max:g} s, sweep sizes: "
+        f"{sizes}; scipy subset {args.scipy_states} states (seed {args.seed}), "
+        f"max_step {args.scipy_max_step:g} s"
+    )
+    print("# peak RSS is the process high-water mark (ru_maxrss) after each method", flush=True)
 
 
 def print_result(r: dict) -> None:
     shape = " x ".join(str(n) for n in r["grid_shape"])
     print(f"\n== {r['problem']} ({shape} = {r['states']} states), controller {r['controller']} ==")
-    print(f"{'method':<14} {'states':>7} {'compile [s]':>12} {'run [s]':>9} {'states/s':>10}"
-          f" {'steps/state':>12} {'peak RSS [MiB]':>15} {'RSS [MiB]':>10}")
+    print(
+        f"{'method':<14} {'states':>7} {'compile [s]':>12} {'run [s]':>9} {'states/s':>10}"
+        f" {'steps/state':>12} {'peak RSS [MiB]':>15} {'RSS [MiB]':>10}"
+    )
     labels = {"sweep": "1 sweep", "scipy": "2 scipy RK45", "naive": "3 naive vmap"}
     for key, label in labels.items():
         m = r["methods"][key]
         if m is None:
             continue
         mem = m["memory"]
-        print(f"{label:<14} {m['states']:>7} {_fmt(m.get('compile_s'), '12.2f')}"
-              f" {m['run_s']:>9.2f} {m['states_per_s']:>10.0f} {m['mean_steps']:>12.0f}"
-              f" {mem['peak_rss_mib']:>15.0f} {_fmt(mem.get('rss_mib'), '10.0f')}")
+        print(
+            f"{label:<14} {m['states']:>7} {_fmt(m.get('compile_s'), '12.2f')}"
+            f" {m['run_s']:>9.2f} {m['states_per_s']:>10.0f} {m['mean_steps']:>12.0f}"
+            f" {mem['peak_rss_mib']:>15.0f} {_fmt(mem.get('rss_mib'), '10.0f')}"
+        )
     sweep = r["methods"]["sweep"]
     if sweep["best_run_s"] < sweep["run_s"]:
-        print(f"sweep best of repeats: {sweep['best_run_s']:.2f} s, "
-              f"{sweep['best_states_per_s']:.0f} states/s")
+        print(
+            f"sweep best of repeats: {sweep['best_run_s']:.2f} s, "
+            f"{sweep['best_states_per_s']:.0f} states/s"
+        )
     ratios = r["ratios"]
     line = f"ratios: sweep/scipy {ratios['sweep_over_scipy']:.1f}x"
     if "sweep_over_naive" in ratios:
@@ -522,8 +620,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     """Command-line options, with the tolerances the config would give the precision."""
     args = build_parser().parse_args(argv)
     defaults = SolverSettings()
-    rtol, atol = FLOAT32_TOLERANCES if args.precision == "float32" else (
-        defaults.rtol, defaults.atol
+    rtol, atol = (
+        FLOAT32_TOLERANCES if args.precision == "float32" else (defaults.rtol, defaults.atol)
     )
     args.rtol = rtol if args.rtol is None else args.rtol
     args.atol = atol if args.atol is None else args.atol
@@ -543,14 +641,16 @@ def main(argv=None) -> dict:
             for controller in args.controllers:
                 results.append(bench_one(problem, controller, args, workdir, warmups))
         scaling = bench_scaling(args, workdir, warmups) if args.scaling else None
-    report = to_json({
-        "header": header,
-        "arguments": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
-        "sweep_warmup_s": warmups,
-        "results": results,
-        "scaling": scaling,
-        "final_memory": memory_mib(),
-    })
+    report = to_json(
+        {
+            "header": header,
+            "arguments": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+            "sweep_warmup_s": warmups,
+            "results": results,
+            "scaling": scaling,
+            "final_memory": memory_mib(),
+        }
+    )
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2))

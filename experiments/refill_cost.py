@@ -30,24 +30,37 @@ def main(argv=None) -> None:
     parser.add_argument("--refill-lanes", type=int, nargs="+", default=[16, 64, 256])
     parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args(argv)
-    grid = Grid({
-        "x0": np.linspace(-0.5, 0.5, args.size), "z0": np.array([1.0]),
-        "xd0": np.linspace(-1.5, 1.5, args.size), "zd0": np.array([0.0]),
-    })
+    grid = Grid(
+        {
+            "x0": np.linspace(-0.5, 0.5, args.size),
+            "z0": np.array([1.0]),
+            "xd0": np.linspace(-1.5, 1.5, args.size),
+            "zd0": np.array([0.0]),
+        }
+    )
     states = grid.states(0, grid.size)
     capacity = -(-len(states) // args.lanes) * args.lanes
-    queue = jnp.asarray(np.concatenate(
-        [states, np.repeat(states[:1], capacity - len(states), axis=0)]
-    ))
+    queue = jnp.asarray(
+        np.concatenate([states, np.repeat(states[:1], capacity - len(states), axis=0)])
+    )
     settings = SolverSettings()
     pairs = list(itertools.product(args.every, args.refill_lanes))
 
     def run(every, refill_lanes):
-        return jax.block_until_ready(integrate_queue(
-            queue, jnp.int32(len(states)), 9.8, 1.0, controller_name=args.controller,
-            allow_pulling=False, settings=settings, lanes=args.lanes, refill_every=every,
-            refill_lanes=refill_lanes,
-        ))
+        return jax.block_until_ready(
+            integrate_queue(
+                queue,
+                jnp.int32(len(states)),
+                9.8,
+                1.0,
+                controller_name=args.controller,
+                allow_pulling=False,
+                settings=settings,
+                lanes=args.lanes,
+                refill_every=every,
+                refill_lanes=refill_lanes,
+            )
+        )
 
     steps = {pair: int(np.sum(run(*pair).num_steps[: len(states)])) for pair in pairs}
     seconds = {pair: [] for pair in pairs}
@@ -60,8 +73,10 @@ def main(argv=None) -> None:
     print("refill_every  refill_lanes  median [ms]  ns/trajectory-step")
     for pair in pairs:
         median = float(np.median(seconds[pair]))
-        print(f"{pair[0]:12d}  {pair[1]:12d}  {median * 1e3:11.1f}  "
-              f"{median / steps[pair] * 1e9:18.0f}")
+        print(
+            f"{pair[0]:12d}  {pair[1]:12d}  {median * 1e3:11.1f}  "
+            f"{median / steps[pair] * 1e9:18.0f}"
+        )
 
 
 if __name__ == "__main__":

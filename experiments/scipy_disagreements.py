@@ -32,8 +32,12 @@ def main(argv=None) -> None:
     parser.add_argument("--controller", choices=("orbital_energy", "clipped"), default="clipped")
     parser.add_argument("--states", type=int, default=200, help="size of the random subset")
     parser.add_argument("--seed", type=int, default=0, help="seed of the subset")
-    parser.add_argument("--max-step", type=float, default=0.01,
-                        help="RK45 step bound of the re-judging scipy run [s]")
+    parser.add_argument(
+        "--max-step",
+        type=float,
+        default=0.01,
+        help="RK45 step bound of the re-judging scipy run [s]",
+    )
     args = parser.parse_args(argv)
     bench_args = bench.parse_args([])
     axes = bench.problem_axes(args.problem, bench_args)
@@ -44,33 +48,47 @@ def main(argv=None) -> None:
     states = states[subset]
     g, zf = config.g, config.z_final
 
-    sweep = simulate_states(states, g, zf, controller_name=args.controller,
-                            settings=config.settings).outcome
+    sweep = simulate_states(
+        states, g, zf, controller_name=args.controller, settings=config.settings
+    ).outcome
     scipy_default, _, _ = scipy_outcomes(states, args.controller, g, zf, config.settings)
-    scipy_bounded, _, _ = scipy_outcomes(states, args.controller, g, zf, config.settings,
-                                         max_step=args.max_step)
+    scipy_bounded, _, _ = scipy_outcomes(
+        states, args.controller, g, zf, config.settings, max_step=args.max_step
+    )
     differ = np.flatnonzero((sweep == Outcome.BALANCED) != (scipy_default == Outcome.BALANCED))
-    print(f"{args.problem}, {args.controller}: {len(differ)} of {len(states)} states disagree "
-          "on balance between the sweep and scipy (default step bound)")
-    print("  x0 [m]   z0 [m]  xd0 [m/s] zd0 [m/s]  sweep        scipy        "
-          f"scipy max_step {args.max_step:g}  tight solve  rel. dist. to (7)")
+    print(
+        f"{args.problem}, {args.controller}: {len(differ)} of {len(states)} states disagree "
+        "on balance between the sweep and scipy (default step bound)"
+    )
+    print(
+        "  x0 [m]   z0 [m]  xd0 [m/s] zd0 [m/s]  sweep        scipy        "
+        f"scipy max_step {args.max_step:g}  tight solve  rel. dist. to (7)"
+    )
     tight_agrees = 0
     for i in differ:
         tight = simulate_trajectory(states[i], g, zf, controller_name=args.controller).outcome
         tight_agrees += (tight == Outcome.BALANCED) == (sweep[i] == Outcome.BALANCED)
         distance = float(relative_boundary_distance("necessary_7", *states[i], g, zf))
-        print("  " + " ".join(f"{v:8.3f}" for v in states[i])
-              + f"  {Outcome(sweep[i]).name:12s} {Outcome(scipy_default[i]).name:12s} "
-              f"{Outcome(scipy_bounded[i]).name:22s} {tight.name:12s} {distance:.3f}")
+        print(
+            "  "
+            + " ".join(f"{v:8.3f}" for v in states[i])
+            + f"  {Outcome(sweep[i]).name:12s} {Outcome(scipy_default[i]).name:12s} "
+            f"{Outcome(scipy_bounded[i]).name:22s} {tight.name:12s} {distance:.3f}"
+        )
     agree = np.mean((sweep == Outcome.BALANCED) == (scipy_bounded == Outcome.BALANCED))
     exact = np.mean(sweep == scipy_bounded)
-    print(f"sweep vs scipy with max_step {args.max_step:g}: balance agreement {agree:.4f}, "
-          f"exact outcome code {exact:.4f} (default step bound: "
-          f"{np.mean(sweep == scipy_default):.4f}); the tight solve sides with the sweep on "
-          f"{tight_agrees} of {len(differ)}")
+    print(
+        f"sweep vs scipy with max_step {args.max_step:g}: balance agreement {agree:.4f}, "
+        f"exact outcome code {exact:.4f} (default step bound: "
+        f"{np.mean(sweep == scipy_default):.4f}); the tight solve sides with the sweep on "
+        f"{tight_agrees} of {len(differ)}"
+    )
     for i in np.flatnonzero(sweep != scipy_bounded):
-        print("  code differs: " + " ".join(f"{v:8.3f}" for v in states[i])
-              + f"  sweep {Outcome(sweep[i]).name}, scipy {Outcome(scipy_bounded[i]).name}")
+        print(
+            "  code differs: "
+            + " ".join(f"{v:8.3f}" for v in states[i])
+            + f"  sweep {Outcome(sweep[i]).name}, scipy {Outcome(scipy_bounded[i]).name}"
+        )
 
 
 if __name__ == "__main__":

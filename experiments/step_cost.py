@@ -34,19 +34,29 @@ def main(argv=None) -> None:
         states = jnp.asarray(np.stack([x0, np.ones(size), xd0, np.zeros(size)], 1))
 
         def run():
-            return jax.block_until_ready(integrate_queue(
-                states, jnp.int32(size), g, zf, controller_name="clipped",
-                allow_pulling=False, settings=settings, lanes=lanes,
-                refill_every=DEFAULT_REFILL_EVERY,
-                refill_lanes=DEFAULT_REFILL_LANES,
-            ))
+            return jax.block_until_ready(
+                integrate_queue(
+                    states,
+                    jnp.int32(size),
+                    g,
+                    zf,
+                    controller_name="clipped",
+                    allow_pulling=False,
+                    settings=settings,
+                    lanes=lanes,
+                    refill_every=DEFAULT_REFILL_EVERY,
+                    refill_lanes=DEFAULT_REFILL_LANES,
+                )
+            )
 
         out = run()
         seconds = min(_timed(run) for _ in range(args.repeats))
         steps = int(np.sum(out.num_steps))
-        print(f"{args.method} lanes {lanes:5d}: {seconds / steps * 1e9:5.0f} ns per "
-              f"trajectory-step, {size / seconds:7.0f} states/s, steps per state mean "
-              f"{steps / size:.0f} max {int(np.max(out.num_steps))}")
+        print(
+            f"{args.method} lanes {lanes:5d}: {seconds / steps * 1e9:5.0f} ns per "
+            f"trajectory-step, {size / seconds:7.0f} states/s, steps per state mean "
+            f"{steps / size:.0f} max {int(np.max(out.num_steps))}"
+        )
 
 
 def _timed(function) -> float:

@@ -46,7 +46,9 @@ def main(argv=None) -> None:
     print(f"{'method':>7} {'rtol':>6} {'states/s':>9}  per controller: mean steps, disagreements")
     for method in args.methods.split(","):
         for rtol, atol in TOLERANCES:
-            config = parse_config(CONFIG.format(size=args.size, method=method, rtol=rtol, atol=atol))
+            config = parse_config(
+                CONFIG.format(size=args.size, method=method, rtol=rtol, atol=atol)
+            )
             run_sweep(config, out, force=True, progress=False)  # compile
             started = time.perf_counter()
             run_sweep(config, out, force=True, progress=False)
@@ -56,7 +58,9 @@ def main(argv=None) -> None:
             cells = []
             for name, entry in report["controllers"].items():
                 steps = result.controllers[name]["num_steps"]
-                cells.append(f"{name} {steps[steps > 0].mean():.0f} steps, {entry['disagreements']} disagree")
+                cells.append(
+                    f"{name} {steps[steps > 0].mean():.0f} steps, {entry['disagreements']} disagree"
+                )
             rate = len(config.controllers) * config.grid.size / seconds
             print(f"{method:>7} {rtol:6.0e} {rate:9.0f}  " + "; ".join(cells), flush=True)
 

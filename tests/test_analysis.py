@@ -65,7 +65,12 @@ def test_compare_cli_json_and_markdown(result_path, capsys):
     assert main(["compare", str(result_path), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["controllers"]["clipped"]) >= {
-        "closed_form", "confusion", "agreement", "iou", "outcome_counts", "boundary_distance"
+        "closed_form",
+        "confusion",
+        "agreement",
+        "iou",
+        "outcome_counts",
+        "boundary_distance",
     }
     assert main(["compare", str(result_path), "--markdown"]) == 0
     assert "| clipped | necessary_7 |" in capsys.readouterr().out
@@ -84,8 +89,22 @@ def test_bisected_thresholds_match_26_and_27():
 
 
 def test_threshold_cli(capsys):
-    assert main(["threshold", "-c", "clipped", "--x0=-0.4", "--z0", "1.0", "--json",
-                 "--iterations", "20"]) == 0
+    assert (
+        main(
+            [
+                "threshold",
+                "-c",
+                "clipped",
+                "--x0=-0.4",
+                "--z0",
+                "1.0",
+                "--json",
+                "--iterations",
+                "20",
+            ]
+        )
+        == 0
+    )
     ray = json.loads(capsys.readouterr().out)["rays"][0]
     assert ray["relative_error"] < 1e-3
     assert main(["threshold", "--x0", "a,b"]) == 2

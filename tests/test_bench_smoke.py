@@ -27,11 +27,25 @@ def _check_rate(method):
 
 def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
     out = tmp_path / "bench.json"
-    report = bench.main([
-        "--problems", "fig6", "--controllers", "clipped", "--fig6-size", "5",
-        "--scipy-states", "8", "--chunk-size", "32",
-        "--scaling", "--scaling-sizes", "16", "--json", str(out),
-    ])
+    report = bench.main(
+        [
+            "--problems",
+            "fig6",
+            "--controllers",
+            "clipped",
+            "--fig6-size",
+            "5",
+            "--scipy-states",
+            "8",
+            "--chunk-size",
+            "32",
+            "--scaling",
+            "--scaling-sizes",
+            "16",
+            "--json",
+            str(out),
+        ]
+    )
     printed = capsys.readouterr().out
     assert "states/s" in printed and "sweep/scipy" in printed and "sweep/naive" in printed
     assert json.loads(out.read_text()) == json.loads(json.dumps(report))

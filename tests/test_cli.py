@@ -44,7 +44,8 @@ def test_bad_config_exits_nonzero_with_one_line(tmp_path):
     config.write_text(CONFIG.replace("g = 9.8", "g = -1"))
     run = subprocess.run(
         [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o", str(tmp_path / "x.h5")],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert run.returncode == 2
     assert run.stderr.strip() == "vhip-roa sweep: error: [model] g = -1: must be > 0"
@@ -58,7 +59,19 @@ def test_info_on_missing_file(tmp_path, capsys):
 @pytest.mark.parametrize("suffix", [".csv", ".h5"])
 def test_simulate_writes_the_time_series(tmp_path, capsys, suffix):
     out = tmp_path / f"traj{suffix}"
-    argv = ["simulate", "--x0", "-0.3", "--z0", "1", "--xd0", "0.8", "-c", "clipped", "-o", str(out)]
+    argv = [
+        "simulate",
+        "--x0",
+        "-0.3",
+        "--z0",
+        "1",
+        "--xd0",
+        "0.8",
+        "-c",
+        "clipped",
+        "-o",
+        str(out),
+    ]
     assert main(argv) == 0
     assert "BALANCED" in capsys.readouterr().out
     if suffix == ".csv":
@@ -87,12 +100,20 @@ def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):
     config.write_text(CONFIG)
     cache = tmp_path / "cache"
     environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(cache)}
-    command = [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o",
-               str(tmp_path / "out.h5"), "-q", "--force"]
+    command = [
+        sys.executable,
+        "-m",
+        "vhip_jax",
+        "sweep",
+        str(config),
+        "-o",
+        str(tmp_path / "out.h5"),
+        "-q",
+        "--force",
+    ]
     subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
     entries = list(cache.iterdir())
     assert entries, "no compiled program was cached"
     # A second run finds them: the folder does not grow.
     subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
     assert sorted(cache.iterdir()) == sorted(entries)
-

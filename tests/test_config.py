@@ -41,7 +41,11 @@ def test_good_config_parses():
         ("num = 5", "num = 0", r"\[grid.x0\] num = 0: must be >= 1"),
         ("num = 5", "num = 2.5", r"num = 2.5: must be an integer"),
         ("start = -0.5, stop = 0.5", "start = 0.5, stop = -0.5", r"start = 0.5 > stop = -0.5"),
-        ("z0  = { value = 1.0 }", "z0  = { value = 1.0, step = 2 }", r"unknown key \[grid.z0\] step"),
+        (
+            "z0  = { value = 1.0 }",
+            "z0  = { value = 1.0, step = 2 }",
+            r"unknown key \[grid.z0\] step",
+        ),
         ("zd0 = { value = 0.0 }", "", r"\[grid\] zd0 is missing"),
         ("allow_pulling = false", "allow_pulling = 1", r"allow_pulling = 1: must be true or false"),
     ],

@@ -36,4 +36,6 @@ def test_dask_local_cluster_matches_local_run(tmp_path):
     a, b = read_result_file(local), read_result_file(farmed)
     assert b.complete
     for variable in STATE_VARIABLES:
-        np.testing.assert_array_equal(a.controllers["clipped"][variable], b.controllers["clipped"][variable])
+        np.testing.assert_array_equal(
+            a.controllers["clipped"][variable], b.controllers["clipped"][variable]
+        )

@@ -33,8 +33,9 @@ class _DeviceWork:
     def result(self):
         self.clock.now = max(self.clock.now, self.ready)
         one = np.zeros(1)
-        return BatchResult(np.zeros(1, np.int8), one, one, one, one, np.zeros(1, np.int32),
-                           np.zeros((1, 4)))
+        return BatchResult(
+            np.zeros(1, np.int8), one, one, one, one, np.zeros(1, np.int32), np.zeros((1, 4))
+        )
 
 
 def test_each_chunk_is_charged_its_own_compile_and_the_shares_add_up(monkeypatch):
@@ -52,11 +53,9 @@ def test_each_chunk_is_charged_its_own_compile_and_the_shares_add_up(monkeypatch
     monkeypatch.setattr(sweep, "start_chunk", fake_start_chunk)
     tasks = [("a", 0), ("a", 1), ("b", 0), ("b", 1)]
     seconds = {
-        (controller, chunk): s
-        for controller, chunk, _, s in sweep.LocalExecutor().run("", tasks)
+        (controller, chunk): s for controller, chunk, _, s in sweep.LocalExecutor().run("", tasks)
     }
     assert seconds[("a", 0)] == pytest.approx(COMPILE + DEVICE)
     assert seconds[("b", 0)] == pytest.approx(COMPILE + DEVICE)  # not charged to a's last
     assert seconds[("b", 1)] == pytest.approx(DEVICE)
     assert sum(seconds.values()) == pytest.approx(clock.now)  # a partition of the wall time
-

@@ -74,7 +74,11 @@ def test_extrema_are_those_of_the_accepted_steps(rng):
     batch = simulate_states(states, G, Z_FINAL, controller_name="clipped", batch_size=4)
     for i, state in enumerate(states):
         trajectory = simulate_trajectory(
-            state, G, Z_FINAL, controller_name="clipped", settings=SETTINGS,
+            state,
+            G,
+            Z_FINAL,
+            controller_name="clipped",
+            settings=SETTINGS,
             max_points=SETTINGS.max_steps,
         )
         close = dict(rtol=1e-4, atol=1e-9, err_msg=f"state {state}")
@@ -101,12 +105,20 @@ def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
     results = []
     for refill_every, refill_lanes in ((1, 2), (3, 2), (16, 2), (4, 8), (2, 1)):
         out = integrate_queue(
-            jnp.asarray(queue), jnp.int32(len(states)), G, Z_FINAL,
-            controller_name="orbital_energy", allow_pulling=False, settings=SETTINGS,
-            lanes=8, refill_every=refill_every, refill_lanes=refill_lanes,
+            jnp.asarray(queue),
+            jnp.int32(len(states)),
+            G,
+            Z_FINAL,
+            controller_name="orbital_energy",
+            allow_pulling=False,
+            settings=SETTINGS,
+            lanes=8,
+            refill_every=refill_every,
+            refill_lanes=refill_lanes,
         )
         results.append(out)
         assert np.all(np.asarray(out.outcome[: len(states)]) >= 0)  # each one decided
+
     def rows(result):
         return [np.asarray(values)[: len(states)] for values in result]
 
@@ -129,11 +141,19 @@ def test_step_budget_and_horizon_end_a_trajectory_as_in_diffeqsolve():
         (dataclasses.replace(SETTINGS, t_max=0.2), Outcome.TIMEOUT),
     ):
         batch = simulate_states(
-            state[None], G, Z_FINAL, controller_name="orbital_energy", settings=settings,
+            state[None],
+            G,
+            Z_FINAL,
+            controller_name="orbital_energy",
+            settings=settings,
             batch_size=4,
         )
         trajectory = simulate_trajectory(
-            state, G, Z_FINAL, controller_name="orbital_energy", settings=settings,
+            state,
+            G,
+            Z_FINAL,
+            controller_name="orbital_energy",
+            settings=settings,
             max_points=settings.max_steps,
         )
         assert batch.outcome[0] == expected == trajectory.outcome
@@ -145,11 +165,11 @@ def test_a_first_step_past_the_horizon_is_clipped_to_it(rng):
     # The initial step-size guess is of order 1e-2 s here: longer than this horizon.
     settings = dataclasses.replace(SETTINGS, t_max=1e-3)
     states = _sample_states(rng, 16)
-    batch = simulate_states(states, G, Z_FINAL, controller_name="orbital_energy",
-                            settings=settings, batch_size=8)
+    batch = simulate_states(
+        states, G, Z_FINAL, controller_name="orbital_energy", settings=settings, batch_size=8
+    )
     outcome, t_end, final_state, _ = _diffeqsolve_reference(states, "orbital_energy", settings)
     np.testing.assert_array_equal(batch.outcome, outcome)
     assert np.all(batch.t_end <= settings.t_max)
     np.testing.assert_allclose(batch.t_end, t_end, rtol=1e-12)
     np.testing.assert_allclose(batch.final_state, final_state, rtol=1e-9, atol=1e-12)
-

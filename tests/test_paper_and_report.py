@@ -33,8 +33,18 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys):
     fig6 = write(tmp_path, "fig6")
     fig5 = write(tmp_path, "fig5", z0="{ start = 0.8, stop = 1.2, num = 3 }")
     out = tmp_path / "paper"
-    argv = ["paper", "-o", str(out), "--fig6-config", str(fig6), "--fig5-config", str(fig5),
-            "--dilation-rays", "64", "-q"]
+    argv = [
+        "paper",
+        "-o",
+        str(out),
+        "--fig6-config",
+        str(fig6),
+        "--fig5-config",
+        str(fig5),
+        "--dilation-rays",
+        "64",
+        "-q",
+    ]
     assert main(argv) == 0
     for name in ("fig3", "fig4", "fig5", "fig6"):
         assert np.var(matplotlib.image.imread(out / f"{name}.png")) > 1e-3

@@ -121,8 +121,17 @@ def test_figures_need_their_axes_to_vary(flat_result_path, tmp_path, capsys):
 def test_plot_trajectory_draws_every_combination(tmp_path, capsys):
     out = tmp_path / "trajectories.png"
     argv = [
-        "plot-trajectory", "--state", "-0.3,1,0.8,0", "--state", "0.2,1,-0.9,0",
-        "--controller", "clipped", "--controller", "orbital_energy", "-o", str(out),
+        "plot-trajectory",
+        "--state",
+        "-0.3,1,0.8,0",
+        "--state",
+        "0.2,1,-0.9,0",
+        "--controller",
+        "clipped",
+        "--controller",
+        "orbital_energy",
+        "-o",
+        str(out),
     ]
     assert main(argv) == 0
     assert str(out) in capsys.readouterr().out

@@ -59,8 +59,18 @@ def test_layout(result_path):
         np.testing.assert_array_equal(balanced, (outcome[()] == 0).astype(np.uint8))
         assert f["closed_form/necessary_7"].dtype == np.uint8
         assert f["closed_form/orbital_energy_25"].shape == (5, 1, 9, 3)
-        for key in ("g", "z_final", "allow_pulling", "config", "vhip_jax_version", "solver",
-                    "rtol", "atol", "t_max", "max_steps"):
+        for key in (
+            "g",
+            "z_final",
+            "allow_pulling",
+            "config",
+            "vhip_jax_version",
+            "solver",
+            "rtol",
+            "atol",
+            "t_max",
+            "max_steps",
+        ):
             assert key in f.attrs
         assert f.attrs["complete"]
 
@@ -90,5 +100,9 @@ def test_refuses_to_overwrite(result_path):
     with pytest.raises(ResultFileError, match="--force"):
         run_sweep(parse_config(CONFIG), result_path, progress=False)
     with pytest.raises(ResultFileError, match="different config"):
-        run_sweep(parse_config(CONFIG.replace("num = 9", "num = 11")), result_path, resume=True,
-                  progress=False)
+        run_sweep(
+            parse_config(CONFIG.replace("num = 9", "num = 11")),
+            result_path,
+            resume=True,
+            progress=False,
+        )

@@ -42,7 +42,8 @@ def assert_same_results(a, b):
     for controller in ra.controllers:
         for variable in STATE_VARIABLES:
             np.testing.assert_array_equal(
-                ra.controllers[controller][variable], rb.controllers[controller][variable],
+                ra.controllers[controller][variable],
+                rb.controllers[controller][variable],
                 err_msg=f"{controller}/{variable}",
             )
     for name, values in ra.closed_form.items():
@@ -67,7 +68,8 @@ def test_sigkill_midway_then_resume_equals_uninterrupted(tmp_path, reference):
     out = tmp_path / "killed.h5"
     process = subprocess.Popen(
         [sys.executable, "-m", "vhip_jax", "sweep", str(config_path), "-o", str(out), "-q"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 240
     while _done_chunks(out) < 3 and process.poll() is None and time.monotonic() < deadline:
@@ -115,7 +117,8 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path, reference):
     )
     subprocess.run(
         [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(out), "-q"],
-        check=True, env=env,
+        check=True,
+        env=env,
     )
     assert_same_results(reference, out)
 

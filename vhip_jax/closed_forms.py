@@ -67,7 +67,9 @@ def orbital_energy_ratio_threshold(z0, zd0, g, z_final, iterations=200):
     By the dilation property (proved for ``z0 > 0``) (25) holds for every ``a0 <= a0*``
     and for no ``a0`` in ``(a0*, 0)``, so bisection in ``log(-a0)`` is exact to round-off.
     """
-    z0, zd0, g, z_final = np.broadcast_arrays(*(np.asarray(v, float) for v in (z0, zd0, g, z_final)))
+    z0, zd0, g, z_final = np.broadcast_arrays(
+        *(np.asarray(v, float) for v in (z0, zd0, g, z_final))
+    )
 
     def holds(a0):
         return orbital_energy_condition(np.ones_like(a0), z0, a0, zd0, g, z_final)
@@ -102,6 +104,7 @@ class ClosedForm:
             xd0 ray as a ratio ``xd0* / x0`` (the bisection's reference), or None.
         units: units of the stored values.
         color, linestyle: how plots draw its boundary (matplotlib names).
+        legend: its legend entry on plots (default: equation and description).
     """
 
     name: str
@@ -113,6 +116,7 @@ class ClosedForm:
     units: str = "1"
     color: str = "black"
     linestyle: str = "-"
+    legend: str | None = None
 
     @property
     def dtype(self) -> str:
@@ -121,8 +125,8 @@ class ClosedForm:
 
     @property
     def label(self) -> str:
-        """Legend text, e.g. ``"(25): region of attraction of ..."``."""
-        return f"{self.equation}: {self.description}"
+        """Legend text, e.g. ``"orbital energy, closed form (25)"``."""
+        return self.legend or f"{self.equation}: {self.description}"
 
 
 CLOSED_FORMS: dict[str, ClosedForm] = {
@@ -136,6 +140,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             ratio_threshold=orbital_energy_ratio_threshold,
             color="darkred",
             linestyle="--",
+            legend="orbital energy, closed form (25)",
         ),
         ClosedForm(
             name="necessary_7",
@@ -144,6 +149,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=lambda x0, z0, xd0, zd0, g, z_final: necessary_condition(x0, z0, xd0, zd0, g),
             ratio_threshold=lambda z0, zd0, g, z_final: necessary_ratio_threshold(z0, zd0, g),
             color="navy",
+            legend="clipped, closed form (5), (7): $z_{crit} > 0$",
         ),
         ClosedForm(
             name="capture_point_offset",
@@ -153,6 +159,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=lambda x0, z0, xd0, zd0, g, z_final: capture_point_offset(x0, z0, xd0, g),
             units="m",
             linestyle=":",
+            legend=r"LIP line (15): $x_0 + \sqrt{z_0/g}\,\dot x_0 = 0$",
         ),
     )
 }

@@ -78,7 +78,8 @@ def orbital_energy(c, x, xd, g):
 def speed_squared_on_orbit(c, x, g, energy=0.0):
     """``xd^2`` [m^2/s^2] at ``x`` on the orbit of orbital energy ``energy`` (16)."""
     return (
-        2 * (energy + 3 * g * first_moment(c, x) - g * x**2 * height(c, x))
+        2
+        * (energy + 3 * g * first_moment(c, x) - g * x**2 * height(c, x))
         / height_intercept(c, x) ** 2
     )
 

@@ -119,7 +119,9 @@ def compare_result(result) -> dict:
         "g": result.g,
         "z_final": result.z_final,
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
-        "controllers": {name: controller_comparison(result, name, mesh) for name in result.controllers},
+        "controllers": {
+            name: controller_comparison(result, name, mesh) for name in result.controllers
+        },
     }
 
 

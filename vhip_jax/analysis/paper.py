@@ -61,7 +61,10 @@ def reproduce_paper(
     plot_trajectories(fig3, output_dir / "fig3.png", allow_pulling=True)
     fig4 = simulate_runs(FIG4_STATES, ["clipped"], G, Z_FINAL, allow_pulling=False)
     plot_trajectories(fig4, output_dir / "fig4.png")
-    _say("[paper] claims: bisection on simulated outcomes, Fig 3/4 cases, dilation, double cone", quiet)
+    _say(
+        "[paper] claims: bisection on simulated outcomes, Fig 3/4 cases, dilation, double cone",
+        quiet,
+    )
     claims = slope_claims() + figure_case_claims() + dilation_claims(dilation_rays)
     comparisons = {name: compare_result(read_result_file(p)) for name, p in results.items()}
     text = claims_markdown(claims)

@@ -12,8 +12,15 @@ from vhip_jax.sweep.result_file import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
 COLUMNS = (
-    "controller", "closed form", "agreement", "IoU", "disagreeing", "max boundary dist",
-    "median boundary dist", "time [s]", "states/s",
+    "controller",
+    "closed form",
+    "agreement",
+    "IoU",
+    "disagreeing",
+    "max boundary dist",
+    "median boundary dist",
+    "time [s]",
+    "states/s",
 )
 
 
@@ -54,14 +61,19 @@ def _rows(result, report) -> list[list[str]]:
         if entry["closed_form"] and not compared:
             cf += " (a line)"
         distance = entry.get("boundary_distance", {})
-        rows.append([
-            name, cf,
-            _fmt(entry.get("agreement"), ".4%") if compared else "-",
-            _fmt(entry.get("iou"), ".4f") if compared else "-",
-            str(entry.get("disagreements", "-")),
-            _fmt(distance.get("max")), _fmt(distance.get("median")),
-            _fmt(seconds, ".1f"), _fmt(rate, ",.0f"),
-        ])
+        rows.append(
+            [
+                name,
+                cf,
+                _fmt(entry.get("agreement"), ".4%") if compared else "-",
+                _fmt(entry.get("iou"), ".4f") if compared else "-",
+                str(entry.get("disagreements", "-")),
+                _fmt(distance.get("max")),
+                _fmt(distance.get("median")),
+                _fmt(seconds, ".1f"),
+                _fmt(rate, ",.0f"),
+            ]
+        )
     return rows
 
 
@@ -77,27 +89,46 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         figure = output_dir / f"{path.stem}.png"
         plot_slice(result, figure, fixed=_slice_values(result))
         grid = ", ".join(
-            f"{n} {result.grid.axes[n][0]:g}" + (f"..{result.grid.axes[n][-1]:g} ({len(result.grid.axes[n])})" if len(result.grid.axes[n]) > 1 else "")
+            f"{n} {result.grid.axes[n][0]:g}"
+            + (
+                f"..{result.grid.axes[n][-1]:g} ({len(result.grid.axes[n])})"
+                if len(result.grid.axes[n]) > 1
+                else ""
+            )
             for n in AXIS_NAMES
         )
-        title = (f"{source.name}: g = {report['g']} m/s^2, z_final = {report['z_final']} m"
-                 f"{', pulling allowed' if report['allow_pulling'] else ''}")
+        title = (
+            f"{source.name}: g = {report['g']} m/s^2, z_final = {report['z_final']} m"
+            f"{', pulling allowed' if report['allow_pulling'] else ''}"
+        )
         sections.append((title, grid, _rows(result, report), figure.name, result.complete))
-    md = ["# Sweep report", "",
-          "Simulated regions of attraction against their closed forms. Agreement and IoU",
-          "count grid states; boundary distance is |xd0 - xd0*| / |xd0*| along each",
-          "disagreeing state's xd0 ray. Time is the compute time of the chunks (the first",
-          "sweep of a process includes the JIT compile).", ""]
+    md = [
+        "# Sweep report",
+        "",
+        "Simulated regions of attraction against their closed forms. Agreement and IoU",
+        "count grid states; boundary distance is |xd0 - xd0*| / |xd0*| along each",
+        "disagreeing state's xd0 ray. Time is the compute time of the chunks (the first",
+        "sweep of a process includes the JIT compile).",
+        "",
+    ]
     for title, grid, rows, figure, complete in sections:
-        md += [f"## {title}", "", f"Grid: {grid}{'' if complete else ' (INCOMPLETE)'}", "",
-               "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+        md += [
+            f"## {title}",
+            "",
+            f"Grid: {grid}{'' if complete else ' (INCOMPLETE)'}",
+            "",
+            "| " + " | ".join(COLUMNS) + " |",
+            "|" + "---|" * len(COLUMNS),
+        ]
         md += ["| " + " | ".join(r) + " |" for r in rows]
         md += ["", f"![{title}]({figure})", ""]
     index = output_dir / "index.md"
     index.write_text("\n".join(md))
     body = ["<h1>Sweep report</h1>"]
     for title, grid, rows, figure, complete in sections:
-        body.append(f"<h2>{html.escape(title)}</h2><p>Grid: {html.escape(grid)}</p><table border=1>")
+        body.append(
+            f"<h2>{html.escape(title)}</h2><p>Grid: {html.escape(grid)}</p><table border=1>"
+        )
         body.append("<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in COLUMNS) + "</tr>")
         body += ["<tr>" + "".join(f"<td>{html.escape(v)}</td>" for v in r) + "</tr>" for r in rows]
         body.append(f"</table><img src='{html.escape(figure)}' width=640>")

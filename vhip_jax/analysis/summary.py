@@ -10,7 +10,9 @@ from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
 def _field_range(name, values, computed) -> str:
     field = FIELDS_BY_NAME.get(name)
     units = f" [{field.units}]" if field is not None and field.units != "1" else ""
-    finite = values[computed & np.isfinite(values)] if values.dtype.kind == "f" else values[computed]
+    finite = (
+        values[computed & np.isfinite(values)] if values.dtype.kind == "f" else values[computed]
+    )
     if not finite.size:
         return f"{name}{units}: -"
     return f"{name}{units} {finite.min():.4g} .. {finite.max():.4g}"
@@ -35,7 +37,9 @@ def describe(result) -> str:
     for name in AXIS_NAMES:
         axis = result.grid.axes[name]
         span = (
-            f"{axis[0]:g}" if len(axis) == 1 else f"{axis[0]:g} .. {axis[-1]:g} ({len(axis)} values)"
+            f"{axis[0]:g}"
+            if len(axis) == 1
+            else f"{axis[0]:g} .. {axis[-1]:g} ({len(axis)} values)"
         )
         lines.append(f"  {name:>4} [{AXIS_UNITS[name]}]: {span}")
     report = compare_result(result)

@@ -71,8 +71,9 @@ def empirical_ratio_threshold(
     high = np.log(fast * scale)  # balanced
 
     def balanced(log_speed):
-        return _balanced(controller, x0, z0, -np.exp(log_speed), zd0, g, z_final,
-                         allow_pulling, settings)
+        return _balanced(
+            controller, x0, z0, -np.exp(log_speed), zd0, g, z_final, allow_pulling, settings
+        )
 
     bracket_ok = ~balanced(low) & balanced(high)
     for _ in range(iterations):
@@ -83,7 +84,9 @@ def empirical_ratio_threshold(
     ratio = np.where(bracket_ok, -np.exp(0.5 * (low + high)), np.nan)
     width = np.exp(high) - np.exp(low)
     return RayThresholds(
-        ratio.reshape(shape), (ratio * x0).reshape(shape), width.reshape(shape),
+        ratio.reshape(shape),
+        (ratio * x0).reshape(shape),
+        width.reshape(shape),
         bracket_ok.reshape(shape),
     )
 
@@ -113,8 +116,15 @@ def threshold_table(
     controller = as_controller(controller)
     x0, z0, zd0 = (np.ravel(v) for v in np.meshgrid(x0, z0, zd0, indexing="ij"))
     found = empirical_ratio_threshold(
-        controller, x0, z0, zd0, g, z_final,
-        allow_pulling=allow_pulling, settings=settings, iterations=iterations,
+        controller,
+        x0,
+        z0,
+        zd0,
+        g,
+        z_final,
+        allow_pulling=allow_pulling,
+        settings=settings,
+        iterations=iterations,
     )
     name = controller.closed_form_for(allow_pulling)
     form = get_closed_form(name) if name is not None else None
@@ -126,14 +136,16 @@ def threshold_table(
         error = None
         if simulated is not None and reference is not None:
             error = abs(simulated - reference) / abs(reference)
-        rows.append({
-            "x0": float(x0[i]),
-            "z0": float(z0[i]),
-            "zd0": float(zd0[i]),
-            "xd0_simulated": simulated,
-            "xd0_closed_form": reference,
-            "closed_form": form.name if closed is not None else None,
-            "relative_error": error,
-            "slope_simulated": float(found.ratio[i] / np.sqrt(g / z0[i])),
-        })
+        rows.append(
+            {
+                "x0": float(x0[i]),
+                "z0": float(z0[i]),
+                "zd0": float(zd0[i]),
+                "xd0_simulated": simulated,
+                "xd0_closed_form": reference,
+                "closed_form": form.name if closed is not None else None,
+                "relative_error": error,
+                "slope_simulated": float(found.ratio[i] / np.sqrt(g / z0[i])),
+            }
+        )
     return rows

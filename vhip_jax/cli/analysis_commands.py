@@ -29,7 +29,12 @@ def cmd_threshold(args) -> int:
         raise UsageError("rays need x0 != 0 and z0 > 0")
     controller = controller_from_arguments(args.controller, args.option)
     rows = threshold_table(
-        controller, x0, z0, zd0, args.g, args.z_final,
+        controller,
+        x0,
+        z0,
+        zd0,
+        args.g,
+        args.z_final,
         allow_pulling=args.allow_pulling,
         settings=SolverSettings(rtol=args.rtol, atol=args.atol),
         iterations=args.iterations,
@@ -82,7 +87,9 @@ def add_commands(subparsers) -> None:
         ),
     )
     threshold.add_argument(
-        "-c", "--controller", default="clipped",
+        "-c",
+        "--controller",
+        default="clipped",
         help="built-in name or plug-in 'package.module:attribute' (clipped)",
     )
     add_option_argument(threshold)

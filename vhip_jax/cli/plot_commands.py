@@ -84,12 +84,16 @@ def add_commands(subparsers) -> None:
         "the controller to draw (default: clipped if present, else the first)",
     )
     plot.add_argument(
-        "--fix", action="append", default=[], metavar="AXIS=VALUE",
+        "--fix",
+        action="append",
+        default=[],
+        metavar="AXIS=VALUE",
         help="value of an axis not shown, e.g. --fix z0=1.0 --fix zd0=0.0 (repeatable; "
         "nearest grid value; defaults z0 = z_final and zd0 = 0)",
     )
     plot.add_argument(
-        "--axes", metavar="H,V",
+        "--axes",
+        metavar="H,V",
         help="slice only: horizontal and vertical axes, out of x0, z0, xd0, zd0 (default x0,xd0)",
     )
     plot.set_defaults(run=cmd_plot)
@@ -105,21 +109,30 @@ def add_commands(subparsers) -> None:
     )
     traj._negative_number_matcher = NEGATIVE_VALUES
     traj.add_argument(
-        "--state", action="append", required=True, metavar="X0,Z0,XD0,ZD0",
+        "--state",
+        action="append",
+        required=True,
+        metavar="X0,Z0,XD0,ZD0",
         help="initial state [m, m, m/s, m/s], e.g. --state -0.3,1,0.8,0 (repeatable)",
     )
     traj.add_argument(
-        "--controller", action="append", required=True, metavar="NAME",
+        "--controller",
+        action="append",
+        required=True,
+        metavar="NAME",
         help="orbital_energy, clipped, lip or a plug-in 'package.module:attribute' (repeatable)",
     )
     add_option_argument(traj)
     traj.add_argument(
-        "--allow-pulling", action="store_true",
+        "--allow-pulling",
+        action="store_true",
         help="apply u < 0 as if pulling on the ground were possible (Fig 3, xd0 = 0.8)",
     )
     traj.add_argument("--g", type=positive_float, default=G, help=f"gravity [m/s^2] ({G})")
     traj.add_argument(
-        "--z-final", type=positive_float, default=Z_FINAL,
+        "--z-final",
+        type=positive_float,
+        default=Z_FINAL,
         help=f"desired final height [m] ({Z_FINAL})",
     )
     traj.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")

@@ -1,6 +1,5 @@
 """``vhip-roa sweep``, ``info``, ``simulate``, ``paper`` and ``report``."""
 
-
 import sys
 from pathlib import Path
 
@@ -21,7 +20,10 @@ def controller_from_arguments(path: str, options=None):
 
 def add_option_argument(parser) -> None:
     parser.add_argument(
-        "--option", action="append", default=[], metavar="NAME=VALUE",
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
         help="an option of a plug-in controller's factory, as a TOML value (repeatable)",
     )
 
@@ -40,8 +42,12 @@ def cmd_sweep(args) -> int:
         executor = DaskExecutor(scheduler=args.scheduler, workers=args.dask_workers or 2)
     try:
         path = run_sweep(
-            config, args.output, force=args.force, resume=args.resume,
-            progress=not args.quiet, executor=executor,
+            config,
+            args.output,
+            force=args.force,
+            resume=args.resume,
+            progress=not args.quiet,
+            executor=executor,
         )
     except KeyboardInterrupt:
         print(
@@ -73,8 +79,13 @@ def cmd_simulate(args) -> int:
     settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
     state = (args.x0, args.z0, args.xd0, args.zd0)
     trajectory = simulate_trajectory(
-        state, args.g, args.z_final, controller=controller,
-        allow_pulling=args.allow_pulling, settings=settings, max_points=args.max_points,
+        state,
+        args.g,
+        args.z_final,
+        controller=controller,
+        allow_pulling=args.allow_pulling,
+        settings=settings,
+        max_points=args.max_points,
     )
     final = trajectory.state[-1]
     print(
@@ -88,8 +99,13 @@ def cmd_simulate(args) -> int:
     if args.output:
         metadata = {
             "controller": args.controller,
-            "x0": args.x0, "z0": args.z0, "xd0": args.xd0, "zd0": args.zd0,
-            "g": args.g, "z_final": args.z_final, "allow_pulling": args.allow_pulling,
+            "x0": args.x0,
+            "z0": args.z0,
+            "xd0": args.xd0,
+            "zd0": args.zd0,
+            "g": args.g,
+            "z_final": args.z_final,
+            "allow_pulling": args.allow_pulling,
             "outcome": trajectory.outcome.name,
         }
         print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
@@ -100,8 +116,11 @@ def cmd_paper(args) -> int:
     from vhip_jax.analysis.paper import reproduce_paper
 
     reproduce_paper(
-        args.output, fig6_config=args.fig6_config, fig5_config=args.fig5_config,
-        dilation_rays=args.dilation_rays, quiet=args.quiet,
+        args.output,
+        fig6_config=args.fig6_config,
+        fig5_config=args.fig5_config,
+        dilation_rays=args.dilation_rays,
+        quiet=args.quiet,
     )
     return 0
 
@@ -134,11 +153,14 @@ def add_commands(sub) -> None:
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     cluster = sweep.add_mutually_exclusive_group()
     cluster.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT",
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
         help="run chunks on a Dask distributed cluster with this scheduler",
     )
     cluster.add_argument(
-        "--dask-workers", type=positive_int, metavar="N",
+        "--dask-workers",
+        type=positive_int,
+        metavar="N",
         help="run chunks on a local Dask cluster of N worker processes",
     )
     sweep.set_defaults(run=cmd_sweep)
@@ -167,13 +189,17 @@ def add_commands(sub) -> None:
     sim.add_argument("--xd0", type=finite_float, required=True, help="initial xd [m/s]")
     sim.add_argument("--zd0", type=finite_float, default=0.0, help="initial zd [m/s] (0)")
     sim.add_argument(
-        "-c", "--controller", default="orbital_energy",
+        "-c",
+        "--controller",
+        default="orbital_energy",
         help="orbital_energy (default), clipped, lip, or a plug-in 'package.module:attribute'",
     )
     add_option_argument(sim)
     sim.add_argument("--g", type=positive_float, default=G, help=f"gravity [m/s^2] ({G})")
     sim.add_argument(
-        "--z-final", type=positive_float, default=Z_FINAL,
+        "--z-final",
+        type=positive_float,
+        default=Z_FINAL,
         help=f"desired final height [m] ({Z_FINAL})",
     )
     sim.add_argument(
@@ -197,12 +223,21 @@ def add_commands(sub) -> None:
             "closed-form value and the value measured by simulation. About a minute on 2 cores."
         ),
     )
-    paper.add_argument("-o", "--output", type=Path, default=Path("results/paper"),
-                       help="output folder (results/paper)")
+    paper.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=Path("results/paper"),
+        help="output folder (results/paper)",
+    )
     paper.add_argument("--fig6-config", default="configs/fig6.toml", help="Fig 6 sweep config")
     paper.add_argument("--fig5-config", default="configs/fig5.toml", help="Fig 5 sweep config")
-    paper.add_argument("--dilation-rays", type=positive_int, default=2048,
-                       help="random rays for the dilation and double-cone checks (2048)")
+    paper.add_argument(
+        "--dilation-rays",
+        type=positive_int,
+        default=2048,
+        help="random rays for the dilation and double-cone checks (2048)",
+    )
     paper.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     paper.set_defaults(run=cmd_paper)
 
@@ -219,6 +254,3 @@ def add_commands(sub) -> None:
     report.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     report.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     report.set_defaults(run=cmd_report)
-
-
-

@@ -87,8 +87,16 @@ def draw_cells(ax, x, y, mask, color, alpha=0.35):
     """Fill the grid cells where ``mask`` (shape ``(len(x), len(y))``) is true."""
     values = np.where(mask, 1.0, np.nan).T
     ax.pcolormesh(
-        x, y, values, shading="nearest", cmap=ListedColormap([color]), vmin=0, vmax=1,
-        alpha=alpha, linewidth=0, rasterized=True,
+        x,
+        y,
+        values,
+        shading="nearest",
+        cmap=ListedColormap([color]),
+        vmin=0,
+        vmax=1,
+        alpha=alpha,
+        linewidth=0,
+        rasterized=True,
     )
 
 
@@ -96,18 +104,23 @@ def draw_level(ax, x, y, values, level, color, linestyle) -> bool:
     """Contour of ``values`` (shape ``(len(x), len(y))``) at ``level``; False if none."""
     values = np.asarray(values, float).T
     finite = values[np.isfinite(values)]
-    if not finite.size or finite.min() > level or finite.max() < level or finite.min() == finite.max():
+    if (
+        not finite.size
+        or finite.min() > level
+        or finite.max() < level
+        or finite.min() == finite.max()
+    ):
         return False
-    ax.contour(x, y, values, levels=[level], colors=[color], linestyles=[linestyle],
-               linewidths=1.6)
+    ax.contour(x, y, values, levels=[level], colors=[color], linestyles=[linestyle], linewidths=1.6)
     return True
 
 
 def draw_closed_form(ax, x, y, form, values, color=None) -> bool:
     """A closed form on a 2D slice: a region's boundary or a line (zero of its distance)."""
     if form.kind == REGION:
-        return draw_level(ax, x, y, np.asarray(values, float), 0.5, color or form.color,
-                          form.linestyle)
+        return draw_level(
+            ax, x, y, np.asarray(values, float), 0.5, color or form.color, form.linestyle
+        )
     return draw_level(ax, x, y, values, 0.0, color or form.color, form.linestyle)
 
 
@@ -120,8 +133,9 @@ def draw_disagreement(ax, x, y, simulated, closed_form, color):
 
 
 def closed_form_handle(form) -> Line2D:
-    return Line2D([], [], color=form.color, linestyle=form.linestyle, linewidth=1.6,
-                  label=form.label)
+    return Line2D(
+        [], [], color=form.color, linestyle=form.linestyle, linewidth=1.6, label=form.label
+    )
 
 
 # --------------------------------------------------------------------------------------
@@ -197,8 +211,15 @@ def _draw_all_disagreements(ax, x, y, cut, result, names) -> list:
             ax, x, y, cut.take(result.controller(name)["balanced"]), cut.take(values), form.color
         )
         handles.append(
-            Line2D([], [], color=form.color, marker="x", linestyle="", markeredgewidth=1.5,
-                   label=f"{name} vs {form.name} disagree: {states_text(count)}")
+            Line2D(
+                [],
+                [],
+                color=form.color,
+                marker="x",
+                linestyle="",
+                markeredgewidth=1.5,
+                label=f"{name} vs {form.name} disagree: {states_text(count)}",
+            )
         )
     return handles
 
@@ -230,8 +251,15 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
             handles += _draw_closed_form_surface(ax, result, cut, form)
         count = _draw_disagreement_3d(ax, result, cut, name, values)
         handles.append(
-            Line2D([], [], color="red", marker="x", linestyle="", markeredgewidth=1.5,
-                   label=f"{name} vs {form.name} disagree: {states_text(count)}")
+            Line2D(
+                [],
+                [],
+                color="red",
+                marker="x",
+                linestyle="",
+                markeredgewidth=1.5,
+                label=f"{name} vs {form.name} disagree: {states_text(count)}",
+            )
         )
     ax.set_xlim(axes["x0"][0], axes["x0"][-1])
     ax.set_ylim(axes["xd0"][0], axes["xd0"][-1])
@@ -259,10 +287,28 @@ def _draw_simulated_layers(ax, axes, balanced, name, color, num_layers=FIG5_LAYE
         section = balanced[:, :, k].astype(float)
         if section.max() == 0:
             continue
-        ax.contourf(x_mesh, xd_mesh, section, levels=[0.5, 1.5], zdir="z", offset=z0[k],
-                    colors=[color], alpha=0.45, zorder=2)
-        ax.contour(x_mesh, xd_mesh, section, levels=[0.5], zdir="z", offset=z0[k],
-                   colors=[color], linewidths=0.8, zorder=2)
+        ax.contourf(
+            x_mesh,
+            xd_mesh,
+            section,
+            levels=[0.5, 1.5],
+            zdir="z",
+            offset=z0[k],
+            colors=[color],
+            alpha=0.45,
+            zorder=2,
+        )
+        ax.contour(
+            x_mesh,
+            xd_mesh,
+            section,
+            levels=[0.5],
+            zdir="z",
+            offset=z0[k],
+            colors=[color],
+            linewidths=0.8,
+            zorder=2,
+        )
     heights = ", ".join(f"{z0[k]:.3g}" for k in layers)
     label = f"{name}, simulated: balanced at $z_0$ = {heights} m"
     return [Patch(facecolor=color, alpha=0.45, label=label)]
@@ -279,12 +325,34 @@ def _draw_closed_form_surface(ax, result, cut, form) -> list:
         xd_edge = axes["xd0"][-1] if side < 0 else axes["xd0"][0]
         reach = np.minimum(abs(x_edge), abs(xd_edge / ratio))  # largest |x0| inside the box
         x = side * np.linspace(0.0, 1.0, 15)[:, None] * reach[None, :]
-        ax.plot_surface(x, ratio[None, :] * x, np.broadcast_to(z0, x.shape), color=form.color,
-                        alpha=0.25, linewidth=0, shade=False, zorder=1)
-        ax.plot_wireframe(x, ratio[None, :] * x, np.broadcast_to(z0, x.shape), color=form.color,
-                          linewidth=0.5, rstride=2, cstride=2, zorder=1)
-    return [Patch(facecolor=form.color, alpha=0.35, edgecolor=form.color,
-                  label=f"boundary of {form.label}")]
+        ax.plot_surface(
+            x,
+            ratio[None, :] * x,
+            np.broadcast_to(z0, x.shape),
+            color=form.color,
+            alpha=0.25,
+            linewidth=0,
+            shade=False,
+            zorder=1,
+        )
+        ax.plot_wireframe(
+            x,
+            ratio[None, :] * x,
+            np.broadcast_to(z0, x.shape),
+            color=form.color,
+            linewidth=0.5,
+            rstride=2,
+            cstride=2,
+            zorder=1,
+        )
+    return [
+        Patch(
+            facecolor=form.color,
+            alpha=0.35,
+            edgecolor=form.color,
+            label=f"boundary of {form.label}",
+        )
+    ]
 
 
 def _draw_disagreement_3d(ax, result, cut, name, values) -> int:
@@ -294,8 +362,9 @@ def _draw_disagreement_3d(ax, result, cut, name, values) -> int:
     i, j, k = np.nonzero(simulated != closed)
     if len(i):
         axes = result.grid.axes
-        ax.scatter(axes["x0"][i], axes["xd0"][j], axes["z0"][k], marker="x", color="red", s=20,
-                   zorder=3)
+        ax.scatter(
+            axes["x0"][i], axes["xd0"][j], axes["z0"][k], marker="x", color="red", s=20, zorder=3
+        )
     return len(i)
 
 
@@ -367,5 +436,6 @@ def plot_result(result, figure: str, output, *, controller=None, fixed=None, axe
         return plot_fig6(result, output, controllers=controller, fixed=fixed)
     if figure == "fig5":
         return plot_fig5(result, output, controller=controller, fixed=fixed)
-    return plot_slice(result, output, controller=controller, axes=axes or ("x0", "xd0"),
-                      fixed=fixed)
+    return plot_slice(
+        result, output, controller=controller, axes=axes or ("x0", "xd0"), fixed=fixed
+    )

@@ -8,6 +8,7 @@ from vhip_jax.errors import ResultFileError, UsageError
 from vhip_jax.plotting.style import AXIS_SYMBOLS
 from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
 
+
 @dataclasses.dataclass(frozen=True)
 class Slice:
     """Where a figure cuts the 4D grid.

@@ -89,8 +89,13 @@ def _draw_trajectory_row(row, run, g, z_final, color):
     pad = 0.03 * max(span[1] - span[0], 1e-3)
     for ax in row:
         ax.set_xlim(span[0] - pad, span[1] + pad)
-    ax_xd.plot(span, -span * math.sqrt(g / z_final), "k:", linewidth=1.2,
-               label=r"$x + \sqrt{z_f/g}\,\dot x = 0$")
+    ax_xd.plot(
+        span,
+        -span * math.sqrt(g / z_final),
+        "k:",
+        linewidth=1.2,
+        label=r"$x + \sqrt{z_f/g}\,\dot x = 0$",
+    )
     ax_z.axhline(z_final, color="0.4", linestyle="--", linewidth=1.0, label=r"$z_f$")
     ax_force.axhline(0.0, color="0.4", linestyle="--", linewidth=1.0, label="no pulling below")
     if force.min() < 0:

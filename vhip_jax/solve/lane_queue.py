@@ -116,7 +116,13 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
     )
     y_error = jnp.where(jnp.isnan(y_error), jnp.inf, y_error)
     keep, t, t_next, _, (error_1, error_2, _), _ = parts.pid.adapt_step_size(
-        lane.t, lane.t_next, lane.y, y1, lane.args, y_error, solver.error_order(term),
+        lane.t,
+        lane.t_next,
+        lane.y,
+        y1,
+        lane.args,
+        y_error,
+        solver.error_order(term),
         (*lane.error_history, False),
     )
     t_max = jnp.asarray(settings.t_max, t.dtype)
@@ -139,15 +145,17 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
     decided = parts.decide(y[:4], lane.args, u)
     # As ``diffeqsolve`` ends: the event first, then the horizon, then the step budget.
     stopped = jnp.where(
-        t >= t_max, Outcome.TIMEOUT,
+        t >= t_max,
+        Outcome.TIMEOUT,
         jnp.where(num_steps >= settings.max_steps, Outcome.SOLVER_FAILED, UNDECIDED),
     )
     return lane._replace(
         y=y,
         t=t,
         t_next=t_next,
-        solver_state=jax.tree.map(lambda new, old: jnp.where(keep, new, old),
-                                  solver_state, lane.solver_state),
+        solver_state=jax.tree.map(
+            lambda new, old: jnp.where(keep, new, old), solver_state, lane.solver_state
+        ),
         error_history=(error_1, error_2),
         extrema=extrema,
         num_steps=num_steps,
@@ -199,10 +207,9 @@ def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
 def _initial_results(queue, count, g, z_final, parts, controller, block) -> dict:
     """:func:`_initial_result` of the first ``count`` rows, ``block`` rows at a time (so a
     short queue costs little); rows past the last block are left zero."""
+
     def one_block(rows):
-        return jax.vmap(lambda state0: _initial_result(state0, g, z_final, parts, controller))(
-            rows
-        )
+        return jax.vmap(lambda state0: _initial_result(state0, g, z_final, parts, controller))(rows)
 
     def fill(i, results):
         start = i * block
@@ -218,7 +225,16 @@ def _initial_results(queue, count, g, z_final, parts, controller, block) -> dict
 
 @functools.partial(jax.jit, static_argnames=_STATIC)
 def integrate_queue(
-    queue, count, g, z_final, *, controller, allow_pulling, settings, lanes, refill_every,
+    queue,
+    count,
+    g,
+    z_final,
+    *,
+    controller,
+    allow_pulling,
+    settings,
+    lanes,
+    refill_every,
     refill_lanes,
 ) -> dict:
     """Simulate the first ``count`` states of ``queue`` on ``lanes`` vmapped lanes.
@@ -267,8 +283,9 @@ def integrate_queue(
         slot = jnp.where(gets, order[jnp.minimum(position, capacity - 1)], capacity).astype(
             jnp.int32
         )
-        fresh = start(queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts,
-                      settings)
+        fresh = start(
+            queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts, settings
+        )
         return fresh._replace(
             slot=slot, outcome=jnp.where(gets, fresh.outcome, jnp.int8(IDLE_LANE))
         )
@@ -304,7 +321,8 @@ def integrate_queue(
 
     def steps(lane):
         return jax.lax.fori_loop(
-            0, refill_every,
+            0,
+            refill_every,
             lambda _, lane: _select(running(lane), step(lane, parts, settings, t_floor), lane),
             lane,
         )
@@ -318,9 +336,7 @@ def integrate_queue(
         # at each refill (a cost that grew with the queue's capacity).
         lane, taken, results = carry
         lane, results = write(steps(lane), results)
-        lane, taken = jax.lax.cond(
-            taken < num_to_solve, refill, lambda *c: c, lane, taken
-        )
+        lane, taken = jax.lax.cond(taken < num_to_solve, refill, lambda *c: c, lane, taken)
         return lane, taken, results
 
     # Every lane starts idle (zeros, never stepped or written) and is filled by refills, so

@@ -15,7 +15,12 @@ def trajectory_table(trajectory) -> np.ndarray:
     """``(K, 7)`` table with the columns of ``COLUMNS``."""
     t = np.asarray(trajectory.t)
     return np.column_stack(
-        [t, np.asarray(trajectory.state), np.asarray(trajectory.u), np.asarray(trajectory.leg_force)]
+        [
+            t,
+            np.asarray(trajectory.state),
+            np.asarray(trajectory.u),
+            np.asarray(trajectory.leg_force),
+        ]
     )
 
 

@@ -4,8 +4,9 @@ diffrax's Runge-Kutta solvers loop over their stages with an inner while loop th
 writes every stage into a buffer; vmapped inside the integration loop this cost 530-710 ns
 per trajectory-step for Tsit5 on this project's 5-component system, against about 100 ns
 with the stages unrolled in Python so that XLA can fuse them (``experiments/step_cost.py``
-with ``--method tsit5_diffrax`` and ``tsit5``). The method is diffrax's own Butcher tableau (``diffrax.Tsit5.tableau``
-etc.); everything else (step-size control, events, saving) stays diffrax's.
+with ``--method tsit5_diffrax`` and ``tsit5``). The method is diffrax's own Butcher
+tableau (``diffrax.Tsit5.tableau`` etc.); everything else (step-size control, events,
+saving) stays diffrax's.
 """
 
 from typing import ClassVar

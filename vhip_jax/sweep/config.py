@@ -130,7 +130,8 @@ def _axis(grid_table, name):
     where = f"grid.{name}"
     if not isinstance(spec, dict):
         raise ConfigError(
-            f"[grid] {name} = {spec!r}: must be {{ value = v }} or {{ start = a, stop = b, num = n }}"
+            f"[grid] {name} = {spec!r}: must be {{ value = v }} or "
+            "{ start = a, stop = b, num = n }"
         )
     if "value" in spec:
         _check_keys(spec, where, ("value",))
@@ -197,8 +198,16 @@ def parse_config(text: str) -> SweepConfig:
     _check_keys(
         solver,
         "solver",
-        ("method", "rtol", "atol", "t_max", "max_steps", "chunk_size", "lanes_per_device",
-         "precision"),
+        (
+            "method",
+            "rtol",
+            "atol",
+            "t_max",
+            "max_steps",
+            "chunk_size",
+            "lanes_per_device",
+            "precision",
+        ),
     )
     defaults = SolverSettings()
     method = solver.get("method", defaults.solver)
@@ -207,8 +216,8 @@ def parse_config(text: str) -> SweepConfig:
     precision = solver.get("precision", defaults.precision)
     if precision not in PRECISIONS:
         raise ConfigError(f"[solver] precision = {precision!r}: allowed: {', '.join(PRECISIONS)}")
-    rtol_default, atol_default = FLOAT32_TOLERANCES if precision == "float32" else (
-        defaults.rtol, defaults.atol
+    rtol_default, atol_default = (
+        FLOAT32_TOLERANCES if precision == "float32" else (defaults.rtol, defaults.atol)
     )
     balance = data.get("balance", {})
     fields = BalanceTolerances._fields
@@ -234,9 +243,7 @@ def parse_config(text: str) -> SweepConfig:
         _number(solver, "solver", "chunk_size", CHUNK_SIZE, positive=True, integer=True)
     )
     lanes = int(
-        _number(
-            solver, "solver", "lanes_per_device", LANES_PER_DEVICE, positive=True, integer=True
-        )
+        _number(solver, "solver", "lanes_per_device", LANES_PER_DEVICE, positive=True, integer=True)
     )
     return SweepConfig(
         g=g,

@@ -2,9 +2,9 @@
 
 Each chunk is one task (``compute_chunk`` on plain values), so workers on other machines
 need only ``vhip_jax`` installed, and the modules of any plug-in controller the config
-names (workers import them like any module). The driver keeps a bounded number of tasks in flight and
-writes each result to the HDF5 file and journal as it arrives, so resume works as for a
-local sweep. Start a cluster with::
+names (workers import them like any module). The driver keeps a bounded number of tasks
+in flight and writes each result to the HDF5 file and journal as it arrives, so resume
+works as for a local sweep. Start a cluster with::
 
     dask scheduler                       # on the head node, prints tcp://HOST:8786
     dask worker tcp://HOST:8786 --nworkers 1 --nthreads 1   # on each machine
@@ -53,10 +53,15 @@ class DaskExecutor:
             try:
                 return Client(self.scheduler, timeout="30s"), None
             except OSError as error:
-                raise UsageError(f"cannot reach the Dask scheduler {self.scheduler}: {error}") from None
+                raise UsageError(
+                    f"cannot reach the Dask scheduler {self.scheduler}: {error}"
+                ) from None
         cluster = LocalCluster(
-            n_workers=self.workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=40,
+            n_workers=self.workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
         )
         return Client(cluster), cluster
 
@@ -75,7 +80,11 @@ class DaskExecutor:
             def submit(task):
                 controller, chunk = task
                 future = client.submit(
-                    compute_chunk, config_text, controller, chunk, pure=False,
+                    compute_chunk,
+                    config_text,
+                    controller,
+                    chunk,
+                    pure=False,
                     key=f"vhip-{digest}-{controller}-{chunk}-{uuid.uuid4().hex[:8]}",
                 )
                 return future, task

@@ -57,16 +57,16 @@ class Journal:
     def chunks(self, controller: str) -> list[int]:
         """Chunk numbers recorded for ``controller``."""
         prefix = f"{controller}-"
-        return sorted(
-            int(p.stem[len(prefix):]) for p in self.path.glob(f"{prefix}*.npz")
-        )
+        return sorted(int(p.stem[len(prefix) :]) for p in self.path.glob(f"{prefix}*.npz"))
 
     def load(self, controller: str, chunk: int) -> dict:
         try:
             with np.load(self._chunk_path(controller, chunk)) as data:
                 return {k: data[k] for k in data.files}
         except (OSError, ValueError) as error:
-            raise ResultFileError(f"journal entry {controller} chunk {chunk} is unreadable: {error}") from None
+            raise ResultFileError(
+                f"journal entry {controller} chunk {chunk} is unreadable: {error}"
+            ) from None
 
     def remove(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)

@@ -109,8 +109,14 @@ def _controller_group(f, controller: Controller, reference, config, scales):
     group.attrs["may_pull"] = controller.may_pull
     for field in RESULT_FIELDS:
         dataset = _new_variable(
-            group, field.name, field.dtype, field.units, field.long_name, field.fill,
-            config.grid.shape, scales,
+            group,
+            field.name,
+            field.dtype,
+            field.units,
+            field.long_name,
+            field.fill,
+            config.grid.shape,
+            scales,
         )
         if field.name == "outcome":
             dataset.attrs["flag_values"] = np.array([int(o) for o in Outcome], "i1")
@@ -143,7 +149,14 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         for form in CLOSED_FORMS.values():
             fill = 0 if form.kind == REGION else np.nan
             dataset = _new_variable(
-                closed, form.name, form.dtype, form.units, form.label, fill, grid.shape, scales
+                closed,
+                form.name,
+                form.dtype,
+                form.units,
+                f"{form.equation}: {form.description}",
+                fill,
+                grid.shape,
+                scales,
             )
             dataset.attrs["kind"] = form.kind
             dataset.attrs["equation"] = form.equation
@@ -381,9 +394,7 @@ def read_result_file(path) -> SweepResult:
             else {}
         )
         names = [_text(n) for n in f.attrs["controllers"]]
-        controllers = {
-            n: _read_controller(f, path, n, allow_pulling, progress) for n in names
-        }
+        controllers = {n: _read_controller(f, path, n, allow_pulling, progress) for n in names}
         closed = f.get(CLOSED_FORM_GROUP)
         datasets = (
             {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}

@@ -175,9 +175,7 @@ class ResultStore:
                         field.name: read_flat_range(f[name][field.name], start, stop)
                         for field in RESULT_FIELDS
                     }
-                    self.journal.record(
-                        name, int(chunk), {**arrays, "_seconds": seconds[chunk]}
-                    )
+                    self.journal.record(name, int(chunk), {**arrays, "_seconds": seconds[chunk]})
 
     # ----------------------------------------------------------------------------------
     # Writing
@@ -211,8 +209,9 @@ class ResultStore:
             f = self._file
             for chunk in np.flatnonzero(f[PROGRESS_GROUP][CLOSED_FORM_GROUP][()] == 0):
                 start, stop = grid.chunk_bounds(int(chunk), chunk_size)
-                values = closed_form_chunk(grid.states(start, stop), self.config.g,
-                                           self.config.z_final)
+                values = closed_form_chunk(
+                    grid.states(start, stop), self.config.g, self.config.z_final
+                )
                 for name, array in values.items():
                     write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
                 f[PROGRESS_GROUP][CLOSED_FORM_GROUP][chunk] = 1
@@ -239,9 +238,7 @@ class ResultStore:
         """Mark the file complete if every chunk is written; returns whether it is."""
         with self._io("finishing"):
             f = self._file
-            complete = all(
-                f[PROGRESS_GROUP][n][()].all() for n in (*self.names, CLOSED_FORM_GROUP)
-            )
+            complete = all(f[PROGRESS_GROUP][n][()].all() for n in (*self.names, CLOSED_FORM_GROUP))
             f.attrs["complete"] = bool(complete)
             f.flush()
         return complete
