@@ -2,7 +2,7 @@
 
 - :func:`scipy_outcomes`: a plain loop of ``scipy.integrate.solve_ivp`` (RK45), one state at
   a time, with terminal events that stop each trajectory once its fate is decided and a
-  pure-Python port of :func:`vhip_jax.outcomes.classify_state`.
+  pure-Python port of :func:`vhip_jax.solve.decision.classify_state`.
 - :func:`make_naive_vmap`: one ``jax.vmap`` of ``diffrax.diffeqsolve`` over a whole batch
   (Tsit5, default ``PIDController``, ``dt0=None``, no ``p = ln|x|`` component, no chunking),
   stopped by a diffrax event with the same decision rule.
@@ -15,17 +15,19 @@ import functools
 import math
 import time
 
+import vhip_jax.float64  # noqa: F401  (before any JAX array is made)
+
 import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from vhip_jax.controllers import get_controller
+from vhip_jax import Outcome, get_controller
 from vhip_jax.model import ControlParameters
-from vhip_jax.outcomes import Outcome, classify_state
+from vhip_jax.outcomes import UNDECIDED
+from vhip_jax.solve.decision import classify_state
 
-UNDECIDED = -1
 PORTED_CONTROLLERS = ("orbital_energy", "clipped")
 MOVING_AWAY = "moving_away"  # event marker: DIVERGED or PASSED_FOOT by the side of the foot
 
@@ -69,7 +71,7 @@ def singularity_margin(x, z, xd, zd):
 
 
 def classify_py(state, u, z_target, x_initial, margin, margin_initial, tol, may_pull):
-    """Port of :func:`vhip_jax.outcomes.classify_state` without pulling allowed.
+    """Port of :func:`vhip_jax.solve.decision.classify_state` without pulling allowed.
 
     Both ported laws are undefined at ``x = 0``, so reaching the foot unconverged is
     SINGULAR. ``may_pull``: whether the law can command ``u < 0`` (only then PULLED).
@@ -185,7 +187,7 @@ def scipy_one(
         state0: ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s].
         controller_name: ``"orbital_energy"`` or ``"clipped"``.
         g: gravitational acceleration [m/s^2]; zf: final height [m].
-        settings: :class:`vhip_jax.simulation.SolverSettings` (rtol, atol, t_max [s],
+        settings: :class:`vhip_jax.SolverSettings` (rtol, atol, t_max [s],
             tolerances).
         max_evaluations: vector-field evaluations allowed before SOLVER_FAILED.
         max_seconds: wall-clock seconds allowed before SOLVER_FAILED [s].

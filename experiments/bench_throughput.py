@@ -2,9 +2,9 @@
 
 For each problem and controller, on the same initial states and at the same tolerances:
 
-1. ``sweep``: :func:`vhip_jax.sweep.run_sweep` on a TOML config written to a temporary
+1. ``sweep``: :func:`vhip_jax.run_sweep` on a TOML config written to a temporary
    directory (the real code path, HDF5 output included), after a warm-up run on a tiny grid
-   with the same chunk and batch sizes that pays the compile;
+   with the same chunk size and lanes per device that pays the compile;
 2. ``scipy``: a plain loop of ``scipy.integrate.solve_ivp`` (RK45), one state at a time, on
    a random subset of the states (see ``experiments/baselines.py``);
 3. ``naive``: one jitted ``jax.vmap`` of ``diffrax.diffeqsolve`` over all the states (Tsit5,
@@ -59,13 +59,17 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import scipy  # noqa: E402
 
-import vhip_jax  # noqa: E402  (turns on float64)
+import vhip_jax  # noqa: E402
+import vhip_jax.float64  # noqa: E402, F401  (turns on float64)
 from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
-from vhip_jax.config import FLOAT32_TOLERANCES, parse_config  # noqa: E402
-from vhip_jax.outcomes import Outcome  # noqa: E402
-from vhip_jax.results_file import read_result_file  # noqa: E402
-from vhip_jax.simulation import SolverSettings  # noqa: E402
-from vhip_jax.sweep import run_sweep  # noqa: E402
+from vhip_jax import (  # noqa: E402
+    Outcome,
+    SolverSettings,
+    parse_config,
+    read_result_file,
+    run_sweep,
+)
+from vhip_jax.solve.settings import FLOAT32_TOLERANCES  # noqa: E402
 
 try:
     import psutil
@@ -148,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="timed sweep runs per problem; states/s is from the first, the "
         "best is reported beside it (the first also pays per-grid-shape "
-        "compiles outside the batch solve)",
+        "compiles outside the lane loop)",
     )
     p.add_argument(
         "--rtol",
@@ -185,10 +189,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="sweep [solver] chunk_size (default: the config's default)",
     )
     p.add_argument(
-        "--batch-size",
+        "--lanes-per-device",
         type=int,
         default=None,
-        help="sweep [solver] batch_size, states per vmapped solve (default: the config's default)",
+        help="sweep [solver] lanes_per_device, vmapped lanes per device (default: the "
+        "config's default)",
     )
     p.add_argument(
         "--host-devices",
@@ -336,8 +341,8 @@ def config_text(axes: dict, controller: str, args) -> str:
 
 
 def solver_sizes(args) -> dict:
-    """The sweep's chunk_size and batch_size keys that were given on the command line."""
-    sizes = {"chunk_size": args.chunk_size, "batch_size": args.batch_size}
+    """The sweep's chunk_size and lanes_per_device keys that were given on the command line."""
+    sizes = {"chunk_size": args.chunk_size, "lanes_per_device": args.lanes_per_device}
     keys = {key: value for key, value in sizes.items() if value is not None}
     keys["precision"] = f'"{args.precision}"'
     return keys
@@ -496,7 +501,7 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
         "problem": problem,
         "controller": controller,
         "grid_shape": list(config.grid.shape),
-        "sweep_sizes": {k: getattr(config, k, None) for k in ("chunk_size", "batch_size")},
+        "sweep_sizes": {k: getattr(config, k) for k in ("chunk_size", "lanes_per_device")},
         "states": len(states),
         "methods": {"sweep": sweep, "scipy": scipy_run, "naive": naive},
         "ratios": ratios,

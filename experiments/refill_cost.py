@@ -1,6 +1,6 @@
 """How often to refill finished lanes, and how many at once, in the lane loop.
 
-Runs :func:`vhip_jax.lane_queue.integrate_queue` on one device over the undecided states of
+Runs :func:`vhip_jax.solve.lane_queue.integrate_queue` on one device over the undecided states of
 a Fig 6 style slice for each ``(refill_every, refill_lanes)`` pair, the pairs interleaved
 round after round so that the machine's noise falls on all of them alike, and prints the
 median time and the nanoseconds per trajectory-step.
@@ -12,13 +12,15 @@ import argparse
 import itertools
 import time
 
+import vhip_jax.float64  # noqa: F401  (before any JAX array is made)
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from vhip_jax.grid import Grid
-from vhip_jax.lane_queue import integrate_queue
-from vhip_jax.simulation import SolverSettings
+from vhip_jax import SolverSettings, get_controller
+from vhip_jax.solve.lane_queue import integrate_queue
+from vhip_jax.sweep.grid import Grid
 
 
 def main(argv=None) -> None:
@@ -44,6 +46,7 @@ def main(argv=None) -> None:
         np.concatenate([states, np.repeat(states[:1], capacity - len(states), axis=0)])
     )
     settings = SolverSettings()
+    controller = get_controller(args.controller)
     pairs = list(itertools.product(args.every, args.refill_lanes))
 
     def run(every, refill_lanes):
@@ -53,7 +56,7 @@ def main(argv=None) -> None:
                 jnp.int32(len(states)),
                 9.8,
                 1.0,
-                controller_name=args.controller,
+                controller=controller,
                 allow_pulling=False,
                 settings=settings,
                 lanes=args.lanes,
@@ -62,7 +65,7 @@ def main(argv=None) -> None:
             )
         )
 
-    steps = {pair: int(np.sum(run(*pair).num_steps[: len(states)])) for pair in pairs}
+    steps = {pair: int(np.sum(run(*pair)["num_steps"][: len(states)])) for pair in pairs}
     seconds = {pair: [] for pair in pairs}
     for _ in range(args.rounds):
         for pair in pairs:

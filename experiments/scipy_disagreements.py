@@ -19,11 +19,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_throughput as bench  # noqa: E402
 from baselines import scipy_outcomes  # noqa: E402
-from vhip_jax.batch_runner import simulate_states  # noqa: E402
-from vhip_jax.comparison import relative_boundary_distance  # noqa: E402
-from vhip_jax.config import parse_config  # noqa: E402
-from vhip_jax.outcomes import Outcome  # noqa: E402
-from vhip_jax.simulation import simulate_trajectory  # noqa: E402
+from vhip_jax import (  # noqa: E402
+    CLOSED_FORMS,
+    Outcome,
+    parse_config,
+    simulate_states,
+    simulate_trajectory,
+)
+from vhip_jax.analysis.comparison import relative_boundary_distance  # noqa: E402
 
 
 def main(argv=None) -> None:
@@ -49,8 +52,13 @@ def main(argv=None) -> None:
     g, zf = config.g, config.z_final
 
     sweep = simulate_states(
-        states, g, zf, controller_name=args.controller, settings=config.settings
-    ).outcome
+        states,
+        g,
+        zf,
+        controller=args.controller,
+        settings=config.settings,
+        lanes_per_device=config.lanes_per_device,
+    )["outcome"]
     scipy_default, _, _ = scipy_outcomes(states, args.controller, g, zf, config.settings)
     scipy_bounded, _, _ = scipy_outcomes(
         states, args.controller, g, zf, config.settings, max_step=args.max_step
@@ -66,9 +74,9 @@ def main(argv=None) -> None:
     )
     tight_agrees = 0
     for i in differ:
-        tight = simulate_trajectory(states[i], g, zf, controller_name=args.controller).outcome
+        tight = simulate_trajectory(states[i], g, zf, controller=args.controller).outcome
         tight_agrees += (tight == Outcome.BALANCED) == (sweep[i] == Outcome.BALANCED)
-        distance = float(relative_boundary_distance("necessary_7", *states[i], g, zf))
+        distance = float(relative_boundary_distance(CLOSED_FORMS["necessary_7"], *states[i], g, zf))
         print(
             "  "
             + " ".join(f"{v:8.3f}" for v in states[i])

@@ -12,10 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from vhip_jax.comparison import compare_result
-from vhip_jax.config import parse_config
-from vhip_jax.results_file import read_result_file
-from vhip_jax.sweep import run_sweep
+from vhip_jax import compare_result, parse_config, read_result_file, run_sweep
 
 CONFIG = """
 [model]

@@ -13,6 +13,11 @@ class ResultFileError(VhipError):
     """A result file is missing, unreadable, or lacks what was asked of it."""
 
 
+class ResultFileBroken(ResultFileError):
+    """An HDF5 write failed: the file is abandoned, and the HDF5 library may no longer shut
+    down cleanly in this process (the CLI exits at once after saying so)."""
+
+
 class UsageError(VhipError):
     """A command-line argument is invalid."""
 

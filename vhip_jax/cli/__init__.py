@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
-from vhip_jax.errors import VhipError
+from vhip_jax.errors import ResultFileBroken, VhipError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,6 +64,12 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
+    except ResultFileBroken as error:
+        print(f"vhip-roa {args.command}: error: {error}", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        # The HDF5 library cannot shut down after a failed write (it retries the write and
+        # may crash at exit); the journal holds every finished chunk.
+        os._exit(2)
     except VhipError as error:
         print(f"vhip-roa {args.command}: error: {error}", file=sys.stderr)
         return 2

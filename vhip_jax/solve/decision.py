@@ -4,6 +4,8 @@ Classification looks only at the simulated state and the commanded input, never 
 closed-form conditions the map is compared with.
 """
 
+from vhip_jax import float64  # noqa: F401  (before any array is made)
+
 import jax.numpy as jnp
 
 from vhip_jax.outcomes import UNDECIDED, Outcome

@@ -48,11 +48,15 @@ class Journal:
         """Save one finished chunk's arrays (atomically)."""
         target = self._chunk_path(controller, chunk)
         temporary = target.with_name(target.name + ".tmp")
-        with open(temporary, "wb") as handle:
-            np.savez(handle, **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, target)
+        try:
+            with open(temporary, "wb") as handle:
+                np.savez(handle, **arrays)
+                handle.flush()
+                os.fsync(handle.fileno())
+            os.replace(temporary, target)
+        except BaseException:
+            temporary.unlink(missing_ok=True)  # a half-written entry would only take space
+            raise
 
     def chunks(self, controller: str) -> list[int]:
         """Chunk numbers recorded for ``controller``."""

@@ -23,7 +23,7 @@ def lock_path(result_path) -> Path:
     return result_path.with_name(result_path.name + ".lock")
 
 
-def _same_file(handle, path: Path) -> bool:
+def is_same_file(handle, path: Path) -> bool:
     try:
         return os.fstat(handle.fileno()).st_ino == os.stat(path).st_ino
     except FileNotFoundError:
@@ -57,7 +57,7 @@ def _acquire(path: Path, result_path):
                 f"cannot lock {str(path)!r} ({error.strerror}): the file system may not "
                 "support locks; write the result file to a local disk"
             ) from None
-        if _same_file(handle, path):
+        if is_same_file(handle, path):
             return handle
         handle.close()
 

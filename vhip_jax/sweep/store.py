@@ -11,13 +11,15 @@ what failed and how to continue.
 
 import contextlib
 import re
+import shutil
+import sys
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS
-from vhip_jax.errors import ResultFileError
+from vhip_jax.errors import ResultFileBroken, ResultFileError
 from vhip_jax.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.journal import Journal
 from vhip_jax.sweep.result_file import (
@@ -30,6 +32,10 @@ from vhip_jax.sweep.result_file import (
 )
 
 _HDF5_REASON = re.compile(r"error message = '([^']+)'")
+#: Free space [bytes] kept beyond what a write needs: HDF5 metadata, the journal's index.
+#: A write to HDF5 that fails leaves the library unable to close the file cleanly, so the
+#: store refuses to start one that the disk cannot hold.
+SPACE_MARGIN = 1 << 20
 
 
 def failure_reason(error: BaseException) -> str:
@@ -43,6 +49,13 @@ def failure_reason(error: BaseException) -> str:
     return text.strip().splitlines()[0] if text.strip() else type(error).__name__
 
 
+def _size(num_bytes: int) -> str:
+    """``"640 KiB"``, ``"2.5 MiB"``."""
+    if num_bytes < 1 << 20:
+        return f"{num_bytes / 1024:.0f} KiB"
+    return f"{num_bytes / 2**20:.1f} MiB"
+
+
 def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
     """Every registered closed form at the given initial states (for comparison only)."""
     x0, z0, xd0, zd0 = states.T
@@ -50,6 +63,13 @@ def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
         form.name: np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final)).astype(form.dtype)
         for form in CLOSED_FORMS.values()
     }
+
+
+def _quiet_hdf5_teardown(unraisable):
+    # After a failed HDF5 write, every h5py object freed retries the write and reports
+    # it: the one-line error already said what happened.
+    if "h5py" not in repr(getattr(unraisable, "object", "")):
+        sys.__unraisablehook__(unraisable)
 
 
 class ResultStore:
@@ -91,15 +111,36 @@ class ResultStore:
         except ResultFileError:
             raise
         except (OSError, RuntimeError, ValueError) as error:  # h5py raises all three
-            self._abandon_file()
-            raise self.failed(what, error, target) from None
+            broken = self._abandon_file()
+            failure = self.failed(what, error, target)
+            if broken:
+                raise ResultFileBroken(str(failure)) from None
+            raise failure from None
 
-    def _abandon_file(self):
-        """Close the HDF5 file after a failure without letting its close fail again."""
+    def _abandon_file(self) -> bool:
+        """Close the HDF5 file after a failure without letting its close fail again;
+        returns whether a file was open (then the HDF5 library may be left broken)."""
         handle, self._file = self._file, None
-        if handle is not None:
-            with contextlib.suppress(Exception):
-                handle.close()
+        if handle is None:
+            return False
+        sys.unraisablehook = _quiet_hdf5_teardown
+        with contextlib.suppress(Exception):
+            handle.close()
+        return True
+
+    def _ensure_space(self, what: str, num_bytes: int) -> None:
+        """Refuse a write the disk cannot hold, before it starts."""
+        try:
+            free = shutil.disk_usage(self.path.parent).free
+        except OSError as error:
+            raise self.failed(what, error) from None
+        if free < num_bytes + SPACE_MARGIN:
+            raise ResultFileError(
+                f"{what} {str(self.path)!r}: not enough free space ({_size(free)} left, "
+                f"{_size(num_bytes + SPACE_MARGIN)} needed with a margin). Finished "
+                f"chunks are kept in {str(self.journal.path)!r}: free space, then run the "
+                "same sweep with --resume"
+            )
 
     # ----------------------------------------------------------------------------------
     # Starting
@@ -150,6 +191,7 @@ class ResultStore:
 
     def create(self) -> None:
         """Create the empty result file."""
+        self._ensure_space("creating", 0)
         with self._io("creating"):
             create_result_file(
                 self.path, self.config, self.controllers, self.fingerprint, self.num_chunks
@@ -205,6 +247,7 @@ class ResultStore:
     def write_closed_forms(self) -> None:
         """Compute and write the closed forms of every chunk that lacks them."""
         grid, chunk_size = self.config.grid, self.config.chunk_size
+        self._ensure_space("writing the closed forms to", 16 * grid.size)
         with self._io("writing the closed forms to"):
             f = self._file
             for chunk in np.flatnonzero(f[PROGRESS_GROUP][CLOSED_FORM_GROUP][()] == 0):
@@ -219,6 +262,8 @@ class ResultStore:
 
     def record(self, name: str, chunk: int, arrays: dict, seconds: float) -> None:
         """Keep one finished chunk: in the journal first, then in the result file."""
+        num_bytes = sum(np.asarray(values).nbytes for values in arrays.values())
+        self._ensure_space("writing", 2 * num_bytes)
         with self._io("writing the journal of", self.journal.path):
             self.journal.record(name, chunk, {**arrays, "_seconds": np.float64(seconds)})
         with self._io("writing"):
