@@ -267,7 +267,7 @@ def integrate_queue(
         )
     parts = _parts(controller, allow_pulling, settings)
     capacity = queue.shape[0]
-    batch = min(refill_lanes, lanes)
+    refill_width = min(refill_lanes, lanes)
     t_floor = _clip_floor(settings.t_max, queue.dtype)
     start = jax.vmap(_start_lane, in_axes=(0, None, None, None, None, None))
     step = jax.vmap(_step_lane, in_axes=(0, None, None, None))
@@ -305,12 +305,12 @@ def integrate_queue(
         return idle, results
 
     def refill(lane, taken):
-        """Up to ``batch`` idle lanes take the next states; the others wait for the next
+        """Up to ``refill_width`` idle lanes take the next states; the others wait for the next
         refill. Starting only those keeps a refill's cost a fraction of a step's."""
-        (lane_index,) = jnp.nonzero(lane.outcome != UNDECIDED, size=batch, fill_value=lanes)
-        position = taken + jnp.arange(batch, dtype=jnp.int32)
+        (lane_index,) = jnp.nonzero(lane.outcome != UNDECIDED, size=refill_width, fill_value=lanes)
+        position = taken + jnp.arange(refill_width, dtype=jnp.int32)
         gets = (lane_index < lanes) & (position < num_to_solve)
-        # A lane index of ``lanes`` (fewer idle lanes than ``batch``) is dropped.
+        # A lane index of ``lanes`` (fewer idle lanes than ``refill_width``) is dropped.
         lane = jax.tree.map(
             lambda a, b: a.at[lane_index].set(b, mode="drop"), lane, started(position, gets)
         )
@@ -340,7 +340,7 @@ def integrate_queue(
         return lane, taken, results
 
     # Every lane starts idle (zeros, never stepped or written) and is filled by refills, so
-    # that every trajectory starts from the same compiled code (a start at another batch
+    # that every trajectory starts from the same compiled code (a start at another
     # width rounds differently).
     shapes = jax.eval_shape(
         lambda rows: start(rows, g, z_final, controller, parts, settings), queue[:lanes]
@@ -350,7 +350,7 @@ def integrate_queue(
         outcome=jnp.full(lanes, IDLE_LANE, jnp.int8),
     )
     lane, taken = jax.lax.fori_loop(
-        0, -(-lanes // batch), lambda _, c: refill(*c), (lane, jnp.int32(0))
+        0, -(-lanes // refill_width), lambda _, c: refill(*c), (lane, jnp.int32(0))
     )
     _, _, results = jax.lax.while_loop(cond, body, (lane, taken, initial))
     return results
