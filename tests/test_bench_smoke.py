@@ -1,11 +1,16 @@
-"""Smoke test of the throughput benchmark on a tiny problem."""
+"""Smoke test of the throughput benchmark script (experiments/bench_throughput.py) on a
+tiny problem."""
 
 import importlib.util
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+import vhip_jax
+from vhip_jax.solve.settings import FLOAT32_TOLERANCES
 
 BENCH = Path(__file__).resolve().parents[1] / "experiments" / "bench_throughput.py"
 
@@ -18,7 +23,7 @@ def bench():
     return module
 
 
-def _check_rate(method):
+def check_rate(method):
     assert method["states"] > 0
     assert method["run_s"] > 0
     assert math.isfinite(method["states_per_s"]) and method["states_per_s"] > 0
@@ -53,9 +58,11 @@ def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
 
     (result,) = report["results"]
     assert result["states"] == 25
+    # The sweep ran with the sizes given (lanes per device capped at the chunk size).
+    assert result["sweep_sizes"] == {"chunk_size": 32, "lanes_per_device": 32}
     methods = result["methods"]
     for name in ("sweep", "scipy", "naive"):
-        _check_rate(methods[name])
+        check_rate(methods[name])
     assert methods["scipy"]["states"] == 8
     assert methods["sweep"]["compile_s"] > 0 and methods["naive"]["compile_s"] > 0
     assert methods["sweep"]["memory"]["peak_rss_mib"] > 0
@@ -70,16 +77,35 @@ def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
 
 
 def test_agreement_fractions(bench):
-    import numpy as np
-
     a = np.array([0, 0, 2, 5])
     b = np.array([0, 2, 5, 5])
     figures = bench.agreement(a, b)
     assert figures == {"states": 4, "balanced": 0.75, "exact": 0.5}
 
 
-def test_help_runs(bench, capsys):
+def test_help_lists_the_sweep_options(bench, capsys):
     with pytest.raises(SystemExit) as exit_info:
         bench.main(["--help"])
     assert exit_info.value.code == 0
-    assert "--scaling" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    for option in ("--scaling", "--chunk-size", "--lanes-per-device", "--precision", "--json"):
+        assert option in text, option
+    assert "--batch-size" not in text  # renamed lanes_per_device, as in the configs
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_the_sweep_configs_it_writes_are_valid(bench, precision):
+    argv = ["--chunk-size", "32", "--lanes-per-device", "16", "--precision", precision]
+    args = bench.parse_args(argv)
+    # Tolerances default to the config's for the precision, as the help says.
+    defaults = vhip_jax.SolverSettings()
+    expected = FLOAT32_TOLERANCES if precision == "float32" else (defaults.rtol, defaults.atol)
+    assert (args.rtol, args.atol) == expected
+    config = vhip_jax.parse_config(bench.config_text(bench.fig6_axes(3), "clipped", args))
+    assert (config.chunk_size, config.lanes_per_device) == (32, 16)
+    assert config.settings.precision == precision
+    assert (config.settings.rtol, config.settings.atol) == expected
+    assert [reference.path for reference in config.controllers] == ["clipped"]
+    assert config.grid.shape == (3, 1, 3, 1)
+    # An explicit tolerance wins over the precision's default.
+    assert bench.parse_args([*argv, "--rtol", "1e-7"]).rtol == 1e-7

@@ -8,22 +8,11 @@ import h5py
 import numpy as np
 import pytest
 
+from helpers import config_text
 from vhip_jax.cli import main
 
-CONFIG = """
-[model]
-g = 9.8
-z_final = 1.0
-[controllers]
-names = ["clipped", "lip"]
-[grid]
-x0  = { start = -0.5, stop = 0.5, num = 5 }
-z0  = { value = 1.0 }
-xd0 = { start = -1.5, stop = 1.5, num = 7 }
-zd0 = { value = 0.0 }
-[solver]
-chunk_size = 32
-"""
+CONTROLLERS = ("clipped", "lip")
+CONFIG = config_text(CONTROLLERS, solver={"chunk_size": 32})
 
 
 def test_sweep_then_info(tmp_path, capsys):
@@ -34,6 +23,7 @@ def test_sweep_then_info(tmp_path, capsys):
     assert main(["info", str(out)]) == 0
     text = capsys.readouterr().out
     assert "complete" in text and "clipped" in text and "vs closed form necessary_7" in text
+    assert "closed form: capture_point_offset (a line" in text  # the LIP's (15)
     assert main(["sweep", str(config), "-o", str(out), "-q"]) == 2
     assert "--force" in capsys.readouterr().err
     assert main(["sweep", str(config), "-o", str(out), "-q", "--force"]) == 0
@@ -41,7 +31,7 @@ def test_sweep_then_info(tmp_path, capsys):
 
 def test_bad_config_exits_nonzero_with_one_line(tmp_path):
     config = tmp_path / "bad.toml"
-    config.write_text(CONFIG.replace("g = 9.8", "g = -1"))
+    config.write_text(config_text(CONTROLLERS, g=-1, solver={"chunk_size": 32}))
     run = subprocess.run(
         [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o", str(tmp_path / "x.h5")],
         capture_output=True,
@@ -86,13 +76,9 @@ def test_simulate_writes_the_time_series(tmp_path, capsys, suffix):
 
 def test_simulate_unknown_controller(capsys):
     assert main(["simulate", "--x0", "-0.3", "--z0", "1", "--xd0", "0.8", "-c", "pid"]) == 2
-    assert "known controllers" in capsys.readouterr().err
-
-
-def test_bench_forwards_its_arguments():
-    with pytest.raises(SystemExit) as exit_info:
-        main(["bench", "--help"])
-    assert exit_info.value.code == 0
+    err = capsys.readouterr().err
+    assert err.startswith("vhip-roa simulate: error: ")
+    assert "unknown controller 'pid'" in err and "orbital_energy, clipped, lip" in err
 
 
 def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):

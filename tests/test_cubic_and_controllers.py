@@ -4,11 +4,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from conftest import G, Z_FINAL
+import vhip_jax
+from helpers import G, Z_FINAL
 from vhip_jax import cubic_height as cubic
-from vhip_jax.controllers import CONTROLLERS, get_controller, orbital_energy_input
-from vhip_jax.model import ControlParameters
-from vhip_jax.simulation import simulate_trajectory
+from vhip_jax.controllers import orbital_energy_input
 
 
 def random_states(rng, n):
@@ -25,7 +24,7 @@ def test_controller_20_equals_U_at_x0(rng):
     g = rng.uniform(1.0, 20.0, 500)
     zf = rng.uniform(0.5, 1.5, 500)
     from_cubic = np.asarray(cubic.input_along_cubic(x0, x0, z0, xd0, zd0, g, zf))
-    params = ControlParameters(g, zf, z0)
+    params = vhip_jax.ControlParameters(g, zf, z0)
     closed = np.asarray(orbital_energy_input(jnp.stack([x0, z0, xd0, zd0]), params))
     np.testing.assert_allclose(closed, from_cubic, rtol=1e-9)
 
@@ -44,7 +43,7 @@ def test_cubic_meets_its_four_constraints(rng):
 
 def test_orbital_energy_is_conserved_along_a_simulated_trajectory():
     state0 = (-0.3, 1.0, 1.0, 0.0)
-    trajectory = simulate_trajectory(state0, G, Z_FINAL, controller_name="orbital_energy")
+    trajectory = vhip_jax.simulate_trajectory(state0, G, Z_FINAL, controller="orbital_energy")
     c = cubic.solve_cubic(*state0, G, Z_FINAL)
     x, z, xd = trajectory.state[:, 0], trajectory.state[:, 1], trajectory.state[:, 2]
     energy = np.asarray(cubic.orbital_energy(c, x, xd, G))
@@ -59,19 +58,39 @@ def test_on_the_capture_point_line_the_controller_is_the_lip(rng):
     z0 = rng.uniform(0.6, 1.4, 100)
     x0 = rng.uniform(-0.5, 0.5, 100)
     xd0 = -x0 * np.sqrt(G / z0)  # (15)
-    params = ControlParameters(G, z0, z0)  # z0 = zf: the LIP's constant height is a cubic
+    params = vhip_jax.ControlParameters(G, z0, z0)  # z0 = zf: the LIP's constant height is a cubic
     u = np.asarray(orbital_energy_input(jnp.stack([x0, z0, xd0, 0 * x0]), params))
     np.testing.assert_allclose(u, G / z0, rtol=1e-10)
 
 
 def test_clipped_never_pulls_and_keeps_nan():
-    params = ControlParameters(G, Z_FINAL, 1.0)
-    clipped = get_controller("clipped").command
+    params = vhip_jax.ControlParameters(G, Z_FINAL, 1.0)
+    clipped = vhip_jax.get_controller("clipped").command
     assert float(clipped(jnp.array([-0.3, 1.0, 0.8, 0.0]), params)) == 0.0
     assert np.isnan(float(clipped(jnp.array([0.0, 1.0, 0.0, 0.0]), params)))
 
 
 def test_unknown_controller_lists_known_ones():
-    with pytest.raises(KeyError, match="orbital_energy"):
-        get_controller("pid")
-    assert set(CONTROLLERS) == {"orbital_energy", "clipped", "lip"}
+    with pytest.raises(vhip_jax.UnknownNameError, match="orbital_energy, clipped, lip") as error:
+        vhip_jax.get_controller("pid")
+    assert isinstance(error.value, vhip_jax.VhipError)
+    assert set(vhip_jax.CONTROLLERS) == {"orbital_energy", "clipped", "lip"}
+    for name, controller in vhip_jax.CONTROLLERS.items():
+        assert vhip_jax.get_controller(name) is controller and controller.name == name
+
+
+def test_controllers_are_keyword_only_records_paired_with_their_closed_forms():
+    with pytest.raises(TypeError):
+        vhip_jax.Controller("mine", orbital_energy_input)  # keyword arguments only
+    mine = vhip_jax.Controller(name="mine", command=orbital_energy_input)
+    assert mine.closed_form is None and mine.may_pull
+    pairing = {
+        name: (c.closed_form_for(False), c.closed_form_for(True))
+        for name, c in vhip_jax.CONTROLLERS.items()
+    }
+    assert pairing == {
+        "orbital_energy": ("orbital_energy_25", None),  # (25) holds under unilateral contact
+        "clipped": ("necessary_7", "necessary_7"),  # it never pulls
+        "lip": ("capture_point_offset", "capture_point_offset"),
+    }
+    assert vhip_jax.CLOSED_FORMS["capture_point_offset"].kind == "line"

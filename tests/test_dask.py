@@ -3,39 +3,30 @@
 import numpy as np
 import pytest
 
-from vhip_jax.config import parse_config
-from vhip_jax.results_file import STATE_VARIABLES, read_result_file
-from vhip_jax.sweep import run_sweep
+import vhip_jax
+from helpers import small_config
 
 pytest.importorskip("distributed")
 
-CONFIG = """
-[model]
-g = 9.8
-z_final = 1.0
-[controllers]
-names = ["clipped"]
-[grid]
-x0  = { start = -0.5, stop = 0.5, num = 12 }
-z0  = { value = 1.0 }
-xd0 = { start = -1.5, stop = 1.5, num = 20 }
-zd0 = { start = 0.0, stop = 0.2, num = 2 }
-[solver]
-chunk_size = 120
-batch_size = 64
-"""
+CONFIG = small_config(
+    ["clipped"],
+    grid={"x0": (-0.5, 0.5, 12), "xd0": (-1.5, 1.5, 20), "zd0": (0.0, 0.2, 2)},
+    solver={"chunk_size": 120, "lanes_per_device": 64},
+)
 
 
 def test_dask_local_cluster_matches_local_run(tmp_path):
-    from vhip_jax.dask_executor import DaskExecutor
-
-    config = parse_config(CONFIG)
     local, farmed = tmp_path / "local.h5", tmp_path / "dask.h5"
-    run_sweep(config, local, progress=False)
-    run_sweep(config, farmed, progress=False, executor=DaskExecutor(workers=2))
-    a, b = read_result_file(local), read_result_file(farmed)
+    vhip_jax.run_sweep(CONFIG, local, progress=False)
+    vhip_jax.run_sweep(CONFIG, farmed, progress=False, executor=vhip_jax.DaskExecutor(workers=2))
+    a, b = vhip_jax.read_result_file(local), vhip_jax.read_result_file(farmed)
     assert b.complete
-    for variable in STATE_VARIABLES:
+    for field in vhip_jax.RESULT_FIELDS:
         np.testing.assert_array_equal(
-            a.controllers["clipped"][variable], b.controllers["clipped"][variable]
+            a.controllers["clipped"][field.name],
+            b.controllers["clipped"][field.name],
+            err_msg=field.name,
         )
+    # Where the chunks ran is part of the fingerprint (a resume elsewhere is refused).
+    assert a.attrs["resolved_config"] == CONFIG.fingerprint(executor="local")
+    assert b.attrs["resolved_config"] == CONFIG.fingerprint(executor="dask")

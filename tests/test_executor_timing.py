@@ -5,15 +5,16 @@ import time
 import numpy as np
 import pytest
 
-from vhip_jax import sweep
-from vhip_jax.chunk_task import PendingChunk
-from vhip_jax.simulation import BatchResult
+import vhip_jax
+from vhip_jax.result_fields import FIELDS_BY_NAME, SOLVER_FIELDS
+from vhip_jax.sweep import local_executor
+from vhip_jax.sweep.chunk_task import PendingChunk
 
 COMPILE = 1.0  # [s] the first chunk of each controller
 DEVICE = 0.2  # [s] device work per chunk, one chunk at a time
 
 
-class _Clock:
+class Clock:
     def __init__(self):
         self.now = 0.0
         self.device_free = 0.0
@@ -22,7 +23,7 @@ class _Clock:
         return self.now
 
 
-class _DeviceWork:
+class DeviceWork:
     """Results that are ready once the (serial) device has done this chunk's work."""
 
     def __init__(self, clock):
@@ -32,14 +33,13 @@ class _DeviceWork:
 
     def result(self):
         self.clock.now = max(self.clock.now, self.ready)
-        one = np.zeros(1)
-        return BatchResult(
-            np.zeros(1, np.int8), one, one, one, one, np.zeros(1, np.int32), np.zeros((1, 4))
-        )
+        # One state's results, as the solver gives them.
+        solved = {name: np.zeros(1, FIELDS_BY_NAME[name].dtype) for name in SOLVER_FIELDS}
+        return {**solved, "final_state": np.zeros((1, 4))}
 
 
 def test_each_chunk_is_charged_its_own_compile_and_the_shares_add_up(monkeypatch):
-    clock = _Clock()
+    clock = Clock()
     monkeypatch.setattr(time, "perf_counter", clock)
     compiled = set()
 
@@ -48,13 +48,15 @@ def test_each_chunk_is_charged_its_own_compile_and_the_shares_add_up(monkeypatch
         if controller not in compiled:  # the dispatch compiles, the devices keep working
             compiled.add(controller)
             clock.now += COMPILE
-        return PendingChunk(_DeviceWork(clock), clock.now - started)
+        return PendingChunk(DeviceWork(clock), clock.now - started)
 
-    monkeypatch.setattr(sweep, "start_chunk", fake_start_chunk)
+    monkeypatch.setattr(local_executor, "start_chunk", fake_start_chunk)
     tasks = [("a", 0), ("a", 1), ("b", 0), ("b", 1)]
-    seconds = {
-        (controller, chunk): s for controller, chunk, _, s in sweep.LocalExecutor().run("", tasks)
-    }
+    results = list(vhip_jax.LocalExecutor().run("", tasks))
+    assert [(controller, chunk) for controller, chunk, _, _ in results] == tasks
+    for _, _, arrays, _ in results:  # every stored field, the derived ones included
+        assert set(arrays) == {field.name for field in vhip_jax.RESULT_FIELDS}
+    seconds = {(controller, chunk): s for controller, chunk, _, s in results}
     assert seconds[("a", 0)] == pytest.approx(COMPILE + DEVICE)
     assert seconds[("b", 0)] == pytest.approx(COMPILE + DEVICE)  # not charged to a's last
     assert seconds[("b", 1)] == pytest.approx(DEVICE)

@@ -6,58 +6,46 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import config_text, small_config
 from vhip_jax.cli import main
 
-CONFIG = """
-[model]
-g = 9.8
-z_final = 1.0
+CONTROLLERS = ("orbital_energy", "lip")
+GRID = {"x0": (-0.4, 0.4, 9), "xd0": (-1.2, 1.2, 9)}
 
-[controllers]
-names = ["orbital_energy", "lip"]
 
-[grid]
-x0  = { start = -0.4, stop = 0.4, num = 9 }
-z0  = { value = 1.0 }
-xd0 = { start = -1.2, stop = 1.2, num = 9 }
-zd0 = { value = 0.0 }
-
-[solver]
-chunk_size = 32
-lanes_per_device = 8
-"""
+def config(**solver):
+    """The contracts' sweep; ``solver`` keys replace its ``[solver]`` ones."""
+    return small_config(
+        CONTROLLERS, grid=GRID, solver={"chunk_size": 32, "lanes_per_device": 8, **solver}
+    )
 
 
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
     path = tmp_path_factory.mktemp("contracts") / "small.h5"
-    vhip_jax.run_sweep(vhip_jax.parse_config(CONFIG), path, progress=False)
+    vhip_jax.run_sweep(config(), path, progress=False)
     return path
 
 
 def test_fingerprint_holds_lane_count_and_executor():
-    config = vhip_jax.parse_config(CONFIG)
-    other_lanes = vhip_jax.parse_config(
-        CONFIG.replace("lanes_per_device = 8", "lanes_per_device = 16")
-    )
-    assert config.fingerprint() != other_lanes.fingerprint()
-    assert config.fingerprint("local") != config.fingerprint("dask")
+    eight, sixteen = config(), config(lanes_per_device=16)
+    assert eight.fingerprint() != sixteen.fingerprint()
+    assert eight.fingerprint() == eight.fingerprint("local") != eight.fingerprint("dask")
     with pytest.raises(ValueError, match="executor"):
-        config.fingerprint("threads")
+        eight.fingerprint("threads")
 
 
 def test_resume_with_another_lane_count_is_refused(tmp_path):
     path = tmp_path / "out.h5"
-    config = vhip_jax.parse_config(CONFIG)
-    vhip_jax.run_sweep(config, path, progress=False)
-    other = vhip_jax.parse_config(CONFIG.replace("lanes_per_device = 8", "lanes_per_device = 16"))
+    vhip_jax.run_sweep(config(), path, progress=False)
+    other = config(lanes_per_device=16)
     with pytest.raises(vhip_jax.ResultFileError, match="lane count"):
         vhip_jax.run_sweep(other, path, resume=True, progress=False)
 
 
 def test_batch_size_is_refused_with_its_new_name():
     with pytest.raises(vhip_jax.ConfigError, match="renamed lanes_per_device"):
-        vhip_jax.parse_config(CONFIG.replace("lanes_per_device = 8", "batch_size = 8"))
+        vhip_jax.parse_config(config_text(CONTROLLERS, grid=GRID, solver={"batch_size": 8}))
 
 
 def test_registries_raise_the_packages_error():
@@ -82,7 +70,7 @@ def test_the_file_records_each_controllers_pairing_and_every_closed_form(swept):
         assert np.isnan(f["orbital_energy"]["min_u"].fillvalue)
 
 
-def _copy(swept, tmp_path, edit):
+def edited_copy(swept, tmp_path, edit):
     path = tmp_path / "edited.h5"
     path.write_bytes(swept.read_bytes())
     with h5py.File(path, "r+") as f:
@@ -91,7 +79,7 @@ def _copy(swept, tmp_path, edit):
 
 
 def test_a_file_lacking_a_paired_closed_form_gets_a_clear_error(swept, tmp_path, capsys):
-    path = _copy(swept, tmp_path, lambda f: f["closed_form"].pop("orbital_energy_25"))
+    path = edited_copy(swept, tmp_path, lambda f: f["closed_form"].pop("orbital_energy_25"))
     assert main(["compare", str(path)]) == 2
     error = capsys.readouterr().err
     assert len(error.strip().splitlines()) == 1
@@ -99,7 +87,7 @@ def test_a_file_lacking_a_paired_closed_form_gets_a_clear_error(swept, tmp_path,
 
 
 def test_a_file_lacking_outcomes_gets_a_clear_error(swept, tmp_path):
-    path = _copy(swept, tmp_path, lambda f: f["lip"].pop("outcome"))
+    path = edited_copy(swept, tmp_path, lambda f: f["lip"].pop("outcome"))
     with pytest.raises(vhip_jax.ResultFileError, match="'lip' lacks outcome"):
         vhip_jax.read_result_file(path)
 
@@ -112,7 +100,7 @@ def test_an_unknown_closed_form_in_a_file_is_read_from_its_attributes(swept, tmp
         dataset.attrs["description"] = "a condition of my own"
         f["orbital_energy"].attrs["closed_form"] = "mine_99"
 
-    result = vhip_jax.read_result_file(_copy(swept, tmp_path, add))
+    result = vhip_jax.read_result_file(edited_copy(swept, tmp_path, add))
     form = result.closed_forms["mine_99"]
     assert form.equation == "(99)" and form.kind == "region" and form.ratio_threshold is None
     entry = vhip_jax.compare_result(result)["controllers"]["orbital_energy"]
@@ -128,7 +116,7 @@ def test_a_controller_the_registry_does_not_know_is_read(swept, tmp_path):
         f.move("lip", "their_lip")
         f.attrs["controllers"] = ["orbital_energy", "their_lip"]
 
-    result = vhip_jax.read_result_file(_copy(swept, tmp_path, rename))
+    result = vhip_jax.read_result_file(edited_copy(swept, tmp_path, rename))
     assert result.controller("their_lip").closed_form == "capture_point_offset"
     with pytest.raises(vhip_jax.ResultFileError, match="holds: orbital_energy, their_lip"):
         result.controller("lip")

@@ -2,36 +2,48 @@
 
 import json
 
+import h5py
 import matplotlib.image
 import numpy as np
 
+import vhip_jax
+from helpers import G, config_text
 from vhip_jax.cli import main
+from vhip_jax.sweep import local_executor
 
-SMALL = """
-[model]
-g = {g}
-z_final = 1.0
-[controllers]
-names = ["orbital_energy", "clipped", "lip"]
-[grid]
-x0  = {{ start = -0.5, stop = 0.5, num = 9 }}
-z0  = {z0}
-xd0 = {{ start = -1.5, stop = 1.5, num = 11 }}
-zd0 = {{ value = {zd0} }}
-[solver]
-chunk_size = 128
-"""
+GRID = {"x0": (-0.5, 0.5, 9), "xd0": (-1.5, 1.5, 11)}
 
 
-def write(tmp_path, name, g=9.8, z0="{ value = 1.0 }", zd0=0.0):
+def write(tmp_path, name, g=G, z0=1.0, zd0=0.0):
     path = tmp_path / f"{name}.toml"
-    path.write_text(SMALL.format(g=g, z0=z0, zd0=zd0))
+    text = config_text(g=g, grid={**GRID, "z0": z0, "zd0": zd0}, solver={"chunk_size": 128})
+    path.write_text(text)
     return path
 
 
-def test_paper_writes_figures_and_claims(tmp_path, capsys):
+def file_contents(path) -> dict:
+    """Every dataset and attribute of an HDF5 file, by name."""
+    contents = {}
+    with h5py.File(path, "r") as f:
+        contents.update({f"attrs/{k}": v for k, v in f.attrs.items()})
+
+        def visit(name, item):
+            if isinstance(item, h5py.Dataset):
+                contents[name] = item[()]
+
+        f.visititems(visit)
+    return contents
+
+
+def assert_same_contents(before: dict, after: dict):
+    assert before.keys() == after.keys()
+    for key, value in before.items():
+        np.testing.assert_array_equal(after[key], value, err_msg=key)
+
+
+def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     fig6 = write(tmp_path, "fig6")
-    fig5 = write(tmp_path, "fig5", z0="{ start = 0.8, stop = 1.2, num = 3 }")
+    fig5 = write(tmp_path, "fig5", z0=(0.8, 1.2, 3))
     out = tmp_path / "paper"
     argv = [
         "paper",
@@ -55,18 +67,38 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys):
     assert by_name["Fig 3: orbital energy, xd0 = 0.8, unilateral"]["simulated"] == "PULLED"
     assert all(c["simulated"] == 0 for c in claims if c["claim"].startswith(("dilation", "double")))
     assert "| claim | paper | closed form | simulated |" in (out / "claims.md").read_text()
-    # A second run reuses the complete sweeps.
+
+    # A second run reuses the complete sweeps: no chunk is computed again ...
+    sweeps = [out / "data" / "fig6.h5", out / "data" / "fig5.h5"]
+    before = {path: file_contents(path) for path in sweeps}
+    modified = {path: path.stat().st_mtime_ns for path in sweeps}
+    for path in sweeps:
+        assert vhip_jax.read_result_file(path).complete
+
+    def no_chunk(*task):
+        raise AssertionError(f"a complete sweep was computed again: chunk {task[1:3]}")
+
+    monkeypatch.setattr(local_executor, "start_chunk", no_chunk)
+    (out / "claims.md").unlink()
     assert main(argv) == 0
+    assert (out / "claims.md").exists()
+    # ... and the files hold the same results, compute times and config as before.
+    for path in sweeps:
+        assert_same_contents(before[path], file_contents(path))
+        assert path.stat().st_mtime_ns == modified[path]  # not even opened for writing
+        assert not path.with_name(path.name + ".journal").exists()
+        assert not path.with_name(path.name + ".lock").exists()
 
 
 def test_report_over_a_family(tmp_path, capsys):
     a = write(tmp_path, "earth")
-    b = write(tmp_path, "rising", z0="{ value = 0.9 }", zd0=0.3)
+    b = write(tmp_path, "rising", z0=0.9, zd0=0.3)
     out = tmp_path / "report"
     assert main(["report", str(a), str(b), "-o", str(out), "-q"]) == 0
     index = (out / "index.md").read_text()
     assert "## earth.toml" in index and "## rising.toml" in index
     assert "| clipped | necessary_7 |" in index
+    assert "| lip | capture_point_offset (a line) |" in index
     assert (out / "index.html").exists()
     assert np.var(matplotlib.image.imread(out / "rising.png")) > 1e-3
     # Reusing the swept file directly.

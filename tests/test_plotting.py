@@ -4,41 +4,28 @@ import matplotlib.image
 import numpy as np
 import pytest
 
+import vhip_jax
+from helpers import G, small_config
 from vhip_jax.cli import main
-from vhip_jax.config import parse_config
-from vhip_jax.errors import UsageError
-from vhip_jax.plotting import densify, parse_fix
-from vhip_jax.sweep import run_sweep
+from vhip_jax.cli.types import parse_fix
+from vhip_jax.plotting.trajectory_figures import densify
 
-CONFIG = """
-[model]
-g = 9.8
-z_final = 1.0
-[controllers]
-names = ["orbital_energy", "clipped", "lip"]
-[grid]
-x0  = { start = -0.4, stop = 0.4, num = 9 }
-z0  = { start = 0.8, stop = 1.2, num = 3 }
-xd0 = { start = -1.5, stop = 1.5, num = 11 }
-zd0 = { value = 0.0 }
-[solver]
-chunk_size = 128
-"""
-
-SINGLE_Z0 = CONFIG.replace("{ start = 0.8, stop = 1.2, num = 3 }", "{ value = 1.0 }")
+GRID = {"x0": (-0.4, 0.4, 9), "z0": (0.8, 1.2, 3), "xd0": (-1.5, 1.5, 11)}
+SOLVER = {"chunk_size": 128}
 
 
 @pytest.fixture(scope="module")
 def result_path(tmp_path_factory):
     path = tmp_path_factory.mktemp("plot") / "small.h5"
-    return run_sweep(parse_config(CONFIG), path, progress=False)
+    return vhip_jax.run_sweep(small_config(grid=GRID, solver=SOLVER), path, progress=False)
 
 
 @pytest.fixture(scope="module")
 def flat_result_path(tmp_path_factory):
+    """A single z0 value (z_final) and a single zd0 value."""
     path = tmp_path_factory.mktemp("plot") / "flat.h5"
-    config = SINGLE_Z0.replace('names = ["orbital_energy", "clipped", "lip"]', 'names = ["lip"]')
-    return run_sweep(parse_config(config), path, progress=False)
+    config = small_config(["lip"], grid={**GRID, "z0": 1.0}, solver=SOLVER)
+    return vhip_jax.run_sweep(config, path, progress=False)
 
 
 def assert_drawn(path):
@@ -65,6 +52,19 @@ def test_plot_draws_each_figure(result_path, tmp_path, capsys, extra):
     assert main(["plot", str(result_path), "-o", str(out), *extra]) == 0
     assert str(out) in capsys.readouterr().out
     assert_drawn(out)
+
+
+def test_plot_result_takes_parsed_values(result_path, tmp_path):
+    from vhip_jax.plotting.roa_figures import plot_result
+
+    result = vhip_jax.read_result_file(result_path)
+    out = tmp_path / "slice.png"
+    fixed = {"xd0": 0.6, "zd0": 0.0}
+    assert plot_result(result, "slice", out, controller="clipped", fixed=fixed, axes=("x0", "z0"))
+    assert_drawn(out)
+    with pytest.raises(vhip_jax.UsageError, match="--axes applies to --figure slice only"):
+        plot_result(result, "fig6", tmp_path / "fig6.png", axes=("x0", "xd0"))
+    assert not (tmp_path / "fig6.png").exists()
 
 
 def test_plot_writes_pdf(result_path, tmp_path):
@@ -154,12 +154,12 @@ def test_plot_trajectory_refuses_bad_arguments(tmp_path, capsys, extra, message)
 
 def test_parse_fix():
     assert parse_fix(["z0=1.0", " zd0 = -0.5"]) == {"z0": 1.0, "zd0": -0.5}
-    with pytest.raises(UsageError, match="given twice"):
+    with pytest.raises(vhip_jax.UsageError, match="given twice"):
         parse_fix(["z0=1", "z0=2"])
 
 
 def test_densify_is_exact_on_a_ballistic_phase():
-    g = 9.8
+    g = G
     t = np.array([0.0, 0.1, 0.3])
     x, z = -0.3 + 0.8 * t, 1.0 - 0.5 * g * t**2
     state = np.stack([x, z, np.full_like(t, 0.8), -g * t], axis=1)

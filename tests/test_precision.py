@@ -2,35 +2,26 @@
 
 import numpy as np
 
-from vhip_jax.batch_runner import simulate_states
-from vhip_jax.comparison import relative_boundary_distance
-from vhip_jax.config import parse_config
+import vhip_jax
+from helpers import G, Z_FINAL, small_config
+from vhip_jax.analysis.comparison import relative_boundary_distance
 
-CONFIG = """
-[model]
-g = 9.8
-z_final = 1.0
-[controllers]
-names = ["clipped"]
-[grid]
-x0  = { start = -0.5, stop = 0.5, num = 11 }
-z0  = { value = 1.0 }
-xd0 = { start = -1.5, stop = 1.5, num = 15 }
-zd0 = { value = 0.0 }
-"""
+GRID = {"x0": (-0.5, 0.5, 11), "xd0": (-1.5, 1.5, 15)}
 
 
 def test_float32_matches_float64_away_from_the_boundary():
     results = {}
     for precision in ("float64", "float32"):
-        config = parse_config(CONFIG + f'[solver]\nprecision = "{precision}"\n')
+        config = small_config(["clipped"], grid=GRID, solver={"precision": precision})
         states = config.grid.states(0, config.grid.size)
-        results[precision] = simulate_states(
-            states, 9.8, 1.0, controller_name="clipped", settings=config.settings, batch_size=64
+        results[precision] = vhip_jax.simulate_states(
+            states, G, Z_FINAL, controller="clipped", settings=config.settings, lanes_per_device=64
         )
-    assert results["float32"].min_u.dtype == np.float32
-    differ = results["float64"].outcome != results["float32"].outcome
+    assert results["float32"]["min_u"].dtype == np.float32
+    differ = results["float64"]["outcome"] != results["float32"]["outcome"]
     x0, z0, xd0, zd0 = states[differ].T
-    distance = relative_boundary_distance("necessary_7", x0, z0, xd0, zd0, 9.8, 1.0)
+    form = vhip_jax.CLOSED_FORMS[vhip_jax.get_controller("clipped").closed_form_for(False)]
+    assert form.name == "necessary_7"
+    distance = relative_boundary_distance(form, x0, z0, xd0, zd0, G, Z_FINAL)
     assert np.all(distance < 0.01), distance
-    assert (results["float64"].outcome == 0).sum() > 20
+    assert (results["float64"]["outcome"] == 0).sum() > 20

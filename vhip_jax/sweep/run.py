@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from vhip_jax.errors import ResultFileError
-from vhip_jax.sweep.config import SweepConfig
+from vhip_jax.errors import ResultFileError, UsageError
+from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
 from vhip_jax.sweep.output_lock import output_lock
-from vhip_jax.sweep.store import ResultStore, stored_fingerprint
+from vhip_jax.sweep.store import ResultStore, is_complete, stored_fingerprint
 
 
 def _run(store: ResultStore, executor, force, resume, progress) -> bool:
@@ -70,8 +70,10 @@ def run_sweep(
         force: overwrite an existing file.
         resume: continue an interrupted sweep of the same config (finished chunks kept).
         progress: show a progress bar (states done, states per second, ETA).
-        executor: where chunks run: :class:`LocalExecutor` (default) or
-            :class:`vhip_jax.sweep.dask_executor.DaskExecutor`.
+        executor: where chunks run: :class:`LocalExecutor` (default),
+            :class:`vhip_jax.sweep.dask_executor.DaskExecutor`, or any object with their
+            ``run(config_text, tasks)`` and ``kind`` (``"local"`` or ``"dask"``: whose
+            roundings its results share, recorded in the fingerprint).
 
     Raises:
         ConfigError: a controller cannot be loaded.
@@ -82,8 +84,14 @@ def run_sweep(
     if force and resume:
         raise ResultFileError("force and resume exclude each other: pick one")
     executor = executor or LocalExecutor()
+    kind = getattr(executor, "kind", None)
+    if kind not in EXECUTORS:
+        raise UsageError(
+            f"executor {type(executor).__name__}: its kind must be one of {', '.join(EXECUTORS)} "
+            f"(got {kind!r}): it says whose roundings its results share"
+        )
     controllers = config.resolve_controllers()  # before any file is touched
-    store = ResultStore(path, config, controllers, config.fingerprint(executor.kind))
+    store = ResultStore(path, config, controllers, config.fingerprint(kind))
     with output_lock(path) as remove_lock:
         try:
             if _run(store, executor, force, resume, progress):
@@ -100,4 +108,6 @@ def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> Path:
     compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
     path = Path(path)
     same = stored_fingerprint(path) == config.fingerprint()
+    if same and is_complete(path):
+        return path  # nothing to do: the file is not even opened for writing
     return run_sweep(config, path, resume=same, force=not same, progress=progress)

@@ -302,3 +302,14 @@ def stored_fingerprint(path) -> str | None:
             return f.attrs.get("resolved_config", None)
     except OSError:
         return None
+
+
+def is_complete(path) -> bool:
+    """Whether ``path`` is a finished result file (marked complete, no journal beside it)."""
+    if Journal(path).exists():
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            return bool(f.attrs.get("complete", False))
+    except OSError:
+        return False

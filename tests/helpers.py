@@ -1,0 +1,70 @@
+"""What the tests share: the paper's model constants and one builder of sweep configs.
+
+``config_text`` writes the TOML of a small sweep (a Fig 6 style slice unless told
+otherwise); ``small_config`` parses it into a :class:`vhip_jax.SweepConfig`.
+"""
+
+import vhip_jax
+from vhip_jax.defaults import G, Z_FINAL
+
+__all__ = ["G", "Z_FINAL", "FIG6_GRID", "ALL_CONTROLLERS", "config_text", "small_config"]
+
+#: The built-in controllers, in the order the tests name them.
+ALL_CONTROLLERS = ("orbital_energy", "clipped", "lip")
+
+#: A small Fig 6 style slice: ``z0 = z_final``, ``zd0 = 0`` [m, m, m/s, m/s]. An axis is a
+#: number (``{ value = v }``) or ``(start, stop, num)``.
+FIG6_GRID = {"x0": (-0.5, 0.5, 5), "z0": Z_FINAL, "xd0": (-1.5, 1.5, 7), "zd0": 0.0}
+
+
+def toml_value(value) -> str:
+    """A Python value as TOML: strings quoted, booleans lower case, numbers as ``repr``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)
+
+
+def axis_text(spec) -> str:
+    """``1.0`` -> ``{ value = 1.0 }``; ``(a, b, n)`` -> ``{ start = a, stop = b, num = n }``."""
+    if isinstance(spec, tuple):
+        start, stop, num = spec
+        return f"{{ start = {start!r}, stop = {stop!r}, num = {num!r} }}"
+    return f"{{ value = {spec!r} }}"
+
+
+def config_text(
+    controllers=ALL_CONTROLLERS,
+    *,
+    grid=None,
+    solver=None,
+    allow_pulling=None,
+    g=G,
+    z_final=Z_FINAL,
+) -> str:
+    """The TOML text of a sweep config.
+
+    Args:
+        controllers: controller names (built-in names or plug-in paths).
+        grid: axes replacing those of ``FIG6_GRID``, by name.
+        solver: ``[solver]`` keys and values (no section when empty).
+        allow_pulling: written as ``allow_pulling = ...`` unless None (the default then).
+        g, z_final: the ``[model]`` values [m/s^2, m].
+    """
+    axes = {**FIG6_GRID, **(grid or {})}
+    lines = ["[model]", f"g = {g!r}", f"z_final = {z_final!r}", "[controllers]"]
+    lines.append("names = [" + ", ".join(toml_value(name) for name in controllers) + "]")
+    if allow_pulling is not None:
+        lines.append(f"allow_pulling = {toml_value(allow_pulling)}")
+    lines.append("[grid]")
+    lines += [f"{name} = {axis_text(axes[name])}" for name in ("x0", "z0", "xd0", "zd0")]
+    if solver:
+        lines.append("[solver]")
+        lines += [f"{key} = {toml_value(value)}" for key, value in solver.items()]
+    return "\n".join(lines) + "\n"
+
+
+def small_config(controllers=ALL_CONTROLLERS, **options) -> "vhip_jax.SweepConfig":
+    """``config_text(controllers, **options)`` parsed and validated."""
+    return vhip_jax.parse_config(config_text(controllers, **options))
