@@ -21,6 +21,9 @@ class Outcome(enum.IntEnum):
     SINGULAR = 5
     TIMEOUT = 6
     SOLVER_FAILED = 7
+    FORCE_LIMIT = 8
+    LEG_LENGTH_LIMIT = 9
+    SLIPPED = 10
 
     @property
     def meaning(self) -> str:
@@ -63,7 +66,31 @@ OUTCOME_MEANINGS = {
     ),
     Outcome.TIMEOUT: "t_max was reached with the fate still undecided",
     Outcome.SOLVER_FAILED: "max_steps reached, or the integrated state became non-finite",
+    Outcome.FORCE_LIMIT: (
+        "a bound of [limits] leg_force (u |q| / g) or vertical_force (u z / g) was broken "
+        "while u >= 0 (u < 0 stays PULLED under unilateral contact)"
+    ),
+    Outcome.LEG_LENGTH_LIMIT: "the leg |q| = sqrt(x^2 + z^2) left [limits] leg_length",
+    Outcome.SLIPPED: "the force left the friction cone: |x| > mu z while u > 0",
 }
+
+#: When several outcomes hold at one instant (t = 0 included), the first of this order
+#: decides; along a trajectory the earliest instant decides, located inside each step for
+#: u < 0 and the limits. From "the numbers are broken" to "the state is decided".
+DECISION_ORDER = (
+    Outcome.SOLVER_FAILED,
+    Outcome.FORCE_LIMIT,
+    Outcome.LEG_LENGTH_LIMIT,
+    Outcome.SLIPPED,
+    Outcome.BALANCED,
+    Outcome.FELL,
+    Outcome.SINGULAR,
+    Outcome.PASSED_FOOT,
+    Outcome.DIVERGED,
+    Outcome.PULLED,
+)
+#: Outcomes that break a [limits] bound.
+LIMIT_OUTCOMES = (Outcome.FORCE_LIMIT, Outcome.LEG_LENGTH_LIMIT, Outcome.SLIPPED)
 
 
 class BalanceTolerances(NamedTuple):

@@ -8,7 +8,44 @@ from vhip_jax import float64  # noqa: F401  (before any array is made)
 
 import jax.numpy as jnp
 
+from vhip_jax.limits import Limits, force_broken, leg_length_broken, slipping
 from vhip_jax.outcomes import UNDECIDED, Outcome
+
+
+def instant_events(state, u, g, limits: Limits, allow_pulling: bool) -> list:
+    """``(condition, outcome)`` of the failures that can happen at any instant, also inside
+    a step, in their order (:data:`vhip_jax.outcomes.DECISION_ORDER`): the limits, then
+    ``u < 0`` under unilateral contact."""
+    return limit_events(state, u, g, limits, allow_pulling) + pull_events(u, allow_pulling)
+
+
+def pull_events(u, allow_pulling: bool) -> list:
+    """``u < 0`` under unilateral contact: PULLED."""
+    return [] if allow_pulling else [(u < 0, Outcome.PULLED)]
+
+
+def limit_events(state, u, g, limits: Limits, allow_pulling: bool) -> list:
+    """The [limits] bounds broken at ``state`` under ``u``, in the order FORCE_LIMIT,
+    LEG_LENGTH_LIMIT, SLIPPED. A non-finite input is left to SINGULAR."""
+    finite = jnp.isfinite(u)
+    events = []
+    if limits.on_force:
+        # With pulling allowed u < 0 is applied, and then it breaks a force minimum.
+        pushing = (u >= 0) | jnp.bool_(allow_pulling)
+        events.append((finite & pushing & force_broken(limits, state, u, g), Outcome.FORCE_LIMIT))
+    if limits.on_leg_length:
+        events.append((leg_length_broken(limits, state), Outcome.LEG_LENGTH_LIMIT))
+    if limits.friction is not None:
+        events.append((finite & slipping(limits, state, u), Outcome.SLIPPED))
+    return events
+
+
+def first_match(conditions) -> jnp.ndarray:
+    """The outcome of the first condition that holds, or UNDECIDED (int8)."""
+    code = jnp.int8(UNDECIDED)
+    for condition, outcome in reversed(conditions):
+        code = jnp.where(condition, jnp.int8(outcome), code)
+    return code
 
 
 def classify_state(
@@ -21,6 +58,8 @@ def classify_state(
     defined_at_foot,
     allow_pulling: bool,
     tolerances,
+    g=None,
+    limits: Limits = Limits(),
 ):
     """Outcome code of a state, or UNDECIDED, from the state and the input ``u`` there.
 
@@ -35,6 +74,8 @@ def classify_state(
             reaching the foot unconverged is passing over it, not a singularity).
         allow_pulling: whether ``u < 0`` is applied rather than a failure (static).
         tolerances: :class:`BalanceTolerances`.
+        g: gravitational acceleration [m/s^2] (for the force limits).
+        limits: the :class:`vhip_jax.limits.Limits` (static).
     """
     x, z, xd, zd = state[0], state[1], state[2], state[3]
     moving_away = (x * xd >= 0) & (x != 0)
@@ -49,6 +90,7 @@ def classify_state(
     # First match wins: order from "the numbers are broken" to "the state is decided".
     conditions = [
         (~jnp.all(jnp.isfinite(state)), Outcome.SOLVER_FAILED),
+        *limit_events(state, u, g, limits, allow_pulling),
         (converged & jnp.isfinite(u), Outcome.BALANCED),
         (z <= 0, Outcome.FELL),
         (~jnp.isfinite(u), Outcome.SINGULAR),
@@ -64,9 +106,6 @@ def classify_state(
         # so that outcome counts compare across controllers.
         (moving_away & (x * x_initial < 0), Outcome.PASSED_FOOT),
         (moving_away, Outcome.DIVERGED),
-        (jnp.bool_(not allow_pulling) & (u < 0), Outcome.PULLED),
+        *pull_events(u, allow_pulling),
     ]
-    code = jnp.int8(UNDECIDED)
-    for condition, outcome in reversed(conditions):
-        code = jnp.where(condition, jnp.int8(outcome), code)
-    return code
+    return first_match(conditions)

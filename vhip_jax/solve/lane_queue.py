@@ -35,7 +35,9 @@ from vhip_jax.solve.problem import (
     problem_functions,
     trajectory_args,
 )
+from vhip_jax.solve.in_step import scan_step
 from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
 
 #: Loop iterations between refills (measured in ``experiments/refill_cost.py``).
@@ -65,14 +67,27 @@ class _Parts(NamedTuple):
     pid: diffrax.PIDController
     measure: object
     decide: object
+    sample_code: object
+    command: object
 
 
 def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
-    vector_field, measure, decide = problem_functions(controller, allow_pulling, settings)
+    functions = problem_functions(controller, allow_pulling, settings)
+    vector_field, measure, decide, sample_code = functions
     pid = diffrax.PIDController(
         rtol=settings.rtol, atol=settings.atol, norm=error_norm(controller.foot_guard)
     )
-    return _Parts(diffrax.ODETerm(vector_field), SOLVERS[settings.solver](), pid, measure, decide)
+    solver = SOLVERS[settings.solver]()
+    term = diffrax.ODETerm(vector_field)
+    return _Parts(term, solver, pid, measure, decide, sample_code, controller.command)
+
+
+def _end_derivatives(parts: _Parts, lane, t1, y1, new_solver_state):
+    """The vector field at both ends of a step: the FSAL stages of the unrolled method;
+    evaluated anew for diffrax's own solvers, whose state is laid out otherwise."""
+    if isinstance(parts.solver, UnrolledRungeKutta):
+        return lane.solver_state, new_solver_state
+    return parts.term.vf(lane.t, lane.y, lane.args), parts.term.vf(t1, y1, lane.args)
 
 
 def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lane:
@@ -133,11 +148,37 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
     y = jnp.where(keep, y1, lane.y)
     # Measured at the kept state: equal to y1 where the extrema change.
     u, measured = parts.measure(y, lane.args)
+    extrema = lane.extrema
+    inside_failed = jnp.bool_(False)
+    if settings.in_step_samples:
+        f0, f1 = _end_derivatives(parts, lane, lane.t_next, y1, solver_state)
+        inside = scan_step(
+            lane.y,
+            f0,
+            y1,
+            f1,
+            lane.t_next - lane.t,
+            lane.args,
+            command=parts.command,
+            sample_code=parts.sample_code,
+            num_samples=settings.in_step_samples,
+        )
+        inside_failed = keep & (inside.code != UNDECIDED)
+        extrema = {
+            field.name: jnp.where(
+                keep,
+                reduce_extremum(field, extrema[field.name], inside.extrema[field.name]),
+                extrema[field.name],
+            )
+            for field in MEASURED_FIELDS
+        }
+    # The step's end counts unless the trajectory failed inside the step.
+    counted = keep & ~inside_failed
     extrema = {
         field.name: jnp.where(
-            keep,
-            reduce_extremum(field, lane.extrema[field.name], measured[field.name]),
-            lane.extrema[field.name],
+            counted,
+            reduce_extremum(field, extrema[field.name], measured[field.name]),
+            extrema[field.name],
         )
         for field in MEASURED_FIELDS
     }
@@ -149,6 +190,12 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         Outcome.TIMEOUT,
         jnp.where(num_steps >= settings.max_steps, Outcome.SOLVER_FAILED, UNDECIDED),
     )
+    outcome = jnp.where(decided != UNDECIDED, decided, stopped)
+    if settings.in_step_samples:
+        # The earliest instant decides: a failure inside the step comes before its end.
+        outcome = jnp.where(inside_failed, inside.code, outcome)
+        t = jnp.where(inside_failed, lane.t + inside.fraction * (lane.t_next - lane.t), t)
+        y = jnp.where(inside_failed, inside.y, y)
     return lane._replace(
         y=y,
         t=t,
@@ -159,7 +206,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         error_history=(error_1, error_2),
         extrema=extrema,
         num_steps=num_steps,
-        outcome=jnp.where(decided != UNDECIDED, decided, stopped).astype(jnp.int8),
+        outcome=outcome.astype(jnp.int8),
     )
 
 

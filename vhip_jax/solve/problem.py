@@ -26,7 +26,7 @@ import optimistix as optx
 from vhip_jax.controllers import Controller
 from vhip_jax.model import ControlParameters, vhip_acceleration
 from vhip_jax.result_fields import MEASURED_FIELDS
-from vhip_jax.solve.decision import classify_state
+from vhip_jax.solve.decision import classify_state, first_match, instant_events
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
@@ -98,12 +98,14 @@ def effective_pulling(controller: Controller, allow_pulling: bool) -> bool:
 
 
 def problem_functions(controller: Controller, allow_pulling: bool, settings: SolverSettings):
-    """``(vector_field, measure, decide)`` of one controller.
+    """``(vector_field, measure, decide, sample_code)`` of one controller.
 
     ``vector_field(t, y, args)``: derivative of the augmented vector ``y``;
     ``measure(y, args)``: ``(u, measured)``, the input and a dict of the values of the
     measured result fields (``vhip_jax.result_fields.MEASURED_FIELDS``) at ``y``;
-    ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``.
+    ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``;
+    ``sample_code(state, u, args)``: the failures possible at any instant (limits, u < 0),
+    tested inside steps.
     """
     pulling = effective_pulling(controller, allow_pulling)
 
@@ -134,9 +136,14 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
             args.defined_at_foot,
             pulling,
             settings.tolerances,
+            args.params.g,
+            settings.limits,
         )
 
-    return vector_field, measure, decide
+    def sample_code(state, u, args):
+        return first_match(instant_events(state, u, args.params.g, settings.limits, pulling))
+
+    return vector_field, measure, decide, sample_code
 
 
 def augmented_state(state):

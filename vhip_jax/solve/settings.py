@@ -2,6 +2,7 @@
 
 import dataclasses
 
+from vhip_jax.limits import Limits
 from vhip_jax.outcomes import BalanceTolerances
 
 #: Runge-Kutta methods by config name. The plain names run diffrax's tableaus with unrolled
@@ -27,6 +28,10 @@ class SolverSettings:
         precision: ``"float64"`` (default) or ``"float32"``; float32 is faster on GPUs but
             may need more steps at tight tolerances.
         tolerances: convergence and decision thresholds.
+        limits: the bounds a trajectory must respect (``[limits]``; none by default).
+        in_step_samples: interior points of every accepted step at which the extrema and
+            the instant failures (u < 0, the limits) are evaluated on the step's cubic
+            Hermite interpolant; 0: at step ends only.
     """
 
     solver: str = "tsit5"
@@ -38,6 +43,10 @@ class SolverSettings:
     max_steps: int = 20_000
     precision: str = "float64"
     tolerances: BalanceTolerances = BalanceTolerances()
+    limits: Limits = Limits()
+    # Measured against the exact cubic with pulling allowed: 3 / 7 samples leave 1.5e-3 /
+    # 1.2e-4 relative error on min_u (step ends alone: 6.7e-3).
+    in_step_samples: int = 7
 
 
 #: Tighter settings for single trajectories (time series, plots, energy checks).

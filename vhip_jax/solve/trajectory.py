@@ -47,7 +47,7 @@ def benign_state(controller: Controller, params, tolerances):
 
 def solve_trajectory(y0, args, controller, allow_pulling, settings, saveat):
     """One diffrax solve of the augmented vector ``y0`` from ``t = 0`` until decided."""
-    vector_field, _, decide = problem_functions(controller, allow_pulling, settings)
+    vector_field, _, decide, _ = problem_functions(controller, allow_pulling, settings)
     term = diffrax.ODETerm(vector_field)
     solver = SOLVERS[settings.solver]()
     controller_pid = diffrax.PIDController(
@@ -141,7 +141,7 @@ def simulate_trajectory(
 
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
-    _, _, decide = problem_functions(controller, allow_pulling, settings)
+    _, _, decide, _ = problem_functions(controller, allow_pulling, settings)
     args = trajectory_args(controller, state0, g, z_final)
     initial = decide(state0, args)
     started = initial == UNDECIDED
