@@ -42,6 +42,7 @@ def config_text(
     allow_pulling=None,
     g=G,
     z_final=Z_FINAL,
+    limits: str = "",
 ) -> str:
     """The TOML text of a sweep config.
 
@@ -51,6 +52,7 @@ def config_text(
         solver: ``[solver]`` keys and values (no section when empty).
         allow_pulling: written as ``allow_pulling = ...`` unless None (the default then).
         g, z_final: the ``[model]`` values [m/s^2, m].
+        limits: the body of a ``[limits]`` section (TOML lines), none when empty.
     """
     axes = {**FIG6_GRID, **(grid or {})}
     lines = ["[model]", f"g = {g!r}", f"z_final = {z_final!r}", "[controllers]"]
@@ -62,6 +64,8 @@ def config_text(
     if solver:
         lines.append("[solver]")
         lines += [f"{key} = {toml_value(value)}" for key, value in solver.items()]
+    if limits:
+        lines += ["[limits]", limits.strip()]
     return "\n".join(lines) + "\n"
 
 

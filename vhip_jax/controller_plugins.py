@@ -23,6 +23,7 @@ import re
 
 from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.errors import ConfigError
+from vhip_jax.limits import Limits
 
 _IMPORT_PATH = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
 
@@ -137,11 +138,30 @@ def _plugin_object(reference: ControllerReference):
     return target
 
 
+def resolve(reference: ControllerReference, limits: Limits = Limits()) -> Controller:
+    """The :class:`Controller` a reference names, for a sweep under ``limits`` (one object
+    per reference and limits, so that its compiled programs are reused). Plug-ins are
+    imported, their factory called with the options, and their command traced once under
+    ``vmap`` in float64 and float32. A law with ``for_limits`` is adapted to the limits."""
+    controller = _resolve(reference)
+    if controller.for_limits is None:
+        return controller
+    return _adapted(controller, limits)
+
+
 @functools.lru_cache(maxsize=None)
-def resolve(reference: ControllerReference) -> Controller:
-    """The :class:`Controller` a reference names (one object per reference, so that its
-    compiled programs are reused). Plug-ins are imported, their factory called with the
-    options, and their command traced once under ``vmap`` in float64 and float32."""
+def _adapted(controller: Controller, limits: Limits) -> Controller:
+    adapted = controller.for_limits(limits)
+    if not isinstance(adapted, Controller):
+        raise ConfigError(
+            f"controller {controller.name!r}: for_limits returned "
+            f"{type(adapted).__name__}, not a vhip_jax.Controller"
+        )
+    return adapted
+
+
+@functools.lru_cache(maxsize=None)
+def _resolve(reference: ControllerReference) -> Controller:
     if not reference.is_plugin:
         return CONTROLLERS[reference.path]
     target = _plugin_object(reference)

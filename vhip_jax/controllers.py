@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.errors import ConfigError, UnknownNameError
+from vhip_jax.limits import Limits
 from vhip_jax.model import ControlParameters
 
 #: Group names a result file keeps for itself (a controller may not be called so).
@@ -74,6 +75,36 @@ def lip_input(state, params: ControlParameters):
     return params.g / params.z_initial + 0.0 * state[0]
 
 
+def saturated_controller(limits: Limits = Limits()) -> "Controller":
+    """The orbital energy law (20) saturated to the leg-force limits, generalizing (22):
+    ``u = clip(U(x, x), f_min g / |q|, f_max g / |q|)`` [1/s^2], an absent minimum meaning 0
+    (unilateral contact) and an absent maximum none. Without force limits it is exactly the
+    clipped controller."""
+    low, high = limits.leg_force_min, limits.leg_force_max
+
+    def command(state, params):
+        import jax.numpy as jnp
+
+        u = orbital_energy_input(state, params)
+        leg = jnp.hypot(state[0], state[1])
+        # jnp.maximum keeps NaN (undefined input) as NaN, like the clipped law.
+        u = jnp.maximum(u, 0.0) if not low else jnp.maximum(u, low * params.g / leg)
+        return u if high is None else jnp.minimum(u, high * params.g / leg)
+
+    bounds = "u >= 0" if not low else f"f >= {low:g}"
+    if high is not None:
+        bounds += f", f <= {high:g}"
+    return Controller(
+        name="saturated",
+        description=f"orbital energy controller (20) saturated to the leg force ({bounds})",
+        command=command,
+        closed_form="necessary_7",
+        may_pull=False,
+        singularity_margin=orbital_energy_singularity_margin,
+        for_limits=saturated_controller,
+    )
+
+
 def final_height(params: ControlParameters):
     """Balance at the desired final height ``z_final`` [m] (the VHIP controllers)."""
     return params.z_final
@@ -112,6 +143,8 @@ class Controller:
             the approach to the foot. Needed where a ballistic phase (a polynomial, zero
             error estimate) could let a step jump past a switch or past ``x = 0`` (the
             clipped law); the LIP passes over the foot and takes ~14x fewer steps without.
+        for_limits: ``limits -> Controller``, for a law that adapts to the sweep's
+            ``[limits]`` (the ``saturated`` controller), or None.
     """
 
     name: str
@@ -122,6 +155,7 @@ class Controller:
     may_pull: bool = True
     singularity_margin: Callable | None = None
     foot_guard: bool = True
+    for_limits: Callable[[Limits], "Controller"] | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or "/" in self.name:
@@ -179,6 +213,7 @@ CONTROLLERS: dict[str, Controller] = {
             may_pull=False,
             foot_guard=False,
         ),
+        saturated_controller(),
     )
 }
 

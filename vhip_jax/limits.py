@@ -113,6 +113,14 @@ def slipping(limits: Limits, state, u):
     return (u > 0) & (abs(state[0]) > limits.friction * state[1])
 
 
+def friction_ratio(state, u):
+    """``|x| / z`` [-] while the leg pushes (``u > 0``), 0 otherwise: the friction
+    coefficient the force needs."""
+    import jax.numpy as jnp
+
+    return jnp.where(u > 0, abs(state[0]) / state[1], 0.0)
+
+
 def check_fixed_point(limits: Limits, z_final: float, lip_heights=()) -> str | None:
     """Why the limits exclude every fixed point, or None. At the fixed point ``f = 1``,
     ``u z / g = 1`` and ``|q| = z_final`` (``z0`` for the LIP, ``lip_heights`` [m])."""

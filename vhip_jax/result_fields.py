@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from vhip_jax.limits import friction_ratio, leg_length
 from vhip_jax.model import normalized_leg_force
 from vhip_jax.outcomes import NOT_COMPUTED, Outcome
 
@@ -81,6 +82,42 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         long_name="largest normalized leg force u |q| / g",
         fill=np.nan,
         measure=normalized_leg_force,
+        reduction=MAX,
+    ),
+    ResultField(
+        name="min_leg_force",
+        dtype="f8",
+        units="1",
+        long_name="smallest normalized leg force u |q| / g",
+        fill=np.nan,
+        measure=normalized_leg_force,
+        reduction=MIN,
+    ),
+    ResultField(
+        name="min_leg_length",
+        dtype="f8",
+        units="m",
+        long_name="shortest leg |q| = sqrt(x^2 + z^2) along the trajectory",
+        fill=np.nan,
+        measure=lambda state, u, g: leg_length(state),
+        reduction=MIN,
+    ),
+    ResultField(
+        name="max_leg_length",
+        dtype="f8",
+        units="m",
+        long_name="longest leg |q| = sqrt(x^2 + z^2) along the trajectory",
+        fill=np.nan,
+        measure=lambda state, u, g: leg_length(state),
+        reduction=MAX,
+    ),
+    ResultField(
+        name="max_friction_ratio",
+        dtype="f8",
+        units="1",
+        long_name="largest |x| / z while u > 0: the friction coefficient the force needs",
+        fill=np.nan,
+        measure=lambda state, u, g: friction_ratio(state, u),
         reduction=MAX,
     ),
     ResultField(

@@ -88,6 +88,11 @@ def controller_comparison(result, name: str, axes_mesh) -> dict:
     entry["agreement"] = stats["agreement"]
     entry["iou"] = stats["iou"]
     entry["disagreements"] = int(disagree.sum())
+    # What keeps the closed form's states from balancing (the limits, with [limits]).
+    removed = computed & values.astype(bool) & ~data["balanced"].astype(bool)
+    entry["closed_form_removed"] = {
+        name: count for name, count in outcome_counts(data["outcome"][removed]).items() if count
+    }
     have = distance is not None and distance.size > 0
     entry["boundary_distance"] = {
         "max": float(np.max(distance)) if have else None,
@@ -106,10 +111,13 @@ def compare_result(result) -> dict:
     ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any) and, where the closed form
     is a region, ``confusion`` (``both``, ``simulated_only``, ``closed_form_only``,
     ``neither``), ``agreement`` and ``iou`` (fractions of the computed states; IoU None if
-    both regions are empty), ``disagreements`` (count) and ``boundary_distance`` (``max``
+    both regions are empty), ``disagreements`` (count), ``boundary_distance`` (``max``
     and ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none
-    or if the closed form has no ratio threshold). A line (the LIP's (15)) has no area:
-    nothing is compared with it.
+    or if the closed form has no ratio threshold) and ``closed_form_removed`` (the states of
+    the closed-form region that did not balance, by outcome: with limits, how much of the
+    region each limit removes). A line (the LIP's (15)) has no area: nothing is compared
+    with it. With ``limits`` (the file's ``[limits]``, ``"none"`` without) the simulated
+    region must lie inside the closed-form one: ``confusion.simulated_only`` counts errors.
     """
     mesh = np.meshgrid(*result.grid.axes.values(), indexing="ij")
     return {
@@ -119,6 +127,7 @@ def compare_result(result) -> dict:
         "g": result.g,
         "z_final": result.z_final,
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
+        "limits": str(result.attrs.get("limits_description", "none")),
         "controllers": {
             name: controller_comparison(result, name, mesh) for name in result.controllers
         },
@@ -130,7 +139,8 @@ def comparison_markdown(report: dict) -> str:
     lines = [
         f"Comparison for `{report['file']}` (grid {' x '.join(map(str, report['grid_shape']))}, "
         f"g = {report['g']} m/s^2, z_final = {report['z_final']} m"
-        f"{', pulling allowed' if report['allow_pulling'] else ''})",
+        f"{', pulling allowed' if report['allow_pulling'] else ''}"
+        f"{'' if report.get('limits', 'none') == 'none' else ', limits: ' + report['limits']})",
         "",
         "| controller | closed form | agreement | IoU | both | sim only | closed form only "
         "| neither | max boundary dist | median boundary dist |",

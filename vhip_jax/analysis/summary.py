@@ -29,6 +29,7 @@ def describe(result) -> str:
         f"{result.path}: {status}",
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
         f"allow_pulling = {bool(a.get('allow_pulling', False))}",
+        f"limits: {a.get('limits_description', 'none')}",
         f"solver: {a.get('solver')}, rtol = {a.get('rtol')}, atol = {a.get('atol')}, "
         f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "
         f"chunk_size = {a.get('chunk_size')}",
@@ -75,4 +76,15 @@ def describe(result) -> str:
                 f"IoU {iou}, balanced in both {c['both']}, simulated only "
                 f"{c['simulated_only']}, closed form only {c['closed_form_only']}"
             )
+            removed = entry.get("closed_form_removed", {})
+            if removed:
+                lines.append(
+                    "  closed-form states that did not balance: "
+                    + ", ".join(f"{k} {v}" for k, v in removed.items())
+                )
+            if report.get("limits", "none") != "none" and c["simulated_only"]:
+                lines.append(
+                    f"  ERROR: {c['simulated_only']} states balance outside the closed form, "
+                    "which no limit can widen"
+                )
     return "\n".join(lines)

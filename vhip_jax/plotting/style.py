@@ -30,6 +30,9 @@ OUTCOME_COLORS = {
     Outcome.SINGULAR: "black",
     Outcome.TIMEOUT: "tab:gray",
     Outcome.SOLVER_FAILED: "tab:pink",
+    Outcome.FORCE_LIMIT: "tab:olive",
+    Outcome.LEG_LENGTH_LIMIT: "tab:cyan",
+    Outcome.SLIPPED: "gold",
 }
 #: Opacity of a filled simulated region.
 FILL_ALPHA = 0.55

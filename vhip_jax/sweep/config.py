@@ -17,6 +17,7 @@ from vhip_jax.controller_plugins import ControllerReference, parse_reference, re
 from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 from vhip_jax.errors import ConfigError
+from vhip_jax.limits import Limits, check_fixed_point
 from vhip_jax.outcomes import BalanceTolerances
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
 from vhip_jax.sweep.grid import AXIS_NAMES, Grid
@@ -59,7 +60,8 @@ class SweepConfig:
     def resolve_controllers(self) -> tuple[Controller, ...]:
         """The controllers (plug-ins imported and checked); a :class:`ConfigError` naming
         a plug-in that cannot be loaded, or two controllers with one name."""
-        controllers = tuple(resolve(reference) for reference in self.controllers)
+        limits = self.settings.limits
+        controllers = tuple(resolve(reference, limits) for reference in self.controllers)
         names = [c.name for c in controllers]
         for name in names:
             if names.count(name) > 1:
@@ -153,13 +155,70 @@ def _axis(grid_table, name):
     return np.linspace(float(start), float(stop), num)
 
 
+def _in_step_samples(solver: dict, default: int) -> int:
+    value = solver.get("in_step_samples", default)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 64:
+        raise ConfigError(
+            f"[solver] in_step_samples = {value!r}: must be an integer from 0 (step ends only) "
+            "to 64"
+        )
+    return value
+
+
+def _bound(table: dict, where: str, name: str, *, positive: bool = False):
+    if name not in table:
+        return None
+    value = table[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} = {value!r}: must be a number")
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} = {value!r}: must be finite, not NaN or inf")
+    if value < 0 or (positive and value == 0):
+        raise ConfigError(f"{where} = {value!r}: must be {'> 0' if positive else '>= 0'}")
+    return float(value)
+
+
+def parse_limits(table) -> Limits:
+    """The ``[limits]`` section: each key optional, and each bound of a key optional.
+
+    ``leg_force``, ``vertical_force`` [-] and ``leg_length`` [m] are tables
+    ``{ min = a, max = b }`` with ``0 <= a <= b``; ``friction`` is a number ``mu > 0``.
+    """
+    _check_keys(table, "limits", ("leg_force", "vertical_force", "leg_length", "friction"))
+    values = {}
+    for key in ("leg_force", "vertical_force", "leg_length"):
+        if key not in table:
+            values[key] = (None, None)
+            continue
+        bounds = table[key]
+        if not isinstance(bounds, dict) or not bounds:
+            raise ConfigError(
+                f"[limits] {key} = {bounds!r}: must be {{ min = a, max = b }} (either optional)"
+            )
+        _check_keys(bounds, f"limits.{key}", ("min", "max"))
+        low = _bound(bounds, f"[limits] {key}.min", "min")
+        high = _bound(bounds, f"[limits] {key}.max", "max")
+        if low is not None and high is not None and low > high:
+            raise ConfigError(f"[limits] {key}: min = {low:g} > max = {high:g}; need min <= max")
+        values[key] = (low, high)
+    return Limits(
+        leg_force_min=values["leg_force"][0],
+        leg_force_max=values["leg_force"][1],
+        vertical_force_min=values["vertical_force"][0],
+        vertical_force_max=values["vertical_force"][1],
+        leg_length_min=values["leg_length"][0],
+        leg_length_max=values["leg_length"][1],
+        friction=_bound(table, "[limits] friction", "friction", positive=True),
+    )
+
+
 def parse_config(text: str) -> SweepConfig:
     """Validate a TOML sweep configuration given as text."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"not valid TOML: {error}") from None
-    _check_keys(data, "", ("model", "controllers", "grid", "solver", "balance"))
+    _check_keys(data, "", ("model", "controllers", "grid", "solver", "balance", "limits"))
     for section in ("model", "controllers", "grid"):
         if section not in data:
             raise ConfigError(f"section [{section}] is missing")
@@ -207,6 +266,7 @@ def parse_config(text: str) -> SweepConfig:
             "chunk_size",
             "lanes_per_device",
             "precision",
+            "in_step_samples",
         ),
     )
     defaults = SolverSettings()
@@ -228,6 +288,11 @@ def parse_config(text: str) -> SweepConfig:
             for f in fields
         )
     )
+    limits = parse_limits(data.get("limits", {}))
+    lip_heights = grid.axes["z0"] if any(r.path == "lip" for r in references) else ()
+    problem = check_fixed_point(limits, z_final, lip_heights)
+    if problem:
+        raise ConfigError(f"{problem}: no state could balance; widen the limits")
     settings = SolverSettings(
         solver=method,
         rtol=float(_number(solver, "solver", "rtol", rtol_default, positive=True)),
@@ -238,6 +303,8 @@ def parse_config(text: str) -> SweepConfig:
         ),
         precision=precision,
         tolerances=tolerances,
+        limits=limits,
+        in_step_samples=_in_step_samples(solver, defaults.in_step_samples),
     )
     chunk_size = int(
         _number(solver, "solver", "chunk_size", CHUNK_SIZE, positive=True, integer=True)

@@ -185,6 +185,9 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["precision"] = settings.precision
         for key, value in settings.tolerances._asdict().items():
             attrs[f"tolerance_{key}"] = value
+        attrs["limits"] = json.dumps(settings.limits._asdict())
+        attrs["limits_description"] = settings.limits.describe()
+        attrs["in_step_samples"] = settings.in_step_samples
         attrs["chunk_size"] = config.chunk_size
         attrs["lanes_per_device"] = config.lanes_per_device
         attrs["complete"] = False
