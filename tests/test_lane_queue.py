@@ -65,8 +65,18 @@ def test_lane_results_equal_a_diffeqsolve_of_each_state(rng, controller):
 
 
 def test_extrema_are_those_of_the_accepted_steps(rng):
+    """With in-step samples off, the extrema are those of the accepted step ends; with them
+    on, they can only reach further (tests/test_limits.py checks them against the cubic)."""
     states = sample_states(rng, 12)
-    batch = vhip_jax.simulate_states(states, G, Z_FINAL, controller="clipped", lanes_per_device=4)
+    ends_only = dataclasses.replace(SETTINGS, in_step_samples=0)
+    batch = vhip_jax.simulate_states(
+        states, G, Z_FINAL, controller="clipped", lanes_per_device=4, settings=ends_only
+    )
+    inside = vhip_jax.simulate_states(states, G, Z_FINAL, controller="clipped", lanes_per_device=4)
+    same = inside["outcome"] == batch["outcome"]
+    assert same.mean() > 0.9
+    assert np.all(inside["min_u"][same] <= batch["min_u"][same])
+    assert np.all(inside["max_z"][same] >= batch["max_z"][same])
     for i, state in enumerate(states):
         trajectory = vhip_jax.simulate_trajectory(
             state,

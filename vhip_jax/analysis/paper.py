@@ -14,6 +14,7 @@ from vhip_jax.analysis.claims import (
     figure_case_claims,
     slope_claims,
 )
+from vhip_jax.analysis.beyond_paper import beyond_markdown, extreme_actions, limited_regions
 from vhip_jax.analysis.comparison import compare_result, comparison_markdown
 from vhip_jax.defaults import G, Z_FINAL
 from vhip_jax.errors import UsageError
@@ -38,15 +39,21 @@ def reproduce_paper(
     *,
     fig6_config="configs/fig6.toml",
     fig5_config="configs/fig5.toml",
+    limits_config="configs/limits/realistic.toml",
     dilation_rays: int = 2048,
     quiet: bool = False,
 ) -> Path:
-    """Write the paper's figures and claims under ``output_dir``; returns ``claims.md``."""
+    """Write the paper's figures and claims under ``output_dir``; returns ``claims.md``.
+
+    Beyond the paper, the claims end with the peaks of the balancing actions in the Fig 5
+    sweep and the regions left under the limits of ``limits_config`` (same grid).
+    """
     output_dir = Path(output_dir)
     data_dir = output_dir / "data"
     data_dir.mkdir(parents=True, exist_ok=True)
     results = {}
-    for name, config_path in (("fig6", fig6_config), ("fig5", fig5_config)):
+    sweeps = (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
+    for name, config_path in sweeps:
         if not Path(config_path).exists():
             raise UsageError(
                 f"{config_path} not found: run from the repository root or pass --{name}-config"
@@ -57,6 +64,8 @@ def reproduce_paper(
     _say("[paper] figures", quiet)
     plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
     plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
+    limited = read_result_file(results["limits"])
+    plot_result(limited, "fig6", output_dir / "beyond_limits.png")
     fig3 = simulate_runs(FIG3_STATES, ["orbital_energy"], G, Z_FINAL, allow_pulling=True)
     plot_trajectories(fig3, output_dir / "fig3.png", allow_pulling=True)
     fig4 = simulate_runs(FIG4_STATES, ["clipped"], G, Z_FINAL, allow_pulling=False)
@@ -67,10 +76,20 @@ def reproduce_paper(
     )
     claims = slope_claims() + figure_case_claims() + dilation_claims(dilation_rays)
     comparisons = {name: compare_result(read_result_file(p)) for name, p in results.items()}
+    fig5 = read_result_file(results["fig5"])
+    beyond = {
+        "limits": limited.attrs.get("limits_description", "none"),
+        "extreme_actions": extreme_actions(fig5),
+        "limited_regions": limited_regions(limited, fig5),
+    }
     text = claims_markdown(claims)
     text += "\n## Simulated maps against the closed forms\n"
     for name, report in comparisons.items():
         text += f"\n### {name}\n\n{comparison_markdown(report)}\n"
+    text += "\n" + beyond_markdown(
+        beyond["extreme_actions"], beyond["limited_regions"], beyond["limits"]
+    )
+    text += "\n![Regions under the realistic limits](beyond_limits.png)\n"
     text += (
         "\n## Figures\n\n![Fig 3](fig3.png)\n![Fig 4](fig4.png)\n![Fig 5](fig5.png)\n"
         "![Fig 6](fig6.png)\n"
@@ -78,7 +97,10 @@ def reproduce_paper(
     claims_path = output_dir / "claims.md"
     claims_path.write_text(text)
     (output_dir / "claims.json").write_text(
-        json.dumps({"claims": claims, "comparisons": comparisons}, indent=2) + "\n"
+        json.dumps(
+            {"claims": claims, "comparisons": comparisons, "beyond_the_paper": beyond}, indent=2
+        )
+        + "\n"
     )
     _say(f"[paper] wrote {claims_path} and {output_dir / 'claims.json'}", quiet)
     return claims_path

@@ -17,8 +17,12 @@ from vhip_jax.errors import UsageError
 FIGURE_HELP = (
     "fig6: the (x0, xd0) plane at zd0 = 0, z0 = z_final with every closed form (the LIP line "
     "(15), (25), (7)) and every simulated controller; fig5: 3D slice at zd0 = 0 (axes x0, "
-    "xd0, z0) of one controller; slice: outcome codes of one controller on any 2D slice"
+    "xd0, z0) of one controller (the orbital energy one by default, as in the paper); "
+    "slice: outcome codes of one controller on any 2D slice; limits: several files of one "
+    "limit family (configs/limits/), their nested balanced regions and the share of the "
+    "closed-form region each keeps"
 )
+FIGURES = ("fig6", "fig5", "slice", "limits")
 
 
 def cmd_plot(args) -> int:
@@ -32,7 +36,18 @@ def cmd_plot(args) -> int:
     axes = parse_axes(args.axes) if args.axes else None
     if axes is not None and args.figure != "slice":
         raise UsageError(f"--axes applies to --figure slice only, not {args.figure}")
-    result = read_result_file(args.result)
+    if args.figure == "limits":
+        from vhip_jax.plotting.limits_figure import plot_limits
+
+        if fixed:
+            raise UsageError("--fix does not apply to --figure limits")
+        results = [read_result_file(path) for path in args.result]
+        path = plot_limits(results, output, controller=args.controller or "orbital_energy")
+        print(f"wrote {path}")
+        return 0
+    if len(args.result) != 1:
+        raise UsageError(f"--figure {args.figure} draws one result file, got {len(args.result)}")
+    result = read_result_file(args.result[0])
     path = plot_result(
         result, args.figure, output, controller=args.controller, fixed=fixed, axes=axes
     )
@@ -73,15 +88,18 @@ def add_commands(subparsers) -> None:
             "them, and x markers show where the two disagree."
         ),
     )
-    plot.add_argument("result", type=Path, help="result .h5 file from 'vhip-roa sweep'")
     plot.add_argument(
-        "--figure", required=True, choices=("fig6", "fig5", "slice"), help=FIGURE_HELP
+        "result",
+        type=Path,
+        nargs="+",
+        help="result .h5 file from 'vhip-roa sweep' (several for --figure limits)",
     )
+    plot.add_argument("--figure", required=True, choices=FIGURES, help=FIGURE_HELP)
     plot.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     plot.add_argument(
         "--controller",
-        help="fig6: draw only this controller (default: all in the file); fig5 and slice: "
-        "the controller to draw (default: clipped if present, else the first)",
+        help="fig6: draw only this controller (default: all in the file); fig5, slice and "
+        "limits: the controller to draw (default: orbital_energy if present, else the first)",
     )
     plot.add_argument(
         "--fix",

@@ -119,6 +119,7 @@ def cmd_paper(args) -> int:
         args.output,
         fig6_config=args.fig6_config,
         fig5_config=args.fig5_config,
+        limits_config=args.limits_config,
         dilation_rays=args.dilation_rays,
         quiet=args.quiet,
     )
@@ -232,6 +233,11 @@ def add_commands(sub) -> None:
     )
     paper.add_argument("--fig6-config", default="configs/fig6.toml", help="Fig 6 sweep config")
     paper.add_argument("--fig5-config", default="configs/fig5.toml", help="Fig 5 sweep config")
+    paper.add_argument(
+        "--limits-config",
+        default="configs/limits/realistic.toml",
+        help="the Fig 5 grid under limits, for the 'Beyond the paper' section",
+    )
     paper.add_argument(
         "--dilation-rays",
         type=positive_int,

@@ -34,8 +34,6 @@ from vhip_jax.plotting.style import (
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 FIGURES = ("fig6", "fig5", "slice")
-#: Number of z0 sections of the simulated region drawn on the 3D figure.
-FIG5_LAYERS = 5
 
 
 # --------------------------------------------------------------------------------------
@@ -52,7 +50,7 @@ def selected_controllers(result, requested=None) -> list:
     return names
 
 
-def default_controller(result, preferred: str = "clipped") -> str:
+def default_controller(result, preferred: str = "orbital_energy") -> str:
     """``preferred`` if the result holds it, else its first controller."""
     if preferred in result.controllers:
         return preferred
@@ -231,10 +229,11 @@ def _draw_all_disagreements(ax, x, y, cut, result, names) -> list:
 def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     """3D slice at ``zd0 = 0`` (nearest grid value), axes ``x0, xd0, z0``, like Fig 5.
 
-    The controller's simulated balanced states are drawn as filled horizontal sections at
-    a few ``z0`` grid values; the closed-form boundary ``xd0 = a0*(z0) x0`` (both nappes
-    of the cone, within the plotted box) is a translucent surface, and red ``x`` markers
-    show every grid state where simulation and closed form disagree.
+    The boundary of the controller's simulated balanced states (on each ``(x0, z0)`` line
+    of the grid, midway between the last state that fails and the first that balances) is
+    a surface; the closed-form boundary ``xd0 = a0*(z0) x0`` (both nappes of the cone,
+    within the plotted box) is a wireframe beside it, and red ``x`` markers show every grid
+    state where simulation and closed form disagree.
     """
     output = check_output_path(output)
     name = selected_controllers(result, controller or default_controller(result))[0]
@@ -243,7 +242,7 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
     fig = plt.figure(figsize=(8.5, 7.5), layout="constrained")
     ax = fig.add_subplot(projection="3d", computed_zorder=False)
-    handles = _draw_simulated_layers(ax, axes, balanced, name, line_color(result, name))
+    handles = _draw_simulated_surface(ax, axes, balanced, name, line_color(result, name))
     pairing = result.paired_closed_form(name)
     if pairing is not None and pairing[0].kind == REGION:
         form, values = pairing
@@ -277,41 +276,50 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     return save_figure(fig, output)
 
 
-def _draw_simulated_layers(ax, axes, balanced, name, color, num_layers=FIG5_LAYERS) -> list:
-    """The simulated balanced states of a few ``z0`` grid values as filled horizontal
-    sections (each a Fig 6 style slice at its height)."""
-    x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
-    layers = np.unique(np.linspace(0, len(z0) - 1, num_layers).round().astype(int))
-    x_mesh, xd_mesh = np.meshgrid(x0, xd0, indexing="ij")
-    for k in layers:
-        section = balanced[:, :, k].astype(float)
-        if section.max() == 0:
+def simulated_boundary(balanced, x0, xd0):
+    """``xd0`` [m/s] of the simulated boundary on each ``(x0, z0)`` line of a 3D slice
+    (``balanced`` of shape ``(x0, xd0, z0)``): midway between the last failing and the first
+    balanced grid value, from below where ``x0 < 0`` (balance needs ``xd0`` large enough),
+    from above where ``x0 > 0``; NaN where the line has no balanced state or ``x0 = 0``."""
+    boundary = np.full((len(x0), balanced.shape[2]), np.nan)
+    for i, x in enumerate(x0):
+        if x == 0:
             continue
-        ax.contourf(
+        for k in range(balanced.shape[2]):
+            (where,) = np.nonzero(balanced[i, :, k])
+            if not where.size:
+                continue
+            if x < 0:
+                j = where[0]
+                boundary[i, k] = xd0[j] if j == 0 else 0.5 * (xd0[j - 1] + xd0[j])
+            else:
+                j = where[-1]
+                boundary[i, k] = xd0[j] if j == len(xd0) - 1 else 0.5 * (xd0[j] + xd0[j + 1])
+    return boundary
+
+
+def _draw_simulated_surface(ax, axes, balanced, name, color) -> list:
+    """The simulated boundary as a surface, one sheet per side of the foot."""
+    x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
+    boundary = simulated_boundary(balanced, x0, xd0)
+    for side in (x0 < 0, x0 > 0):
+        if side.sum() < 2:
+            continue
+        x_mesh, z_mesh = np.meshgrid(x0[side], z0, indexing="ij")
+        sheet = np.ma.masked_invalid(boundary[side])
+        ax.plot_surface(
             x_mesh,
-            xd_mesh,
-            section,
-            levels=[0.5, 1.5],
-            zdir="z",
-            offset=z0[k],
-            colors=[color],
-            alpha=0.45,
+            sheet,
+            z_mesh,
+            color=color,
+            alpha=0.55,
+            linewidth=0.2,
+            edgecolor=color,
+            shade=True,
             zorder=2,
         )
-        ax.contour(
-            x_mesh,
-            xd_mesh,
-            section,
-            levels=[0.5],
-            zdir="z",
-            offset=z0[k],
-            colors=[color],
-            linewidths=0.8,
-            zorder=2,
-        )
-    heights = ", ".join(f"{z0[k]:.3g}" for k in layers)
-    label = f"{name}, simulated: balanced at $z_0$ = {heights} m"
-    return [Patch(facecolor=color, alpha=0.45, label=label)]
+    label = f"{name}, simulated boundary ({int(balanced.sum())} states balanced)"
+    return [Patch(facecolor=color, alpha=0.55, label=label)]
 
 
 def _draw_closed_form_surface(ax, result, cut, form) -> list:
@@ -424,7 +432,8 @@ def plot_result(result, figure: str, output, *, controller=None, fixed=None, axe
 
     Args:
         controller: fig6: a name or names to draw (default all); fig5 and slice: the
-            controller (default ``clipped`` if present, else the first).
+            controller (default ``orbital_energy`` if present, as in the paper's Fig 5,
+            else the first).
         fixed: values of axes not shown [m, m/s], e.g. ``{"z0": 1.0, "zd0": 0.0}``.
         axes: slice only: the horizontal and vertical axes (default ``("x0", "xd0")``).
     """

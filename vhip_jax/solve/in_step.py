@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 from vhip_jax import float64  # noqa: F401  (before any array is made)
 
-import jax
 import jax.numpy as jnp
 
 from vhip_jax.outcomes import UNDECIDED
@@ -38,19 +37,20 @@ class InStep(NamedTuple):
     extrema: dict
 
 
-def hermite(y0, f0, y1, f1, h, fractions):
-    """Cubic Hermite interpolant of ``y`` at ``fractions`` of a step of length ``h`` [s]:
-    shape ``fractions.shape + y0.shape``."""
-    s = fractions[:, None]
-    h00 = 2 * s**3 - 3 * s**2 + 1
-    h10 = s**3 - 2 * s**2 + s
-    h01 = -2 * s**3 + 3 * s**2
-    h11 = s**3 - s**2
-    return h00 * y0 + h10 * h * f0 + h01 * y1 + h11 * h * f1
+def hermite_weights(fraction: float) -> tuple[float, float, float, float]:
+    """Weights of ``y0``, ``h f0``, ``y1`` and ``h f1`` in the cubic Hermite interpolant at
+    ``fraction`` of a step."""
+    s = fraction
+    return 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
 
 
 def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int) -> InStep:
-    """The samples inside one step (one lane; ``num_samples >= 1``, static).
+    """The samples inside one step (one lane; ``num_samples >= 1``, static), in time order.
+
+    The samples are unrolled in Python, with the weights as constants: every operation is
+    then elementwise over the lanes, like the Runge-Kutta stages, so that a trajectory's
+    numbers do not depend on the lane it runs in (a vectorized reduction over the samples
+    rounded differently from one compiled loop position to another).
 
     Args:
         y0, y1: the augmented vector at the step's ends.
@@ -60,30 +60,35 @@ def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int
         command: ``(state, params) -> u``.
         sample_code: ``(state, u, args) -> code``, the instant failures' first match.
     """
-    fractions = jnp.arange(1, num_samples + 1, dtype=y0.dtype) / (num_samples + 1)
-    ys = hermite(y0, f0, y1, f1, h, fractions)
-
-    def at_sample(y):
+    failed = jnp.bool_(False)
+    code = jnp.int8(UNDECIDED)
+    fraction = jnp.ones_like(h)
+    y_failed = y1
+    extrema = {}
+    for k in range(num_samples):
+        at = (k + 1) / (num_samples + 1)
+        w00, w10, w01, w11 = hermite_weights(at)
+        y = w00 * y0 + w10 * h * f0 + w01 * y1 + w11 * h * f1
         state = y[:4]
         u = command(state, args.params)
-        measured = {f.name: f.measure(state, u, args.params.g) for f in MEASURED_FIELDS}
-        return sample_code(state, u, args), measured
-
-    codes, measured = jax.vmap(at_sample)(ys)
-    failing = codes != UNDECIDED
-    first = jnp.argmax(failing)
-    failed = jnp.any(failing)
-    counted = jnp.where(failed, jnp.arange(num_samples) <= first, True)
-    extrema = {}
-    for field in MEASURED_FIELDS:
-        values = measured[field.name]
-        if field.reduction == MAX:
-            extrema[field.name] = jnp.max(jnp.where(counted, values, -jnp.inf))
-        else:
-            extrema[field.name] = jnp.min(jnp.where(counted, values, jnp.inf))
-    return InStep(
-        code=jnp.where(failed, codes[first], jnp.int8(UNDECIDED)).astype(jnp.int8),
-        fraction=jnp.where(failed, fractions[first], 1.0),
-        y=jnp.where(failed, ys[first], y1),
-        extrema=extrema,
-    )
+        counted = ~failed  # samples after the first failure are not on the path
+        for field in MEASURED_FIELDS:
+            value = field.measure(state, u, args.params.g)
+            if field.name not in extrema:
+                empty = -jnp.inf if field.reduction == MAX else jnp.inf
+                extrema[field.name] = jnp.where(counted, value, empty)
+            elif field.reduction == MAX:
+                extrema[field.name] = jnp.where(
+                    counted, jnp.maximum(extrema[field.name], value), extrema[field.name]
+                )
+            else:
+                extrema[field.name] = jnp.where(
+                    counted, jnp.minimum(extrema[field.name], value), extrema[field.name]
+                )
+        sample = sample_code(state, u, args)
+        fails = counted & (sample != UNDECIDED)
+        code = jnp.where(fails, sample, code)
+        fraction = jnp.where(fails, at, fraction)
+        y_failed = jnp.where(fails, y, y_failed)
+        failed = failed | fails
+    return InStep(code=code.astype(jnp.int8), fraction=fraction, y=y_failed, extrema=extrema)

@@ -1,0 +1,136 @@
+"""A family of sweeps under different limits: nested balanced regions and what is kept.
+
+One result file per limit value (for example ``[limits] leg_force.max`` in 1.5, 2, 3, 5 and
+none, from ``configs/limits/``). The left panel is the Fig 6 plane of each file at its
+slice nearest ``z0 = z_final``, ``zd0 = 0``, the regions nested from the loosest limit to
+the tightest, with the closed-form boundary; the right panel is the balanced fraction of
+the closed-form region, over the whole grid, against the limit value. Under a force or
+leg-length maximum the balanced set of an xd0 ray can have two ends, so fractions and
+areas are reported, not a bisection slope.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from vhip_jax.errors import ResultFileError, UsageError
+from vhip_jax.plotting.roa_figures import draw_cells, draw_closed_form, model_text
+from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
+
+import matplotlib  # noqa: E402  (after style, which selects the backend)
+import matplotlib.pyplot as plt  # noqa: E402
+
+#: Limit keys a family may vary, with their axis label.
+LIMIT_KEYS = {
+    "leg_force_max": "leg force maximum $f_{max}$ [-]",
+    "leg_force_min": "leg force minimum $f_{min}$ [-]",
+    "vertical_force_max": "vertical force maximum [-]",
+    "vertical_force_min": "vertical force minimum [-]",
+    "leg_length_max": "leg length maximum [m]",
+    "leg_length_min": "leg length minimum [m]",
+    "friction": r"friction coefficient $\mu$ [-]",
+}
+
+
+def file_limits(result) -> dict:
+    """The ``[limits]`` of a result file, by key (None where absent)."""
+    text = result.attrs.get("limits")
+    if text is None:
+        return {key: None for key in LIMIT_KEYS}
+    return json.loads(text)
+
+
+def varying_limit(results) -> str:
+    """The one limit key whose value differs across the family."""
+    values = [file_limits(r) for r in results]
+    varying = [k for k in LIMIT_KEYS if len({json.dumps(v.get(k)) for v in values}) > 1]
+    if len(varying) != 1:
+        what = ", ".join(varying) or "none"
+        raise UsageError(
+            f"--figure limits needs files that differ in one limit only; these differ in: {what}"
+        )
+    return varying[0]
+
+
+def kept_fraction(result, name: str) -> float:
+    """Balanced states over the closed-form region's states, on the whole computed grid."""
+    pairing = result.paired_closed_form(name)
+    if pairing is None or pairing[0].kind != "region":
+        raise ResultFileError(
+            f"{str(result.path)!r}: controller {name!r} has no closed-form region to compare with"
+        )
+    data = result.controller(name)
+    region = pairing[1].astype(bool) & data.computed
+    if not region.any():
+        return math.nan
+    return float((data["balanced"].astype(bool) & region).sum() / region.sum())
+
+
+def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
+    """The family figure of ``results`` (:class:`vhip_jax.SweepResult`, one per limit value)
+    for ``controller``; writes ``output`` (``.png`` or ``.pdf``)."""
+    output = check_output_path(output)
+    if len(results) < 2:
+        raise UsageError("--figure limits needs two or more result files (one per limit value)")
+    key = varying_limit(results)
+    values = [file_limits(r)[key] for r in results]
+    # Loosest first (None: no limit), so that tighter regions are drawn on top.
+    loosest_first = sorted(
+        range(len(results)),
+        key=lambda i: (
+            -math.inf if values[i] is None else (values[i] if "min" in key else -values[i])
+        ),
+    )
+    fig, (ax, curve) = plt.subplots(
+        1, 2, figsize=(13, 5.8), layout="constrained", gridspec_kw={"width_ratios": [1.25, 1]}
+    )
+    colors = matplotlib.colormaps["viridis"](np.linspace(0.15, 0.9, len(results)))
+    handles = []
+    reference = results[loosest_first[0]]
+    for color, i in zip(colors, loosest_first):
+        result = results[i]
+        cut = resolve_slice(result, ("x0", "xd0"), {}, {"z0": result.z_final, "zd0": 0.0})
+        x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
+        balanced = cut.take(result.controller(controller)["balanced"]).astype(bool)
+        draw_cells(ax, x, y, balanced, color, alpha=0.85)
+        label = "no limit" if values[i] is None else f"{values[i]:g}"
+        handles.append(Patch(facecolor=color, label=f"{label}: {int(balanced.sum())} states"))
+    cut = resolve_slice(reference, ("x0", "xd0"), {}, {"z0": reference.z_final, "zd0": 0.0})
+    pairing = reference.paired_closed_form(controller)
+    if pairing is not None:
+        form, form_values = pairing
+        x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
+        if draw_closed_form(ax, x, y, form, cut.take(form_values)):
+            handles.append(
+                Line2D([], [], color=form.color, linestyle=form.linestyle, label=form.label)
+            )
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+    ax.set_title(
+        f"{controller}: balanced states by {LIMIT_KEYS[key]}\n{cut.describe()}, "
+        f"{model_text(reference)}",
+        fontsize=10,
+    )
+    ax.legend(handles=handles, fontsize=8, loc="best", title=LIMIT_KEYS[key], title_fontsize=8)
+
+    fractions = [kept_fraction(r, controller) for r in results]
+    limited = [(v, f) for v, f in zip(values, fractions) if v is not None]
+    limited.sort()
+    if limited:
+        curve.plot(*zip(*limited), "o-", color="tab:blue", label="with the limit")
+    for v, f in zip(values, fractions):
+        if v is None:
+            curve.axhline(f, color="0.4", linestyle="--", label=f"no limit: {f:.3f}")
+    curve.set_xlabel(LIMIT_KEYS[key])
+    curve.set_ylabel("balanced fraction of the closed-form region [-]")
+    curve.set_ylim(0, 1.05)
+    curve.grid(True, linewidth=0.4, alpha=0.6)
+    curve.legend(fontsize=8)
+    states = results[0].grid.size
+    curve.set_title(f"share of the closed form kept, whole grid ({states} states)", fontsize=10)
+    return save_figure(fig, output)
