@@ -44,6 +44,11 @@ def assert_same_contents(before: dict, after: dict):
 def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     fig6 = write(tmp_path, "fig6")
     fig5 = write(tmp_path, "fig5", z0=(0.8, 1.2, 3))
+    limits = tmp_path / "limits.toml"
+    grid = {**GRID, "z0": (0.8, 1.2, 3)}
+    limits.write_text(
+        config_text(["orbital_energy", "saturated"], grid=grid, limits="leg_force = { max = 2.0 }")
+    )
     out = tmp_path / "paper"
     argv = [
         "paper",
@@ -53,6 +58,8 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
         str(fig6),
         "--fig5-config",
         str(fig5),
+        "--limits-config",
+        str(limits),
         "--dilation-rays",
         "64",
         "-q",
@@ -66,10 +73,18 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     assert abs(slope["simulated"] - slope["closed_form"]) < 1e-3 * abs(slope["closed_form"])
     assert by_name["Fig 3: orbital energy, xd0 = 0.8, unilateral"]["simulated"] == "PULLED"
     assert all(c["simulated"] == 0 for c in claims if c["claim"].startswith(("dilation", "double")))
-    assert "| claim | paper | closed form | simulated |" in (out / "claims.md").read_text()
+    text = (out / "claims.md").read_text()
+    assert "| claim | paper | closed form | simulated |" in text
+    assert "## Beyond the paper" in text and "leg force <= 2" in text
+    beyond = json.loads((out / "claims.json").read_text())["beyond_the_paper"]
+    saturated = {r["controller"]: r for r in beyond["limited_regions"]}["saturated"]
+    assert saturated["outside_closed_form"] == 0 and saturated["limit_outcomes"]["FORCE_LIMIT"] == 0
+    peaks = {(r["controller"], r["quantity"]): r for r in beyond["extreme_actions"]}
+    assert peaks[("orbital_energy", "peak leg force u |q| / g")]["p50"] >= 1.0
+    assert np.var(matplotlib.image.imread(out / "beyond_limits.png")) > 1e-3
 
     # A second run reuses the complete sweeps: no chunk is computed again ...
-    sweeps = [out / "data" / "fig6.h5", out / "data" / "fig5.h5"]
+    sweeps = [out / "data" / name for name in ("fig6.h5", "fig5.h5", "limits.h5")]
     before = {path: file_contents(path) for path in sweeps}
     modified = {path: path.stat().st_mtime_ns for path in sweeps}
     for path in sweeps:
