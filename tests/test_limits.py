@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from exact_cubic import exact_extrema
+from vhip_jax.cubic_height import extrema_along_cubic as exact_extrema
 from helpers import config_text
 from vhip_jax import closed_forms
 from vhip_jax.limits import Limits

@@ -9,7 +9,10 @@ so the system is solvable for ``x0 != 0`` (but ill-conditioned as ``x0 -> 0``).
 All functions broadcast over leading axes and work on NumPy or JAX arrays.
 """
 
+from vhip_jax import float64  # noqa: F401  (before any array is made)
+
 import jax.numpy as jnp
+import numpy as np
 
 
 def solve_cubic(x0, z0, xd0, zd0, g, z_final):
@@ -94,3 +97,52 @@ def input_along_cubic(x, x0, z0, xd0, zd0, g, z_final):
     the initial state. At ``x = x0`` it equals the orbital energy controller (20)."""
     c = solve_cubic(x0, z0, xd0, zd0, g, z_final)
     return constraint_input(c, x, jnp.sqrt(speed_squared_on_orbit(c, x, g)), g)
+
+
+def path_along_cubic(states, g: float, z_final: float, samples: int = 4001) -> dict:
+    """Quantities along the cubic of each state ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s]
+    (``(N, 4)``), at ``samples`` points from ``x0`` to the foot: NumPy arrays of shape
+    ``(N, samples)`` (``u`` [1/s^2], ``z``, ``leg_length`` [m], ``leg_force``,
+    ``vertical_force``, ``friction_ratio`` [-]).
+
+    From a state where the cubic exists, the orbital energy controller keeps the state on
+    it all the way to the foot (with pulling allowed, or under unilateral contact where
+    (25) holds), so this is the exact path of (20), computed without integrating: the
+    reference of the in-step extrema and of the limits.
+    """
+    states = np.asarray(states, float)
+    x0, z0, xd0, zd0 = states.T
+    c = np.asarray(solve_cubic(x0, z0, xd0, zd0, g, z_final))[:, None, :]
+    # Denser near the foot, where the path slows down exponentially.
+    s = np.linspace(1.0, 0.0, samples) ** 2
+    x = x0[:, None] * s[None, :]
+    z = np.asarray(height(c, x))
+    speed_squared = np.asarray(speed_squared_on_orbit(c, x, g))
+    u = np.asarray(constraint_input(c, x, np.sqrt(np.maximum(speed_squared, 0)), g))
+    u = np.array(u)
+    u[:, -1] = g / z_final  # the limit at the foot (0 / 0 in the formula)
+    leg = np.hypot(x, z)
+    return {
+        "u": u,
+        "z": z,
+        "leg_length": leg,
+        "leg_force": u * leg / g,
+        "vertical_force": u * z / g,
+        "friction_ratio": np.where(u > 0, np.abs(x) / z, 0.0),
+    }
+
+
+def extrema_along_cubic(states, g: float, z_final: float, samples: int = 4001) -> dict:
+    """The extrema of each state's path along its cubic, named like the result fields."""
+    path = path_along_cubic(states, g, z_final, samples)
+    return {
+        "min_u": path["u"].min(axis=1),
+        "max_leg_force": path["leg_force"].max(axis=1),
+        "min_leg_force": path["leg_force"].min(axis=1),
+        "max_z": path["z"].max(axis=1),
+        "min_leg_length": path["leg_length"].min(axis=1),
+        "max_leg_length": path["leg_length"].max(axis=1),
+        "max_friction_ratio": path["friction_ratio"].max(axis=1),
+        "max_vertical_force": path["vertical_force"].max(axis=1),
+        "min_vertical_force": path["vertical_force"].min(axis=1),
+    }

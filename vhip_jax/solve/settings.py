@@ -44,9 +44,11 @@ class SolverSettings:
     precision: str = "float64"
     tolerances: BalanceTolerances = BalanceTolerances()
     limits: Limits = Limits()
-    # Measured against the exact cubic with pulling allowed: 3 / 7 samples leave 1.5e-3 /
-    # 1.2e-4 relative error on min_u (step ends alone: 6.7e-3).
-    in_step_samples: int = 7
+    # Against the exact cubic with pulling allowed (experiments/in_step_accuracy.py), the
+    # largest min_u error is 3.3e-2 at step ends only, 2.1e-3 / 6.6e-4 / 4.8e-4 with 3 / 5 / 7
+    # samples (min_leg_force: 8.9e-4 with 5); 5 cost +35 % (clipped) to +77 % (orbital
+    # energy) per step, 7 +51 / +153 % (results/bench/in_step_2026-12-13.txt).
+    in_step_samples: int = 5
 
 
 #: Tighter settings for single trajectories (time series, plots, energy checks).

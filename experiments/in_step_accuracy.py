@@ -1,0 +1,63 @@
+"""Accuracy of the in-step extrema against the exact cubic path, by number of samples.
+
+Under the orbital energy controller with pulling allowed every state follows its cubic (18)
+to the foot, so the exact extrema of ``u``, the leg force and the height are known without
+integrating (:func:`vhip_jax.cubic_height.extrema_along_cubic`). For random states of the
+region studied in the limits work (g = 9.81, zf = 0.95) this prints the largest relative
+error of each extremum (``min_u`` relative to ``|u| + g / zf``) for each number of in-step
+samples.
+
+    python experiments/in_step_accuracy.py [--samples 0 3 5 7] [--states 600]
+"""
+
+import argparse
+import dataclasses
+
+import numpy as np
+
+import vhip_jax
+from vhip_jax.cubic_height import extrema_along_cubic
+
+G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]
+FIELDS = ("min_u", "max_leg_force", "min_leg_force", "max_z", "max_leg_length")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, nargs="+", default=[0, 3, 5, 7])
+    parser.add_argument("--states", type=int, default=600, help="random states (600)")
+    parser.add_argument("--path-samples", type=int, default=20001, help="points on each cubic")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(1)
+    n = args.states
+    states = np.stack(
+        [
+            rng.uniform(-0.45, -0.1, n),
+            rng.uniform(0.8, 1.1, n),
+            rng.uniform(0.2, 2.0, n),
+            rng.uniform(-0.2, 0.2, n),
+        ],
+        axis=1,
+    )
+    exact = None
+    for samples in args.samples:
+        settings = dataclasses.replace(vhip_jax.SolverSettings(), in_step_samples=samples)
+        result = vhip_jax.simulate_states(
+            states, G, Z_FINAL, controller="orbital_energy", allow_pulling=True, settings=settings
+        )
+        balanced = result["outcome"] == vhip_jax.Outcome.BALANCED
+        if exact is None:
+            kept = balanced
+            exact = extrema_along_cubic(states[kept], G, Z_FINAL, args.path_samples)
+        errors = []
+        for name in FIELDS:
+            scale = np.abs(exact["min_u"]) + G / Z_FINAL if name == "min_u" else np.abs(exact[name])
+            error = np.abs(result[name][kept] - exact[name]) / scale
+            errors.append(f"{name} {error.max():.2e}")
+        print(
+            f"in_step_samples {samples}: {kept.sum()} states, largest error: " + ", ".join(errors)
+        )
+
+
+if __name__ == "__main__":
+    main()
