@@ -49,8 +49,10 @@ def limited_regions(limited, unlimited) -> list[dict]:
         region = pairing[1].astype(bool) if pairing is not None else None
         balanced = data["balanced"].astype(bool)
         reference = None
-        if name in unlimited.controllers and unlimited.grid.shape == limited.grid.shape:
-            reference = int(unlimited.controller(name)["balanced"].sum())
+        # Without leg-force limits the saturated controller is the clipped one.
+        same = "clipped" if name == "saturated" and name not in unlimited.controllers else name
+        if same in unlimited.controllers and unlimited.grid.shape == limited.grid.shape:
+            reference = int(unlimited.controller(same)["balanced"].sum())
         counts = {o.name: int(np.sum(data["outcome"] == o)) for o in LIMIT_OUTCOMES}
         rows.append(
             {
@@ -76,6 +78,9 @@ def beyond_markdown(actions: list[dict], regions: list[dict], limits: str) -> st
     def fmt(v):
         return "-" if v is None else f"{v:.3g}"
 
+    def quantity(row):
+        return row["quantity"].replace("|", "\\|")  # a bar would end the table cell
+
     lines = [
         "## Beyond the paper: extreme control actions and limits",
         "",
@@ -87,7 +92,7 @@ def beyond_markdown(actions: list[dict], regions: list[dict], limits: str) -> st
     ]
     for r in actions:
         lines.append(
-            f"| {r['controller']} | {r['quantity']} | {r['states']} | {fmt(r['p10'])} "
+            f"| {r['controller']} | {quantity(r)} | {r['states']} | {fmt(r['p10'])} "
             f"| {fmt(r['p50'])} | {fmt(r['p90'])} | {fmt(r['max'])} | {r['unit']} |"
         )
     lines += [
@@ -101,7 +106,7 @@ def beyond_markdown(actions: list[dict], regions: list[dict], limits: str) -> st
     for r in regions:
         c = r["limit_outcomes"]
         lines.append(
-            f"| {r['controller']} | {r['balanced']} | {fmt(r['balanced_without_limits'])} "
+            f"| {r['controller']} | {r['balanced']} | {r['balanced_without_limits'] or '-'} "
             f"| {fmt(r['closed_form_kept'])} | {fmt(r['outside_closed_form'])} "
             f"| {c['FORCE_LIMIT']} | {c['LEG_LENGTH_LIMIT']} | {c['SLIPPED']} |"
         )
