@@ -238,3 +238,36 @@ def test_limits_enter_the_fingerprint_and_the_file(tmp_path):
     assert result.attrs["limits_description"] == "mu = 0.7"
     report = vhip_jax.compare_result(result)
     assert report["limits"] == "mu = 0.7"
+
+
+def test_one_trajectory_fails_where_the_sweep_does(rng):
+    """simulate_trajectory locates failures inside its steps like the sweeps."""
+    states, extrema = _peak_state(rng)
+    states, peak = states[:12], extrema["max_leg_length"][:12]
+    limits = Limits(leg_length_max=float(np.median(peak)))
+    swept = simulate(states, limits=limits)
+    settings = dataclasses.replace(vhip_jax.SolverSettings(), limits=limits)
+    for i, state in enumerate(states):
+        one = vhip_jax.simulate_trajectory(
+            state, G, Z_FINAL, controller="orbital_energy", settings=settings
+        )
+        assert int(one.outcome) == swept["outcome"][i]
+        if one.outcome == OUTCOME.LEG_LENGTH_LIMIT:
+            # It ends at the first failing sample inside a step: past the bound, where the
+            # step's start was still inside.
+            reach = np.hypot(one.state[:, 0], one.state[:, 1])
+            assert reach[-1] > limits.leg_length_max > reach[-2]
+            np.testing.assert_allclose(one.t[-1], swept["t_end"][i], rtol=0.05)
+    assert np.any(swept["outcome"] == OUTCOME.LEG_LENGTH_LIMIT)
+
+
+def test_simulate_takes_the_limits_of_a_config(tmp_path, capsys):
+    from vhip_jax.cli import main
+
+    config = tmp_path / "limited.toml"
+    config.write_text(config_text(["saturated"], limits="leg_force = { max = 2.0 }"))
+    state = ["--x0=-0.3", "--z0", "1.0", "--xd0", "1.0"]
+    assert main(["simulate", "-c", "saturated", *state]) == 0
+    assert "BALANCED" in capsys.readouterr().out
+    assert main(["simulate", "--config", str(config), "-c", "orbital_energy", *state]) == 0
+    assert "FORCE_LIMIT" in capsys.readouterr().out

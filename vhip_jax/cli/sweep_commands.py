@@ -1,6 +1,7 @@
 """``vhip-roa sweep``, ``info``, ``simulate``, ``paper`` and ``report``."""
 
 import sys
+import dataclasses
 from pathlib import Path
 
 from vhip_jax.cli.types import finite_float, parse_options, positive_float, positive_int
@@ -10,12 +11,18 @@ from vhip_jax.errors import UsageError
 TRAJECTORY_SUFFIXES = (".csv", ".h5", ".hdf5")
 
 
-def controller_from_arguments(path: str, options=None):
+def controller_from_arguments(path: str, options=None, config=None):
     """The controller a ``--controller`` argument names (built-in or plug-in path) with
-    its ``--option`` values."""
+    its ``--option`` values, or, when a ``--config`` names it, with the config's options,
+    adapted to the config's limits."""
     from vhip_jax.controller_plugins import parse_reference, resolve
 
-    return resolve(parse_reference(path, parse_options(options)))
+    if config is None:
+        return resolve(parse_reference(path, parse_options(options)))
+    for reference in config.controllers:
+        if reference.path == path and not options:
+            return resolve(reference, config.settings.limits)
+    return resolve(parse_reference(path, parse_options(options)), config.settings.limits)
 
 
 def add_option_argument(parser) -> None:
@@ -75,15 +82,25 @@ def cmd_simulate(args) -> int:
 
     if args.output and args.output.suffix.lower() not in TRAJECTORY_SUFFIXES:
         raise UsageError(f"output {str(args.output)!r}: use a .h5, .hdf5 or .csv file name")
-    controller = controller_from_arguments(args.controller, args.option)
+    g, z_final, allow_pulling, config = args.g, args.z_final, args.allow_pulling, None
     settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
+    if args.config:
+        from vhip_jax.sweep.config import load_config
+
+        config = load_config(args.config)
+        g, z_final = config.g, config.z_final
+        allow_pulling = allow_pulling or config.allow_pulling
+        settings = dataclasses.replace(
+            config.settings, rtol=args.rtol, atol=args.atol, t_max=args.t_max
+        )
+    controller = controller_from_arguments(args.controller, args.option, config)
     state = (args.x0, args.z0, args.xd0, args.zd0)
     trajectory = simulate_trajectory(
         state,
-        args.g,
-        args.z_final,
+        g,
+        z_final,
         controller=controller,
-        allow_pulling=args.allow_pulling,
+        allow_pulling=allow_pulling,
         settings=settings,
         max_points=args.max_points,
     )
@@ -103,9 +120,10 @@ def cmd_simulate(args) -> int:
             "z0": args.z0,
             "xd0": args.xd0,
             "zd0": args.zd0,
-            "g": args.g,
-            "z_final": args.z_final,
-            "allow_pulling": args.allow_pulling,
+            "g": g,
+            "z_final": z_final,
+            "allow_pulling": allow_pulling,
+            "limits": settings.limits.describe(),
             "outcome": trajectory.outcome.name,
         }
         print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
@@ -211,6 +229,12 @@ def add_commands(sub) -> None:
     sim.add_argument("--t-max", type=positive_float, default=200.0, help="horizon [s] (200)")
     sim.add_argument(
         "--max-points", type=positive_int, default=20_000, help="most accepted steps kept (20000)"
+    )
+    sim.add_argument(
+        "--config",
+        type=Path,
+        help="take g, z_final, allow_pulling, [limits], the [balance] tolerances and a "
+        "plug-in's options from this sweep config (to look at one state of a sweep)",
     )
     sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
     sim.set_defaults(run=cmd_simulate)

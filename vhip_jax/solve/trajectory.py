@@ -21,6 +21,7 @@ from vhip_jax.solve.problem import (
     problem_functions,
     trajectory_args,
 )
+from vhip_jax.solve.in_step import scan_step
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 
 
@@ -141,7 +142,7 @@ def simulate_trajectory(
 
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
-    _, _, decide, _ = problem_functions(controller, allow_pulling, settings)
+    vector_field, _, decide, sample_code = problem_functions(controller, allow_pulling, settings)
     args = trajectory_args(controller, state0, g, z_final)
     initial = decide(state0, args)
     started = initial == UNDECIDED
@@ -157,6 +158,10 @@ def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
     # A state decided at the start keeps only its initial point.
     ts = jnp.where(started | (jnp.arange(sol.ts.shape[0]) == 0), sol.ts, jnp.inf)
     ys = sol.ys.at[0, :4].set(state0)
+    if settings.in_step_samples:
+        ts, ys, outcome = _first_failure_inside_steps(
+            ts, ys, outcome, args, vector_field, controller.command, sample_code, settings
+        )
 
     def input_and_force(y):
         u = controller.command(y[:4], args.params)
@@ -164,6 +169,38 @@ def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
 
     u, leg = jax.vmap(input_and_force)(ys)
     return ts, ys, u, leg, outcome
+
+
+def _first_failure_inside_steps(
+    ts, ys, outcome, args, vector_field, command, sample_code, settings
+):
+    """As the sweeps do: the earliest failure inside an accepted step (u < 0, a limit)
+    decides, and the trajectory ends at that sample."""
+    derivatives = jax.vmap(lambda t, y: vector_field(t, y, args))(ts, ys)
+    steps = jnp.isfinite(ts[1:])
+
+    def inside(y0, f0, y1, f1, h):
+        return scan_step(
+            y0,
+            f0,
+            y1,
+            f1,
+            h,
+            args,
+            command=command,
+            sample_code=sample_code,
+            num_samples=settings.in_step_samples,
+        )
+
+    scans = jax.vmap(inside)(ys[:-1], derivatives[:-1], ys[1:], derivatives[1:], ts[1:] - ts[:-1])
+    fails = steps & (scans.code != UNDECIDED)
+    failed, step = jnp.any(fails), jnp.argmax(fails)
+    index = jnp.arange(ts.shape[0])
+    t_fail = ts[step] + scans.fraction[step] * (ts[step + 1] - ts[step])
+    ts = jnp.where(failed & (index > step + 1), jnp.inf, ts)
+    ts = jnp.where(failed & (index == step + 1), t_fail, ts)
+    ys = jnp.where(failed & (index == step + 1)[:, None], scans.y[step], ys)
+    return ts, ys, jnp.where(failed, scans.code[step], outcome).astype(jnp.int8)
 
 
 @dataclasses.dataclass(frozen=True)
