@@ -36,6 +36,7 @@ _PUBLIC = {
     "get_closed_form": "vhip_jax.closed_forms",
     "get_controller": "vhip_jax.controllers",
     "load_config": "vhip_jax.sweep.config",
+    "open_result": "vhip_jax.analysis.xarray_result",
     "parse_config": "vhip_jax.sweep.config",
     "read_result_file": "vhip_jax.sweep.result_file",
     "run_sweep": "vhip_jax.sweep.run",

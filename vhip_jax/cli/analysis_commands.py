@@ -13,9 +13,17 @@ from vhip_jax.errors import UsageError
 
 def cmd_compare(args) -> int:
     from vhip_jax.analysis.comparison import compare_result, comparison_markdown
+    from vhip_jax.analysis.file_comparison import compare_files, file_comparison_markdown
     from vhip_jax.sweep.result_file import read_result_file
 
-    report = compare_result(read_result_file(args.result))
+    if len(args.result) > 2:
+        raise UsageError(f"compare takes one or two result files, got {len(args.result)}")
+    results = [read_result_file(path) for path in args.result]
+    if len(results) == 2:
+        report = compare_files(*results)
+        print(json.dumps(report, indent=2) if args.json else file_comparison_markdown(report))
+        return 0
+    report = compare_result(results[0])
     print(json.dumps(report, indent=2) if args.json else comparison_markdown(report))
     return 0
 
@@ -71,7 +79,15 @@ def add_commands(subparsers) -> None:
             "--json keys are stable (see vhip_jax.compare_result)."
         ),
     )
-    compare.add_argument("result", type=Path, help="result .h5 file from 'vhip-roa sweep'")
+    compare.add_argument(
+        "result",
+        type=Path,
+        nargs="+",
+        metavar="RESULT",
+        help="result .h5 file from 'vhip-roa sweep'; with two files of one grid, they are "
+        "compared with each other state by state (changed outcomes, transition matrix, "
+        "balanced counts and IoU; --json keys in vhip_jax.analysis.file_comparison)",
+    )
     output = compare.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="one JSON object")
     output.add_argument("--markdown", action="store_true", help="Markdown tables (the default)")

@@ -222,6 +222,9 @@ class ControllerResult:
         fields: the result fields the file holds, by name.
         chunks_done: per chunk, 1 once written.
         seconds: compute time of its chunks [s], or None if the file does not record it.
+        outcome_names: outcome name of each stored code, from the file's own
+            ``flag_values`` and ``flag_meanings`` (files of other versions may have other
+            codes).
     """
 
     name: str
@@ -233,6 +236,7 @@ class ControllerResult:
     chunks_done: np.ndarray | None
     seconds: float | None
     path: Path
+    outcome_names: dict = dataclasses.field(default_factory=dict)
 
     def __getitem__(self, field: str) -> np.ndarray:
         try:
@@ -351,6 +355,12 @@ def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult
         if key in group and isinstance(group[key], h5py.Dataset)
     }
     seconds = f.get(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")
+    flags = group["outcome"].attrs
+    if "flag_values" in flags and "flag_meanings" in flags:
+        meanings = _text(flags["flag_meanings"]).split()
+        outcome_names = {int(v): m for v, m in zip(flags["flag_values"], meanings)}
+    else:
+        outcome_names = {int(o): o.name for o in Outcome}
     try:
         options = json.loads(_text(group.attrs.get("options", "{}")))
     except json.JSONDecodeError:
@@ -365,6 +375,7 @@ def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult
         chunks_done=progress.get(name),
         seconds=float(seconds[()].sum()) if seconds is not None else None,
         path=path,
+        outcome_names=outcome_names,
     )
 
 
