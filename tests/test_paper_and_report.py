@@ -106,16 +106,52 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
 
 
 def test_report_over_a_family(tmp_path, capsys):
+    from html.parser import HTMLParser
+
     a = write(tmp_path, "earth")
     b = write(tmp_path, "rising", z0=0.9, zd0=0.3)
+    c = write(tmp_path, "moon", g=1.62)
     out = tmp_path / "report"
-    assert main(["report", str(a), str(b), "-o", str(out), "-q"]) == 0
+    assert main(["report", str(a), str(b), str(c), "-o", str(out), "-q"]) == 0
     index = (out / "index.md").read_text()
-    assert "## earth.toml" in index and "## rising.toml" in index
-    assert "| clipped | necessary_7 |" in index
-    assert "| lip | capture_point_offset (a line) |" in index
-    assert (out / "index.html").exists()
-    assert np.var(matplotlib.image.imread(out / "rising.png")) > 1e-3
+    assert "what varies: g, z0, zd0" in index
+    assert "| earth | reference | clipped |" in index
+    assert "| moon | g = 1.62 | orbital_energy |" in index
+    assert "| rising | z0 = 0.9, zd0 = 0.3 | clipped |" in index
+    # The closed-form slope of (27) beside the one bisected on simulated outcomes.
+    row = next(
+        line for line in index.splitlines() if line.startswith("| moon | g = 1.62 | clipped")
+    )
+    simulated, closed = (float(v) for v in row.split(" | ")[4:6])
+    assert abs(simulated - closed) < 1e-6 and abs(closed + 0.5**0.5) < 1e-6
+
+    class Page(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.tags, self.images, self.captions, self.inside = [], [], 0, None
+
+        def handle_starttag(self, tag, attrs):
+            self.tags.append((tag, dict(attrs)))
+            if tag == "img":
+                self.images.append(dict(attrs))
+            self.inside = tag
+
+        def handle_data(self, data):
+            if self.inside == "figcaption" and data.strip():
+                self.captions += 1
+
+    page = Page()
+    page.feed((out / "index.html").read_text())
+    tags = [tag for tag, _ in page.tags]
+    assert ("section", {"class": "summary", "id": "summary"}) in page.tags
+    assert "style" in tags and tags.count("table") == 4  # cross-sweep + one per sweep
+    assert tags.count("figure") == len(page.images) == page.captions
+    files = {image["src"] for image in page.images}
+    assert {"overlay_orbital_energy.png", "overlay_clipped.png", "overlay_lip.png"} <= files
+    assert "transitions_moon.png" in files  # the Moon's grid is the reference's
+    assert "transitions_rising.png" not in files  # another slice: no state-by-state picture
+    for name in files:
+        assert np.var(matplotlib.image.imread(out / name)) > 1e-3, name
     # Reusing the swept file directly.
     assert main(["report", str(out / "data" / "earth.h5"), "-o", str(tmp_path / "r2"), "-q"]) == 0
     assert main(["report", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "r3")]) == 2

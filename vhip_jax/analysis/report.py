@@ -1,31 +1,58 @@
-"""``vhip-roa report``: several sweeps side by side in one Markdown (and HTML) page."""
+"""``vhip-roa report``: a family of sweeps compared with each other and with the closed forms.
 
-import html
+The first source is the family's reference. The report holds a summary (what varies, the
+headline numbers), one cross-sweep table (per sweep and controller: what differs from the
+reference, the balanced fraction, the boundary slope measured by bisection on simulated
+outcomes beside the closed form's, the agreement with the closed form and the compute
+time), per controller the overlay of every sweep's boundary (a limit family: its nested
+regions), for each sweep of the reference's grid the states that changed, and each sweep's
+comparison with its closed forms. It is written as ``index.html`` (self-contained, images
+beside it) and ``index.md``.
+"""
+
+import dataclasses
+import math
 from pathlib import Path
 
+import numpy as np
+
 from vhip_jax.analysis.comparison import compare_result
-from vhip_jax.errors import UsageError
-from vhip_jax.plotting.roa_figures import plot_slice
-from vhip_jax.sweep.config import load_config
+from vhip_jax.analysis.report_page import write_pages
+from vhip_jax.closed_forms import REGION
+from vhip_jax.errors import UsageError, VhipError
+from vhip_jax.plotting.family_figures import own_slice, plot_overlay, plot_transitions
+from vhip_jax.sweep.config import load_config, parse_config
 from vhip_jax.sweep.grid import AXIS_NAMES
 from vhip_jax.sweep.result_file import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
-COLUMNS = (
-    "controller",
-    "closed form",
-    "agreement",
-    "IoU",
-    "disagreeing",
-    "max boundary dist",
-    "median boundary dist",
-    "time [s]",
-    "states/s",
-)
+#: Rays of the bisection [m], as in the claims (both sides of the foot).
+SLOPE_RAYS_X0 = (-0.4, -0.2, 0.2, 0.4)
+#: Bisection steps in log(-a0): ~1e-9 relative.
+SLOPE_ITERATIONS = 30
 
 
-def _fmt(value, spec=".3g"):
-    return "-" if value is None else format(value, spec)
+@dataclasses.dataclass
+class Member:
+    """One sweep of the family.
+
+    Attributes:
+        name: the source's stem (``earth_nominal`` for ``earth_nominal.toml``).
+        result: its :class:`vhip_jax.SweepResult`.
+        comparison: its :func:`vhip_jax.compare_result`.
+        differences: what differs from the reference, e.g. ``["g = 1.62"]`` (empty for the
+            reference and for a sweep that differs in nothing shown).
+    """
+
+    name: str
+    result: object
+    comparison: dict
+    differences: list
+
+    @property
+    def label(self) -> str:
+        """What differs, e.g. ``"z0 = 0.9, zd0 = 0.3"`` (empty when nothing does)."""
+        return ", ".join(self.differences)
 
 
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
@@ -40,99 +67,160 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     raise UsageError(f"{source}: give TOML configs or .h5 result files")
 
 
-def _slice_values(result) -> dict:
-    """z0 and zd0 at z_final and 0 where the grid holds them, else at a grid value [m, m/s]."""
-    wanted = {"z0": result.z_final, "zd0": 0.0}
-    values = {}
-    for name in ("z0", "zd0"):
-        axis = result.grid.axes[name]
-        inside = axis[0] <= wanted[name] <= axis[-1]
-        values[name] = wanted[name] if inside else float(axis[len(axis) // 2])
-    return values
+def differences(result, reference) -> list[str]:
+    """What differs in ``result`` from ``reference``: model, slice, grid, limits."""
+    found = []
+    for key in ("g", "z_final"):
+        if not math.isclose(float(result.attrs[key]), float(reference.attrs[key])):
+            found.append(f"{key} = {float(result.attrs[key]):g}")
+    if bool(result.attrs.get("allow_pulling")) != bool(reference.attrs.get("allow_pulling")):
+        found.append("pulling allowed" if result.attrs.get("allow_pulling") else "no pulling")
+    mine, theirs = own_slice(result).values, own_slice(reference).values
+    for key in ("z0", "zd0"):
+        if not math.isclose(mine[key], theirs[key], abs_tol=1e-12):
+            found.append(f"{key} = {mine[key]:g}")
+    if result.grid.shape != reference.grid.shape:
+        found.append("grid " + " x ".join(map(str, result.grid.shape)))
+    limits = result.attrs.get("limits_description", "none")
+    if limits != reference.attrs.get("limits_description", "none"):
+        found.append(f"limits: {limits}")
+    return found
 
 
-def _rows(result, report) -> list[list[str]]:
+def simulated_slope(member: Member, name: str):
+    """``(simulated, closed form)`` boundary slope ``a0* / sqrt(g / z0)`` at ``zd0 = 0`` and
+    the sweep's own ``z0`` slice, by bisection on simulated outcomes; None where it does
+    not apply (limits, a line, a controller that cannot be loaded)."""
+    from vhip_jax.analysis.thresholds import empirical_ratio_threshold
+
+    result = member.result
+    pairing = result.paired_closed_form(name)
+    if result.attrs.get("limits_description", "none") != "none":
+        return None, None  # the balanced set of a ray can have two ends
+    if pairing is not None and pairing[0].kind != REGION:
+        return None, None
+    try:
+        config = parse_config(str(result.attrs["config"]))
+        controller = {c.name: c for c in config.resolve_controllers()}[name]
+    except (VhipError, KeyError):
+        return None, None
+    z0 = own_slice(result).values["z0"]
+    g, z_final = result.g, result.z_final
+    scale = math.sqrt(g / z0)
+    found = empirical_ratio_threshold(
+        controller,
+        np.array(SLOPE_RAYS_X0),
+        z0,
+        0.0,
+        g,
+        z_final,
+        allow_pulling=config.allow_pulling,
+        settings=config.settings,
+        iterations=SLOPE_ITERATIONS,
+    )
+    simulated = float(np.mean(found.ratio) / scale) if found.bracket_ok.all() else None
+    closed = None
+    if pairing is not None and pairing[0].ratio_threshold is not None:
+        closed = float(pairing[0].ratio_threshold(z0, 0.0, g, z_final) / scale)
+    return simulated, closed
+
+
+def cross_rows(members) -> list[dict]:
+    """One row per sweep and controller, the reference first, then sorted by what differs."""
     rows = []
-    for name, entry in report["controllers"].items():
-        seconds = result.controller(name).seconds
-        rate = entry["states"] / seconds if seconds else None
-        compared = "confusion" in entry
-        cf = entry["closed_form"] or "none"
-        if entry["closed_form"] and not compared:
-            cf += " (a line)"
-        distance = entry.get("boundary_distance", {})
-        rows.append(
-            [
-                name,
-                cf,
-                _fmt(entry.get("agreement"), ".4%") if compared else "-",
-                _fmt(entry.get("iou"), ".4f") if compared else "-",
-                str(entry.get("disagreements", "-")),
-                _fmt(distance.get("max")),
-                _fmt(distance.get("median")),
-                _fmt(seconds, ".1f"),
-                _fmt(rate, ",.0f"),
-            ]
-        )
-    return rows
+    for index, member in enumerate(members):
+        for name, entry in member.comparison["controllers"].items():
+            data = member.result.controller(name)
+            computed = int(data.computed.sum())
+            slope, closed = simulated_slope(member, name)
+            rows.append(
+                {
+                    "sweep": member.name,
+                    "reference": index == 0,
+                    "differs": "reference" if index == 0 else (member.label or "nothing shown"),
+                    "controller": name,
+                    "balanced_fraction": int(data["balanced"].sum()) / computed
+                    if computed
+                    else None,
+                    "slope_simulated": slope,
+                    "slope_closed_form": closed,
+                    "closed_form": entry["closed_form"],
+                    "agreement": entry.get("agreement"),
+                    "seconds": data.seconds,
+                }
+            )
+    return sorted(rows, key=lambda r: (not r["reference"], r["differs"], r["controller"]))
+
+
+def _is_limit_family(members) -> bool:
+    return all(
+        m.differences and all(d.startswith("limits") for d in m.differences) for m in members[1:]
+    )
 
 
 def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
-    """Run (or reuse) each sweep and write ``index.md`` and ``index.html``; returns index.md."""
+    """Run (or reuse) each sweep and write ``index.html`` and ``index.md`` under
+    ``output_dir``, the first source being the reference; returns ``index.md``."""
     output_dir = Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    sections = []
-    for source in map(Path, sources):
-        path = _result_path(source, output_dir, quiet)
-        result = read_result_file(path)
-        report = compare_result(result)
-        figure = output_dir / f"{path.stem}.png"
-        plot_slice(result, figure, fixed=_slice_values(result))
-        grid = ", ".join(
-            f"{n} {result.grid.axes[n][0]:g}"
-            + (
-                f"..{result.grid.axes[n][-1]:g} ({len(result.grid.axes[n])})"
-                if len(result.grid.axes[n]) > 1
-                else ""
-            )
-            for n in AXIS_NAMES
-        )
-        title = (
-            f"{source.name}: g = {report['g']} m/s^2, z_final = {report['z_final']} m"
-            f"{', pulling allowed' if report['allow_pulling'] else ''}"
-        )
-        sections.append((title, grid, _rows(result, report), figure.name, result.complete))
-    md = [
-        "# Sweep report",
-        "",
-        "Simulated regions of attraction against their closed forms. Agreement and IoU",
-        "count grid states; boundary distance is |xd0 - xd0*| / |xd0*| along each",
-        "disagreeing state's xd0 ray. Time is the compute time of the chunks (the first",
-        "sweep of a process includes the JIT compile).",
-        "",
+    sources = [Path(s) for s in sources]
+    names = [s.stem for s in sources]
+    if len(set(names)) != len(names):
+        raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
+    results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
+    reference = results[0]
+    members = [
+        Member(name, result, compare_result(result), differences(result, reference))
+        for name, result in zip(names, results)
     ]
-    for title, grid, rows, figure, complete in sections:
-        md += [
-            f"## {title}",
-            "",
-            f"Grid: {grid}{'' if complete else ' (INCOMPLETE)'}",
-            "",
-            "| " + " | ".join(COLUMNS) + " |",
-            "|" + "---|" * len(COLUMNS),
-        ]
-        md += ["| " + " | ".join(r) + " |" for r in rows]
-        md += ["", f"![{title}]({figure})", ""]
-    index = output_dir / "index.md"
-    index.write_text("\n".join(md))
-    body = ["<h1>Sweep report</h1>"]
-    for title, grid, rows, figure, complete in sections:
-        body.append(
-            f"<h2>{html.escape(title)}</h2><p>Grid: {html.escape(grid)}</p><table border=1>"
+    figures = []
+    controllers = list(dict.fromkeys(n for m in members for n in m.result.controllers))
+    limit_family = len(members) > 1 and _is_limit_family(members)
+    for name in controllers:
+        present = [m for m in members if name in m.result.controllers]
+        if not present or name not in reference.controllers:
+            continue
+        if limit_family:
+            from vhip_jax.plotting.limits_figure import plot_limits
+
+            path = plot_limits(
+                [m.result for m in present], output_dir / f"limits_{name}.png", controller=name
+            )
+            caption = (
+                f"{name}: the nested balanced regions of the limit family and the "
+                "share of the closed-form region each keeps"
+            )
+        else:
+            labelled = [
+                ("reference: " + m.name if i == 0 else m.label or m.name, m.result)
+                for i, m in enumerate(present)
+            ]
+            path = plot_overlay(labelled, name, output_dir / f"overlay_{name}.png")
+            caption = (
+                f"{name}: every sweep's simulated boundary, each at its own slice "
+                "(z0 nearest z_final, zd0 nearest 0)"
+            )
+        figures.append({"file": path.name, "caption": caption, "kind": "overlay"})
+    for member in members[1:]:
+        if member.result.grid.shape != reference.grid.shape:
+            continue
+        if any(
+            not np.array_equal(member.result.grid.axes[a], reference.grid.axes[a])
+            for a in AXIS_NAMES
+        ):
+            continue
+        path = plot_transitions(
+            reference,
+            member.result,
+            member.label or member.name,
+            output_dir / f"transitions_{member.name}.png",
         )
-        body.append("<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in COLUMNS) + "</tr>")
-        body += ["<tr>" + "".join(f"<td>{html.escape(v)}</td>" for v in r) + "</tr>" for r in rows]
-        body.append(f"</table><img src='{html.escape(figure)}' width=640>")
-    (output_dir / "index.html").write_text(
-        "<!doctype html><meta charset=utf-8><title>Sweep report</title>" + "".join(body)
-    )
-    return index
+        figures.append(
+            {
+                "file": path.name,
+                "caption": f"{member.name} ({member.label}) against the reference: the states "
+                "whose outcome changed, by transition",
+                "kind": "transitions",
+            }
+        )
+    return write_pages(output_dir, members, cross_rows(members), figures)

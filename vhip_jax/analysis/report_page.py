@@ -1,0 +1,208 @@
+"""The report's pages: a self-contained ``index.html`` (CSS inline, images beside it) and
+``index.md``, from the rows and figures :mod:`vhip_jax.analysis.report` computed."""
+
+import html
+from pathlib import Path
+
+CROSS_COLUMNS = (
+    ("sweep", "sweep"),
+    ("differs", "differs from the reference"),
+    ("controller", "controller"),
+    ("balanced_fraction", "balanced fraction"),
+    ("slope_simulated", "slope a0*/sqrt(g/z0), simulated"),
+    ("slope_closed_form", "slope, closed form"),
+    ("closed_form", "closed form"),
+    ("agreement", "agreement with the closed form"),
+    ("seconds", "compute time [s]"),
+)
+MEMBER_COLUMNS = (
+    "controller",
+    "closed form",
+    "agreement",
+    "IoU",
+    "disagreeing",
+    "max boundary dist",
+    "median boundary dist",
+    "time [s]",
+    "states/s",
+)
+
+STYLE = """
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 2em auto;
+       max-width: 1180px; padding: 0 1.5em; color: #222; line-height: 1.45; }
+h1 { font-size: 1.7em; margin-bottom: 0.2em; }
+h2 { font-size: 1.3em; margin-top: 2em; border-bottom: 2px solid #e3e3e3; padding-bottom: 0.2em; }
+h3 { font-size: 1.05em; margin-top: 1.6em; }
+.summary { background: #f4f7fb; border-left: 4px solid #3b6ea8; padding: 0.8em 1.2em;
+           margin: 1em 0 1.5em 0; }
+.summary ul { margin: 0.3em 0; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
+th, td { border: 1px solid #d5d9de; padding: 0.35em 0.7em; text-align: right; }
+th { background: #eef1f5; text-align: center; }
+td.text { text-align: left; }
+tr:nth-child(even) td { background: #fafbfc; }
+tr.reference td { font-weight: 600; }
+figure { margin: 1em 1% 1em 0; display: inline-block; vertical-align: top; width: 48%; }
+figure img { max-width: 100%; border: 1px solid #e3e3e3; }
+figcaption { font-size: 0.88em; color: #555; margin-top: 0.3em; }
+.note { font-size: 0.88em; color: #555; }
+"""
+
+
+def _fmt(value, spec=".4g") -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)):
+        return format(value, spec)
+    return str(value)
+
+
+def cross_cells(row: dict) -> list[str]:
+    specs = {
+        "balanced_fraction": ".4f",
+        "agreement": ".4%",
+        "seconds": ".1f",
+        "slope_simulated": ".6f",
+        "slope_closed_form": ".6f",
+    }
+    return [_fmt(row[key], specs.get(key, ".4g")) for key, _ in CROSS_COLUMNS]
+
+
+def member_rows(member) -> list[list[str]]:
+    rows = []
+    for name, entry in member.comparison["controllers"].items():
+        seconds = member.result.controller(name).seconds
+        rate = entry["states"] / seconds if seconds else None
+        compared = "confusion" in entry
+        closed = entry["closed_form"] or "none"
+        if entry["closed_form"] and not compared:
+            closed += " (a line)"
+        distance = entry.get("boundary_distance", {})
+        rows.append(
+            [
+                name,
+                closed,
+                _fmt(entry.get("agreement"), ".4%") if compared else "-",
+                _fmt(entry.get("iou"), ".4f") if compared else "-",
+                str(entry.get("disagreements", "-")),
+                _fmt(distance.get("max"), ".3g"),
+                _fmt(distance.get("median"), ".3g"),
+                _fmt(seconds, ".1f"),
+                _fmt(rate, ",.0f"),
+            ]
+        )
+    return rows
+
+
+def summary(members, rows) -> list[str]:
+    """The summary's lines: what varies, and the headline numbers."""
+    varying = sorted({d.split(" = ")[0].split(":")[0] for m in members for d in m.differences})
+    lines = [
+        f"{len(members)} sweeps; reference: {members[0].name}; what varies: "
+        + (", ".join(varying) if varying else "nothing but the sources")
+    ]
+    for controller in dict.fromkeys(r["controller"] for r in rows):
+        mine = [r for r in rows if r["controller"] == controller]
+        fractions = [r["balanced_fraction"] for r in mine if r["balanced_fraction"] is not None]
+        text = f"{controller}: balanced fraction {min(fractions):.4f} .. {max(fractions):.4f}"
+        agreements = [r["agreement"] for r in mine if r["agreement"] is not None]
+        if agreements:
+            text += f", agreement with the closed form at least {min(agreements):.4%}"
+        errors = [
+            abs(r["slope_simulated"] - r["slope_closed_form"]) / abs(r["slope_closed_form"])
+            for r in mine
+            if r["slope_simulated"] is not None and r["slope_closed_form"]
+        ]
+        if errors:
+            text += f", simulated slope within {max(errors):.1e} of the closed form"
+        lines.append(text)
+    return lines
+
+
+def _markdown(members, rows, figures) -> str:
+    md = ["# Sweep family report", ""]
+    md += [f"- {line}" for line in summary(members, rows)] + [""]
+    md += ["## Sweeps compared with each other", ""]
+    md += [
+        "| " + " | ".join(title for _, title in CROSS_COLUMNS) + " |",
+        "|" + "---|" * len(CROSS_COLUMNS),
+    ]
+    md += ["| " + " | ".join(cross_cells(r)) + " |" for r in rows]
+    md += [
+        "",
+        "Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and the "
+        "sweep's own z0 slice (none under limits, where a ray's balanced set can have two "
+        "ends). Compute time includes each process's first compile.",
+        "",
+    ]
+    for figure in figures:
+        md += [f"![{figure['caption']}]({figure['file']})", "", f"*{figure['caption']}*", ""]
+    md += ["## Each sweep against its closed forms", ""]
+    for member in members:
+        md += [
+            f"### {member.name}" + (f" ({member.label})" if member.label else " (reference)"),
+            "",
+            "| " + " | ".join(MEMBER_COLUMNS) + " |",
+            "|" + "---|" * len(MEMBER_COLUMNS),
+        ]
+        md += ["| " + " | ".join(r) + " |" for r in member_rows(member)]
+        md.append("")
+    return "\n".join(md)
+
+
+def _table(header, rows, reference_rows=()) -> str:
+    cells = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = [f"<table><thead><tr>{cells}</tr></thead><tbody>"]
+    for index, row in enumerate(rows):
+        kind = ' class="reference"' if index in reference_rows else ""
+        tds = "".join(
+            f'<td class="text">{html.escape(v)}</td>' if i < 3 else f"<td>{html.escape(v)}</td>"
+            for i, v in enumerate(row)
+        )
+        body.append(f"<tr{kind}>{tds}</tr>")
+    body.append("</tbody></table>")
+    return "".join(body)
+
+
+def _html(members, rows, figures) -> str:
+    items = "".join(f"<li>{html.escape(line)}</li>" for line in summary(members, rows))
+    parts = [
+        "<!doctype html><html lang=en><head><meta charset=utf-8>",
+        "<meta name=viewport content='width=device-width, initial-scale=1'>",
+        f"<title>Sweep family report</title><style>{STYLE}</style></head><body>",
+        "<h1>Sweep family report</h1>",
+        f"<section class=summary id=summary><strong>Summary</strong><ul>{items}</ul></section>",
+        "<h2>Sweeps compared with each other</h2>",
+        _table(
+            [t for _, t in CROSS_COLUMNS],
+            [cross_cells(r) for r in rows],
+            {i for i, r in enumerate(rows) if r["reference"]},
+        ),
+        "<p class=note>Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and "
+        "the sweep's own z0 slice (none under limits, where a ray's balanced set can have two "
+        "ends). Compute time includes each process's first compile.</p>",
+        "<h2>Figures</h2>",
+    ]
+    for figure in figures:
+        caption = html.escape(figure["caption"])
+        parts.append(
+            f"<figure><img src='{html.escape(figure['file'])}' alt='{caption}'>"
+            f"<figcaption>{caption}</figcaption></figure>"
+        )
+    parts.append("<h2>Each sweep against its closed forms</h2>")
+    for member in members:
+        title = member.name + (f" ({member.label})" if member.label else " (reference)")
+        parts.append(f"<h3>{html.escape(title)}</h3>")
+        parts.append(_table(MEMBER_COLUMNS, member_rows(member)))
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def write_pages(output_dir: Path, members, rows, figures) -> Path:
+    """Write ``index.md`` and ``index.html``; returns ``index.md``."""
+    index = output_dir / "index.md"
+    index.write_text(_markdown(members, rows, figures))
+    (output_dir / "index.html").write_text(_html(members, rows, figures))
+    return index

@@ -1,0 +1,143 @@
+"""Figures of a family of sweeps: boundaries overlaid, and the states that changed.
+
+- :func:`plot_overlay`: per controller, every sweep's simulated boundary in the
+  ``(x0, xd0)`` plane, each at its own slice (``z0`` nearest ``z_final``, ``zd0`` nearest
+  0), one colour per sweep, the legend naming what differs from the reference.
+- :func:`plot_transitions`: the states whose outcome changed between the reference and a
+  sweep of the same grid, coloured by transition.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.lines import Line2D
+
+from vhip_jax.closed_forms import LINE
+from vhip_jax.plotting.roa_figures import draw_level
+from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.plotting.style import LINE_COLORS, axis_label, check_output_path, cycled, save_figure
+
+import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
+
+#: Most transitions named in a legend; the rarer ones are drawn as "other".
+MOST_TRANSITIONS = 7
+
+
+def own_slice(result):
+    """The Fig 6 plane of a result: ``z0`` nearest ``z_final``, ``zd0`` nearest 0 (also
+    when the grid holds neither, as a sweep of a family may)."""
+    wanted = {}
+    for name, value in (("z0", result.z_final), ("zd0", 0.0)):
+        axis = result.grid.axes[name]
+        wanted[name] = float(axis[int(np.argmin(np.abs(axis - value)))])
+    return resolve_slice(result, ("x0", "xd0"), {}, wanted)
+
+
+def plot_overlay(members, controller: str, output) -> Path:
+    """Every member's simulated boundary for ``controller``.
+
+    Args:
+        members: ``(label, result)`` pairs, the reference first; ``label`` says what
+            differs from it (the reference's is its own name).
+        controller: a controller of at least the reference.
+        output: ``.png`` or ``.pdf`` file.
+    """
+    output = check_output_path(output)
+    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
+    handles = []
+    for index, (label, result) in enumerate(members):
+        if controller not in result.controllers:
+            continue
+        color = cycled(LINE_COLORS, index)
+        cut = own_slice(result)
+        x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
+        balanced = cut.take(result.controller(controller)["balanced"]).astype(float)
+        pairing = result.paired_closed_form(controller)
+        where = f" ({cut.describe()})"
+        if pairing is not None and pairing[0].kind == LINE:
+            i, j = np.nonzero(balanced)
+            ax.plot(x[i], y[j], "o", color=color, markersize=4)
+            handles.append(
+                Line2D([], [], color=color, marker="o", linestyle="", label=label + where)
+            )
+        elif draw_level(ax, x, y, balanced, 0.5, color, "-" if index == 0 else "--"):
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color=color,
+                    linestyle="-" if index == 0 else "--",
+                    linewidth=1.6,
+                    label=label + where,
+                )
+            )
+    reference = members[0][1]
+    x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+    ax.set_title(
+        f"{controller}: simulated boundary of the balanced states, each sweep at its own slice",
+        fontsize=10,
+    )
+    fig.legend(handles=handles, loc="outside lower center", ncols=1, fontsize=8)
+    return save_figure(fig, output)
+
+
+def plot_transitions(reference, member, label: str, output) -> Path:
+    """The states whose outcome changed from ``reference`` to ``member`` (same grid), on the
+    reference's slice, one panel per controller in both, coloured by transition."""
+    from vhip_jax.analysis.file_comparison import check_same_grid, outcome_names
+
+    output = check_output_path(output)
+    check_same_grid(reference, member)
+    names = [n for n in reference.controllers if n in member.controllers]
+    fig, axes = plt.subplots(
+        1,
+        max(len(names), 1),
+        figsize=(5.2 * max(len(names), 1), 5.4),
+        layout="constrained",
+        squeeze=False,
+    )
+    cut = own_slice(reference)
+    x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
+    for ax, name in zip(axes[0], names):
+        before = cut.take(outcome_names(reference.controller(name)))
+        after = cut.take(outcome_names(member.controller(name)))
+        changed = before != after
+        pairs = [f"{a} -> {b}" for a, b in zip(before[changed], after[changed])]
+        kinds, counts = np.unique(pairs, return_counts=True) if pairs else ([], [])
+        ranked = [k for _, k in sorted(zip(-np.asarray(counts), kinds))]
+        shown = ranked[:MOST_TRANSITIONS]
+        i, j = np.nonzero(changed)
+        handles = []
+        for index, kind in enumerate(shown + (["other"] if len(ranked) > len(shown) else [])):
+            if kind == "other":
+                mask = np.array([p not in shown for p in pairs])
+            else:
+                mask = np.array([p == kind for p in pairs])
+            color = cycled(LINE_COLORS + ("black", "tab:pink"), index)
+            ax.plot(x[i[mask]], y[j[mask]], "s", color=color, markersize=3.5, linestyle="")
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color=color,
+                    marker="s",
+                    linestyle="",
+                    label=f"{kind}: {int(mask.sum())}",
+                )
+            )
+        ax.set_xlim(x[0], x[-1])
+        ax.set_ylim(y[0], y[-1])
+        ax.set_xlabel(axis_label("x0"))
+        ax.set_ylabel(axis_label("xd0"))
+        ax.set_title(f"{name}: {int(changed.sum())} states changed", fontsize=10)
+        ax.legend(handles=handles, fontsize=7, loc="upper right")
+    fig.suptitle(
+        f"Outcomes that changed from the reference to {label} ({cut.describe()})", fontsize=10
+    )
+    return save_figure(fig, output)
