@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
-from vhip_jax.plotting.roa_figures import draw_level
+from vhip_jax.plotting.roa_figures import dress_plane, draw_level
 from vhip_jax.plotting.slices import resolve_slice
 from vhip_jax.plotting.style import LINE_COLORS, axis_label, check_output_path, cycled, save_figure
 
@@ -73,12 +73,7 @@ def plot_overlay(members, controller: str, output) -> Path:
             )
     reference = members[0][1]
     x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
-    ax.set_xlim(x[0], x[-1])
-    ax.set_ylim(y[0], y[-1])
-    ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
-    ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
-    ax.set_xlabel(axis_label("x0"))
-    ax.set_ylabel(axis_label("xd0"))
+    dress_plane(ax, x, y)
     ax.set_title(
         f"{controller}: simulated boundary of the balanced states, each sweep at its own slice",
         fontsize=10,

@@ -81,6 +81,16 @@ def completeness_note(result) -> str:
 # Drawing helpers
 
 
+def dress_plane(ax, x, y):
+    """Limits, axes through the foot and labels of the ``(x0, xd0)`` plane."""
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+
+
 def draw_cells(ax, x, y, mask, color, alpha=0.35):
     """Fill the grid cells where ``mask`` (shape ``(len(x), len(y))``) is true."""
     values = np.where(mask, 1.0, np.nan).T
@@ -168,12 +178,7 @@ def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
         if draw_closed_form(ax, x, y, form, cut.take(result.closed_form[form_name])):
             handles.append(closed_form_handle(form))
     handles += _draw_all_disagreements(ax, x, y, cut, result, names)
-    ax.set_xlim(x[0], x[-1])
-    ax.set_ylim(y[0], y[-1])
-    ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
-    ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
-    ax.set_xlabel(axis_label("x0"))
-    ax.set_ylabel(axis_label("xd0"))
+    dress_plane(ax, x, y)
     ax.set_title(
         f"States from which balance is achieved: {cut.describe()}\n{model_text(result)}"
         + completeness_note(result)
