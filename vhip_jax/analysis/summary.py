@@ -21,10 +21,18 @@ def _field_range(name, values, computed) -> str:
 def describe(result) -> str:
     """Grid, settings, per-controller chunks done, outcome counts, ranges of the result
     fields and agreement with the closed forms, of a :class:`vhip_jax.SweepResult`."""
+    from vhip_jax.sweep.output_lock import running_sweep
+
     a = result.attrs
-    status = (
-        "complete" if result.complete else "INCOMPLETE (resume with vhip-roa sweep ... --resume)"
-    )
+    done = sum(int(d.sum()) for n, d in result.progress.items() if n in result.controllers)
+    total = sum(len(d) for n, d in result.progress.items() if n in result.controllers)
+    writer = None if result.complete else running_sweep(result.path)
+    if result.complete:
+        status = "complete"
+    elif writer is not None:
+        status = f"RUNNING (sweep process {writer}): {done}/{total} chunks done so far"
+    else:
+        status = f"INCOMPLETE, {done}/{total} chunks done (resume with vhip-roa sweep ... --resume)"
     lines = [
         f"{result.path}: {status}",
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "

@@ -132,9 +132,12 @@ def draw_closed_form(ax, x, y, form, values, color=None) -> bool:
     return draw_level(ax, x, y, values, 0.0, color or form.color, form.linestyle)
 
 
-def draw_disagreement(ax, x, y, simulated, closed_form, color):
-    """``x`` markers where the simulated and closed-form regions differ; returns the count."""
-    i, j = np.nonzero(np.asarray(simulated, bool) != np.asarray(closed_form, bool))
+def draw_disagreement(ax, x, y, simulated, closed_form, color, computed=True):
+    """``x`` markers where the simulated and closed-form regions differ, among the
+    ``computed`` states (a sweep still running has not computed them all); returns the
+    count."""
+    differ = np.asarray(simulated, bool) != np.asarray(closed_form, bool)
+    i, j = np.nonzero(differ & np.asarray(computed, bool))
     if len(i):
         ax.plot(x[i], y[j], "x", color=color, markersize=6, markeredgewidth=1.5, zorder=5)
     return len(i)
@@ -210,8 +213,15 @@ def _draw_all_disagreements(ax, x, y, cut, result, names) -> list:
         if pairing is None or pairing[0].kind != REGION:
             continue
         form, values = pairing
+        data = result.controller(name)
         count = draw_disagreement(
-            ax, x, y, cut.take(result.controller(name)["balanced"]), cut.take(values), form.color
+            ax,
+            x,
+            y,
+            cut.take(data["balanced"]),
+            cut.take(values),
+            form.color,
+            cut.take(data.computed),
         )
         handles.append(
             Line2D(
@@ -372,7 +382,7 @@ def _draw_disagreement_3d(ax, result, cut, name, values) -> int:
     """Red ``x`` markers where the simulated map and the closed form disagree."""
     simulated = cut.take(result.controller(name)["balanced"]).astype(bool)
     closed = cut.take(values).astype(bool)
-    i, j, k = np.nonzero(simulated != closed)
+    i, j, k = np.nonzero((simulated != closed) & cut.take(result.controller(name).computed))
     if len(i):
         axes = result.grid.axes
         ax.scatter(

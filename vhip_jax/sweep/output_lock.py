@@ -99,3 +99,23 @@ def output_lock(result_path):
         yield remove_lock_file
     finally:
         handle.close()  # releases the lock
+
+
+def running_sweep(result_path) -> str | None:
+    """The process id of the sweep writing ``result_path`` now, or None (no sweep holds
+    its lock). Only looks: a shared lock taken and dropped at once (a sweep starting in that
+    very instant is refused as if another ran, and can simply be started again)."""
+    path = lock_path(result_path)
+    try:
+        handle = open(path)
+    except OSError:
+        return None
+    with handle:
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return handle.read().strip() or "unknown"
+        except OSError:
+            return None
+        fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+        return None

@@ -135,7 +135,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         num_chunks: chunks per controller.
     """
     grid, settings = config.grid, config.settings
-    with h5py.File(path, "w") as f:
+    # The newest format, so that the sweep can write in SWMR mode while others read.
+    with h5py.File(path, "w", libver="latest") as f:
         scales = []
         for name in AXIS_NAMES:
             axis = f.create_dataset(name, data=grid.axes[name])
@@ -191,6 +192,16 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["chunk_size"] = config.chunk_size
         attrs["lanes_per_device"] = config.lanes_per_device
         attrs["complete"] = False
+
+
+def open_for_reading(path) -> h5py.File:
+    """``path`` opened read-only, also while a sweep writes it (SWMR: single writer,
+    multiple readers); files in an older format, which no sweep writes in SWMR mode, open
+    as they are."""
+    try:
+        return h5py.File(path, "r", swmr=True)
+    except (OSError, ValueError):
+        return h5py.File(path, "r")
 
 
 def write_flat_range(dataset, start: int, values: np.ndarray) -> None:
@@ -387,7 +398,7 @@ def read_result_file(path) -> SweepResult:
             f"result file {str(path)!r} does not exist: run 'vhip-roa sweep' first"
         )
     try:
-        f = h5py.File(path, "r")
+        f = open_for_reading(path)
     except OSError as error:
         raise ResultFileError(f"cannot open {str(path)!r} as HDF5: {error}") from None
     with f:

@@ -27,6 +27,7 @@ from vhip_jax.sweep.result_file import (
     PROGRESS_GROUP,
     SECONDS_GROUP,
     create_result_file,
+    open_for_reading,
     read_flat_range,
     write_flat_range,
 )
@@ -199,7 +200,7 @@ class ResultStore:
 
     def _stored_fingerprint(self):
         try:
-            with h5py.File(self.path, "r") as f:
+            with open_for_reading(self.path) as f:
                 return f.attrs.get("resolved_config", ""), bool(f.attrs.get("complete", False))
         except OSError:
             return None, False
@@ -208,7 +209,7 @@ class ResultStore:
         """Copy the chunks a readable result file already holds into the fresh journal, so
         that a later crash and resume cannot lose them."""
         grid, chunk_size = self.config.grid, self.config.chunk_size
-        with h5py.File(self.path, "r") as f:
+        with open_for_reading(self.path) as f:
             for name in self.names:
                 seconds = f[PROGRESS_GROUP][SECONDS_GROUP][name][()]
                 for chunk in np.flatnonzero(f[PROGRESS_GROUP][name][()]):
@@ -224,9 +225,15 @@ class ResultStore:
 
     @contextlib.contextmanager
     def writing(self):
-        """Keep the result file open for writing inside the block."""
+        """Keep the result file open for writing inside the block, in SWMR mode (single
+        writer, multiple readers) so that ``info``, ``compare`` and ``plot`` can read it
+        meanwhile; SWMR allows no new attributes, which :meth:`finish` writes after."""
         with self._io("opening"):
-            self._file = h5py.File(self.path, "r+")
+            self._file = h5py.File(self.path, "r+", libver="latest")
+            try:
+                self._file.swmr_mode = True
+            except (OSError, ValueError):
+                pass  # a file of an older format (resumed without journal): no readers
         try:
             yield self
         finally:
@@ -283,9 +290,13 @@ class ResultStore:
         """Mark the file complete if every chunk is written; returns whether it is."""
         with self._io("finishing"):
             f = self._file
-            complete = all(f[PROGRESS_GROUP][n][()].all() for n in (*self.names, CLOSED_FORM_GROUP))
-            f.attrs["complete"] = bool(complete)
-            f.flush()
+            names = (*self.names, CLOSED_FORM_GROUP)
+            complete = all(f[PROGRESS_GROUP][n][()].all() for n in names)
+            # Out of SWMR mode for the attribute: the file is closed and opened again.
+            self._file = None
+            f.close()
+            with h5py.File(self.path, "r+") as g:
+                g.attrs["complete"] = bool(complete)
         return complete
 
     def remove_journal(self) -> None:
@@ -298,7 +309,7 @@ def stored_fingerprint(path) -> str | None:
     if journal.exists():
         return journal.fingerprint()
     try:
-        with h5py.File(path, "r") as f:
+        with open_for_reading(path) as f:
             return f.attrs.get("resolved_config", None)
     except OSError:
         return None
@@ -309,7 +320,7 @@ def is_complete(path) -> bool:
     if Journal(path).exists():
         return False
     try:
-        with h5py.File(path, "r") as f:
+        with open_for_reading(path) as f:
             return bool(f.attrs.get("complete", False))
     except OSError:
         return False
