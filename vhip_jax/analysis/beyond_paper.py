@@ -6,7 +6,12 @@ comes from simulated sweeps: the peaks along the trajectories of the balanced st
 in-step extrema), and the balanced states of a sweep under ``[limits]``.
 """
 
+import math
+
 import numpy as np
+
+from vhip_jax.analysis.comparison import kept_fraction
+from vhip_jax.closed_forms import REGION
 
 from vhip_jax.outcomes import LIMIT_OUTCOMES
 
@@ -46,7 +51,9 @@ def limited_regions(limited, unlimited) -> list[dict]:
     rows = []
     for name, data in limited.controllers.items():
         pairing = limited.paired_closed_form(name)
-        region = pairing[1].astype(bool) if pairing is not None else None
+        is_region = pairing is not None and pairing[0].kind == REGION
+        region = pairing[1].astype(bool) if is_region else None
+        kept = kept_fraction(limited, name) if region is not None else None
         balanced = data["balanced"].astype(bool)
         reference = None
         # Without leg-force limits the saturated controller is the clipped one.
@@ -60,9 +67,7 @@ def limited_regions(limited, unlimited) -> list[dict]:
                 "balanced": int(balanced.sum()),
                 "balanced_without_limits": reference,
                 "closed_form": pairing[0].name if pairing is not None else None,
-                "closed_form_kept": float((balanced & region).sum() / region.sum())
-                if region is not None and region.any()
-                else None,
+                "closed_form_kept": kept if region is not None and not math.isnan(kept) else None,
                 "outside_closed_form": int((balanced & ~region).sum())
                 if region is not None
                 else None,

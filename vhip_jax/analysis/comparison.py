@@ -3,6 +3,7 @@
 import numpy as np
 
 from vhip_jax.closed_forms import REGION, ClosedForm
+from vhip_jax.errors import ResultFileError
 from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 
 
@@ -59,6 +60,21 @@ def relative_boundary_distance(form: ClosedForm, x0, z0, xd0, zd0, g: float, z_f
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.abs(xd0 - threshold) / np.abs(threshold)
+
+
+def kept_fraction(result, name: str) -> float:
+    """Balanced states over the closed-form region's states, on the computed grid (NaN
+    for an empty region): the share of the closed form a limit leaves."""
+    pairing = result.paired_closed_form(name)
+    if pairing is None or pairing[0].kind != REGION:
+        raise ResultFileError(
+            f"{str(result.path)!r}: controller {name!r} has no closed-form region to compare with"
+        )
+    data = result.controller(name)
+    region = pairing[1].astype(bool) & data.computed
+    if not region.any():
+        return float("nan")
+    return float((data["balanced"].astype(bool) & region).sum() / region.sum())
 
 
 def controller_comparison(result, name: str, axes_mesh) -> dict:

@@ -7,7 +7,6 @@ from vhip_jax.cli.types import (
     NEGATIVE_VALUES,
     parse_axes,
     parse_fix,
-    parse_options,
     parse_state,
     positive_float,
 )
@@ -65,7 +64,6 @@ def cmd_plot_trajectory(args) -> int:
     states = [parse_state(text) for text in args.state]
     if any(state[1] <= 0 for state in states):
         raise UsageError("--state: z0 must be > 0 (the CoM starts above the ground)")
-    parse_options(args.option)  # refused before anything runs
     controllers = [controller_from_arguments(name, args.option) for name in args.controller]
     runs = simulate_runs(states, controllers, args.g, args.z_final, args.allow_pulling)
     path = plot_trajectories(

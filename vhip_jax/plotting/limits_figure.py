@@ -17,7 +17,8 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from vhip_jax.errors import ResultFileError, UsageError
+from vhip_jax.analysis.comparison import kept_fraction
+from vhip_jax.errors import UsageError
 from vhip_jax.plotting.roa_figures import draw_cells, draw_closed_form, model_text
 from vhip_jax.plotting.slices import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
@@ -55,20 +56,6 @@ def varying_limit(results) -> str:
             f"--figure limits needs files that differ in one limit only; these differ in: {what}"
         )
     return varying[0]
-
-
-def kept_fraction(result, name: str) -> float:
-    """Balanced states over the closed-form region's states, on the whole computed grid."""
-    pairing = result.paired_closed_form(name)
-    if pairing is None or pairing[0].kind != "region":
-        raise ResultFileError(
-            f"{str(result.path)!r}: controller {name!r} has no closed-form region to compare with"
-        )
-    data = result.controller(name)
-    region = pairing[1].astype(bool) & data.computed
-    if not region.any():
-        return math.nan
-    return float((data["balanced"].astype(bool) & region).sum() / region.sum())
 
 
 def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:

@@ -37,6 +37,11 @@ class InStep(NamedTuple):
     extrema: dict
 
 
+def reduce_extremum(field, running, value):
+    """The running extremum of a measured result field after one more value."""
+    return jnp.maximum(running, value) if field.reduction == MAX else jnp.minimum(running, value)
+
+
 def hermite_weights(fraction: float) -> tuple[float, float, float, float]:
     """Weights of ``y0``, ``h f0``, ``y1`` and ``h f1`` in the cubic Hermite interpolant at
     ``fraction`` of a step."""
@@ -64,7 +69,9 @@ def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int
     code = jnp.int8(UNDECIDED)
     fraction = jnp.ones_like(h)
     y_failed = y1
-    extrema = {}
+    extrema = {
+        field.name: -jnp.inf if field.reduction == MAX else jnp.inf for field in MEASURED_FIELDS
+    }
     for k in range(num_samples):
         at = (k + 1) / (num_samples + 1)
         w00, w10, w01, w11 = hermite_weights(at)
@@ -74,17 +81,10 @@ def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int
         counted = ~failed  # samples after the first failure are not on the path
         for field in MEASURED_FIELDS:
             value = field.measure(state, u, args.params.g)
-            if field.name not in extrema:
-                empty = -jnp.inf if field.reduction == MAX else jnp.inf
-                extrema[field.name] = jnp.where(counted, value, empty)
-            elif field.reduction == MAX:
-                extrema[field.name] = jnp.where(
-                    counted, jnp.maximum(extrema[field.name], value), extrema[field.name]
-                )
-            else:
-                extrema[field.name] = jnp.where(
-                    counted, jnp.minimum(extrema[field.name], value), extrema[field.name]
-                )
+            running = extrema[field.name]
+            extrema[field.name] = jnp.where(
+                counted, reduce_extremum(field, running, value), running
+            )
         sample = sample_code(state, u, args)
         fails = counted & (sample != UNDECIDED)
         code = jnp.where(fails, sample, code)

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 
 from vhip_jax.outcomes import IDLE_LANE, UNDECIDED, Outcome
-from vhip_jax.result_fields import MAX, MEASURED_FIELDS
+from vhip_jax.result_fields import MEASURED_FIELDS
 from vhip_jax.solve.problem import (
     SOLVERS,
     TrajectoryArgs,
@@ -35,7 +35,7 @@ from vhip_jax.solve.problem import (
     problem_functions,
     trajectory_args,
 )
-from vhip_jax.solve.in_step import scan_step
+from vhip_jax.solve.in_step import reduce_extremum, scan_step
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
@@ -208,11 +208,6 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         num_steps=num_steps,
         outcome=outcome.astype(jnp.int8),
     )
-
-
-def reduce_extremum(field, running, value):
-    """The running extremum of a measured result field after one more value."""
-    return jnp.maximum(running, value) if field.reduction == MAX else jnp.minimum(running, value)
 
 
 def _lane_result(lane: _Lane) -> dict:

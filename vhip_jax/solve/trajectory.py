@@ -10,7 +10,7 @@ import diffrax
 import jax
 import jax.numpy as jnp
 
-from vhip_jax.controller_plugins import ControllerReference, resolve
+from vhip_jax.controller_plugins import ControllerReference, parse_reference, resolve
 from vhip_jax.controllers import Controller
 from vhip_jax.model import normalized_leg_force
 from vhip_jax.outcomes import UNDECIDED, Outcome
@@ -30,8 +30,6 @@ def as_controller(controller) -> Controller:
     if isinstance(controller, Controller):
         return controller
     if isinstance(controller, str):
-        from vhip_jax.controller_plugins import parse_reference
-
         return resolve(parse_reference(controller))
     if isinstance(controller, ControllerReference):
         return resolve(controller)
