@@ -236,3 +236,14 @@ def check_traceable(controller: Controller, where: str) -> None:
                     f"controller {where!r}: {what} must return one number per state, got "
                     f"shape {output.shape[1:]} for one state"
                 )
+
+
+def as_controller(controller) -> Controller:
+    """A :class:`Controller`, or the built-in or plug-in one a name or import path gives."""
+    if isinstance(controller, Controller):
+        return controller
+    if isinstance(controller, str):
+        return resolve(parse_reference(controller))
+    if isinstance(controller, ControllerReference):
+        return resolve(controller)
+    raise TypeError(f"expected a Controller or a controller name, got {controller!r}")

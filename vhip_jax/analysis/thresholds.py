@@ -12,7 +12,7 @@ import numpy as np
 from vhip_jax.outcomes import Outcome
 from vhip_jax.solve.dispatch import simulate_states
 from vhip_jax.solve.settings import SolverSettings
-from vhip_jax.solve.trajectory import as_controller
+from vhip_jax.controller_plugins import as_controller
 
 
 class RayThresholds(NamedTuple):

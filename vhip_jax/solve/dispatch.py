@@ -23,7 +23,7 @@ from vhip_jax.defaults import LANES_PER_DEVICE
 from vhip_jax.solve.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
 from vhip_jax.solve.problem import DTYPES
 from vhip_jax.solve.settings import SolverSettings
-from vhip_jax.solve.trajectory import as_controller
+from vhip_jax.controller_plugins import as_controller
 
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 

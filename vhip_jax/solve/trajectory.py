@@ -10,7 +10,7 @@ import diffrax
 import jax
 import jax.numpy as jnp
 
-from vhip_jax.controller_plugins import ControllerReference, parse_reference, resolve
+from vhip_jax.controller_plugins import as_controller
 from vhip_jax.controllers import Controller
 from vhip_jax.model import normalized_leg_force
 from vhip_jax.outcomes import UNDECIDED, Outcome
@@ -23,17 +23,6 @@ from vhip_jax.solve.problem import (
 )
 from vhip_jax.solve.in_step import scan_step
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
-
-
-def as_controller(controller) -> Controller:
-    """A :class:`Controller`, or the built-in or plug-in one a name or import path gives."""
-    if isinstance(controller, Controller):
-        return controller
-    if isinstance(controller, str):
-        return resolve(parse_reference(controller))
-    if isinstance(controller, ControllerReference):
-        return resolve(controller)
-    raise TypeError(f"expected a Controller or a controller name, got {controller!r}")
 
 
 def benign_state(controller: Controller, params, tolerances):
