@@ -1,4 +1,4 @@
-"""Throughput benchmark: the project's sweep against a scipy loop and a naive diffrax vmap.
+"""Throughput benchmark: the sweep against a scipy loop, a naive diffrax vmap and numba.
 
 For each problem and controller, on the same initial states and at the same tolerances:
 
@@ -9,7 +9,10 @@ For each problem and controller, on the same initial states and at the same tole
    a random subset of the states (see ``experiments/baselines.py``);
 3. ``naive``: one jitted ``jax.vmap`` of ``diffrax.diffeqsolve`` over all the states (Tsit5,
    default PID controller, ``dt0=None``, no ``p = ln|x|``, no chunking), compiled ahead of
-   time so that compile and run are timed apart.
+   time so that compile and run are timed apart;
+4. ``numba``: the compiled per-state loop of ``experiments/numba_baseline.py`` (Tsit5, the
+   sweep's step-size control and stopping rule, ``prange`` over all cores) on all the
+   states, its compile paid beforehand (orbital_energy and clipped only).
 
 Problems: ``fig6``, the paper's Fig 6 slice (``z0 = zf``, ``zd0 = 0``, ``x0`` in
 [-0.5, 0.5] m, ``xd0`` in [-1.5, 1.5] m/s), and ``grid4d``, a 4D grid with ``zd0 != 0`` and
@@ -62,6 +65,7 @@ import scipy  # noqa: E402
 import vhip_jax  # noqa: E402
 import vhip_jax.float64  # noqa: E402, F401  (turns on float64)
 from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
+from numba_baseline import compile_baseline, run_baseline  # noqa: E402
 from vhip_jax import (  # noqa: E402
     Outcome,
     SolverSettings,
@@ -146,6 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="vector-field evaluations allowed per scipy state",
     )
     p.add_argument("--no-naive", action="store_true", help="skip the naive diffrax vmap")
+    p.add_argument("--no-numba", action="store_true", help="skip the numba per-state baseline")
     p.add_argument(
         "--sweep-repeats",
         type=int,
@@ -434,6 +439,30 @@ def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
 # ---------------------------------------------------------------------------------------
 
 
+def timed_numba(states: np.ndarray, controller: str, settings) -> dict:
+    """The numba per-state loop (``experiments/numba_baseline.py``) on all ``states``, on
+    every core; its compile is paid beforehand (:func:`compile_baseline`)."""
+    started = time.perf_counter()
+    outcome, steps = run_baseline(
+        states,
+        controller,
+        G,
+        Z_FINAL,
+        rtol=settings.rtol,
+        atol=settings.atol,
+        t_max=settings.t_max,
+        max_steps=settings.max_steps,
+    )
+    seconds = time.perf_counter() - started
+    return {
+        "states": len(states),
+        "run_s": seconds,
+        "states_per_s": len(states) / seconds,
+        "mean_steps": float(np.mean(steps)),
+        "outcome": outcome,
+    }
+
+
 def agreement(*outcomes) -> dict:
     """Fractions of states where all given outcome arrays agree: BALANCED or not, and code."""
     first = outcomes[0]
@@ -494,19 +523,30 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
     if not args.no_naive:
         naive = timed_naive(states, controller, config.settings)
         naive["memory"] = memory_mib()
+    numba = None
+    if not args.no_numba and controller in ("orbital_energy", "clipped"):
+        if "numba" not in warmups:
+            warmups["numba"] = compile_baseline()
+        numba = timed_numba(states, controller, config.settings)
+        numba["compile_s"] = warmups["numba"]
+        numba["memory"] = memory_mib()
     ratios = {"sweep_over_scipy": sweep["states_per_s"] / scipy_run["states_per_s"]}
     if naive is not None:
         ratios["sweep_over_naive"] = sweep["states_per_s"] / naive["states_per_s"]
+    if numba is not None:
+        ratios["sweep_over_numba"] = sweep["best_states_per_s"] / numba["states_per_s"]
     result = {
         "problem": problem,
         "controller": controller,
         "grid_shape": list(config.grid.shape),
         "sweep_sizes": {k: getattr(config, k) for k in ("chunk_size", "lanes_per_device")},
         "states": len(states),
-        "methods": {"sweep": sweep, "scipy": scipy_run, "naive": naive},
+        "methods": {"sweep": sweep, "scipy": scipy_run, "naive": naive, "numba": numba},
         "ratios": ratios,
         "agreement": compare(sweep, scipy_run, naive, subset),
     }
+    if numba is not None:
+        result["agreement"]["sweep_vs_numba_all"] = agreement(sweep["outcome"], numba["outcome"])
     print_result(result)
     return result
 
@@ -571,7 +611,12 @@ def print_result(r: dict) -> None:
         f"{'method':<14} {'states':>7} {'compile [s]':>12} {'run [s]':>9} {'states/s':>10}"
         f" {'steps/state':>12} {'peak RSS [MiB]':>15} {'RSS [MiB]':>10}"
     )
-    labels = {"sweep": "1 sweep", "scipy": "2 scipy RK45", "naive": "3 naive vmap"}
+    labels = {
+        "sweep": "1 sweep",
+        "scipy": "2 scipy RK45",
+        "naive": "3 naive vmap",
+        "numba": "4 numba loop",
+    }
     for key, label in labels.items():
         m = r["methods"][key]
         if m is None:
@@ -592,6 +637,8 @@ def print_result(r: dict) -> None:
     line = f"ratios: sweep/scipy {ratios['sweep_over_scipy']:.1f}x"
     if "sweep_over_naive" in ratios:
         line += f", sweep/naive {ratios['sweep_over_naive']:.2f}x"
+    if "sweep_over_numba" in ratios:
+        line += f", sweep (best)/numba {ratios['sweep_over_numba']:.2f}x"
     print(line)
     exceeded = r["methods"]["scipy"]["budget_exceeded"]
     if exceeded:
