@@ -41,7 +41,10 @@ import numpy as np
 
 
 def _host_devices_from_argv(argv) -> None:
-    """Apply ``--host-devices N`` before JAX is imported (it only acts at import time)."""
+    """Apply ``--host-devices N`` before JAX is imported (it only acts at import time);
+    without it, one device per core, as ``vhip-roa sweep`` does."""
+    if not any(arg.startswith("--host-devices") for arg in argv):
+        argv = [*argv, "--host-devices", str(len(os.sched_getaffinity(0)))]
     for i, arg in enumerate(argv):
         value = (
             arg.split("=", 1)[1]
@@ -204,8 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--host-devices",
         type=int,
         default=None,
-        help="number of XLA CPU devices (--xla_force_host_platform_device_count); "
-        "only when run as a script, applied before JAX is imported",
+        help="number of XLA CPU devices (--xla_force_host_platform_device_count; default: "
+        "one per core, as vhip-roa sweep); only when run as a script, applied before JAX "
+        "is imported",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the scipy subset")
     p.add_argument(
