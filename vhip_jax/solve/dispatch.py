@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from vhip_jax.defaults import LANES_PER_DEVICE
+from vhip_jax.solve.executable_cache import cache_key, load_or_compile
 from vhip_jax.solve.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
 from vhip_jax.solve.problem import DTYPES
 from vhip_jax.solve.settings import SolverSettings
@@ -44,6 +45,24 @@ def _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_dev
     # pmap even for one device: the same compiled program for every device count, so that
     # results agree to the last bit (jit and pmap may contract a * b + c differently).
     return jax.pmap(one, in_axes=(0, 0, None, None), devices=jax.local_devices()[:num_devices])
+
+
+@functools.lru_cache(maxsize=None)
+def _queue_program(controller, allow_pulling, settings, lanes_per_device, num_devices):
+    """The compiled :func:`_queue_runner` for its one argument shape: loaded from the
+    executable cache where it was kept (no tracing, no compile), else compiled."""
+    run = _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices)
+    dtype = DTYPES[settings.precision]
+    capacity = QUEUE_DEPTH * lanes_per_device
+    arguments = (
+        jax.ShapeDtypeStruct((num_devices, capacity, 4), dtype),
+        jax.ShapeDtypeStruct((num_devices,), jnp.int32),
+        jax.ShapeDtypeStruct((), dtype),
+        jax.ShapeDtypeStruct((), dtype),
+    )
+    devices = jax.local_devices()[:num_devices]
+    key = cache_key(controller, allow_pulling, settings, lanes_per_device, devices, arguments)
+    return load_or_compile(run, arguments, key)
 
 
 class PendingStates:
@@ -102,7 +121,7 @@ def dispatch_states(
             f"num_devices = {num_devices}: this process has {available} local JAX device(s); "
             "on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N sets how many"
         )
-    run = _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices)
+    run = _queue_program(controller, allow_pulling, settings, lanes_per_device, num_devices)
     g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
     capacity = QUEUE_DEPTH * lanes_per_device
     calls = []
