@@ -87,10 +87,12 @@ def without_measured_fields(controller, samples: int, repeats: int) -> float:
     """The lane loop with no measured result field (the module-level lists emptied)."""
     saved = lane_queue.MEASURED_FIELDS, problem.MEASURED_FIELDS, in_step.MEASURED_FIELDS
     lane_queue.MEASURED_FIELDS = problem.MEASURED_FIELDS = in_step.MEASURED_FIELDS = ()
+    jax.clear_caches()  # the field list is not part of the jit cache key
     try:
         return lane_loop(controller, samples, repeats)[0]
     finally:
         lane_queue.MEASURED_FIELDS, problem.MEASURED_FIELDS, in_step.MEASURED_FIELDS = saved
+        jax.clear_caches()
 
 
 def bare_step(controller, lane_axis: int, repeats: int, steps: int = 2000) -> float:
@@ -121,7 +123,9 @@ def bare_step(controller, lane_axis: int, repeats: int, steps: int = 2000) -> fl
 
 
 def kernel_profile(run, top: int = 12):
-    """``(kernel launches per loop iteration, [(name, share of kernel time)])``."""
+    """``(kernels run at every step, [(name, share of kernel time)])``: the kernels run at
+    least half as often as the most frequent one are those of the step loop."""
+    run()  # compiled before the trace (the ablations cleared JAX's caches)
     with tempfile.TemporaryDirectory() as directory:
         jax.profiler.start_trace(directory)
         run()
@@ -161,7 +165,10 @@ def main(argv=None) -> None:
     print(f"bare Tsit5 step, lanes first         {bare_step(controller, 0, args.repeats):6.1f}")
     print(f"bare Tsit5 step, lanes last          {bare_step(controller, -1, args.repeats):6.1f}")
     launches, kernels = kernel_profile(run)
-    print(f"\n# kernels of the lane loop ({samples} samples): {launches} per loop iteration")
+    print(
+        f"\n# kernels of the lane loop ({samples} samples): {launches} run at every step;"
+        " the most expensive:"
+    )
     for name, share in kernels:
         print(f"{share:6.1%}  {name}")
 

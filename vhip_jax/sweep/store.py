@@ -13,6 +13,7 @@ import contextlib
 import re
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import h5py
@@ -37,6 +38,10 @@ _HDF5_REASON = re.compile(r"error message = '([^']+)'")
 #: A write to HDF5 that fails leaves the library unable to close the file cleanly, so the
 #: store refuses to start one that the disk cannot hold.
 SPACE_MARGIN = 1 << 20
+#: A finished chunk is flushed to the result file (where readers of a running sweep see
+#: it) at once when the last flush is at least this old [s], else with a later chunk or
+#: when the file closes.
+FLUSH_INTERVAL_S = 0.5
 
 
 def failure_reason(error: BaseException) -> str:
@@ -92,6 +97,7 @@ class ResultStore:
         self.journal = Journal(self.path)
         self.num_chunks = config.grid.num_chunks(config.chunk_size)
         self._file = None
+        self._last_flush = -float("inf")  # the first chunk is flushed at once
 
     # ----------------------------------------------------------------------------------
     # Errors
@@ -283,8 +289,13 @@ class ResultStore:
             write_flat_range(f[name][field], start, values)
         f[PROGRESS_GROUP][SECONDS_GROUP][name][chunk] = seconds
         f[PROGRESS_GROUP][name][chunk] = 1
-        # One flush per chunk: the journal, not the HDF5 file, is what a resume trusts.
-        f.flush()
+        # Readers see what is flushed. A flush in SWMR mode costs about 25 ms, so it comes
+        # at most every FLUSH_INTERVAL_S (once per chunk it took a fifth of a 1e6-state
+        # sweep); the journal, not the HDF5 file, is what a resume trusts.
+        now = time.monotonic()
+        if now - self._last_flush >= FLUSH_INTERVAL_S:
+            f.flush()
+            self._last_flush = now
 
     def finish(self) -> bool:
         """Mark the file complete if every chunk is written; returns whether it is."""
