@@ -53,6 +53,7 @@ def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
     )
     printed = capsys.readouterr().out
     assert "states/s" in printed and "sweep/scipy" in printed and "sweep/naive" in printed
+    assert "4 numba loop" in printed and "sweep (best)/numba" in printed
     assert json.loads(out.read_text()) == json.loads(json.dumps(report))
     assert report["header"]["cpu_count"] >= 1 and report["header"]["versions"]["jax"]
 
@@ -61,7 +62,7 @@ def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
     # The sweep ran with the sizes given (lanes per device capped at the chunk size).
     assert result["sweep_sizes"] == {"chunk_size": 32, "lanes_per_device": 32}
     methods = result["methods"]
-    for name in ("sweep", "scipy", "naive"):
+    for name in ("sweep", "scipy", "naive", "numba"):
         check_rate(methods[name])
     assert methods["scipy"]["states"] == 8
     assert methods["sweep"]["compile_s"] > 0 and methods["naive"]["compile_s"] > 0
@@ -71,6 +72,13 @@ def test_benchmark_main_on_a_tiny_problem(bench, tmp_path, capsys):
     for pair, figures in result["agreement"].items():
         assert 0.0 <= figures["exact"] <= figures["balanced"] <= 1.0, pair
     assert result["agreement"]["sweep_vs_naive_all"]["states"] == 25
+    # The compiled loop solves the same problem with the same rules, step for step.
+    assert result["agreement"]["sweep_vs_numba_all"] == {
+        "states": 25,
+        "balanced": 1.0,
+        "exact": 1.0,
+    }
+    assert methods["numba"]["mean_steps"] == methods["sweep"]["mean_steps"]
 
     (row,) = report["scaling"]
     assert row["states"] == 16 and row["states_per_s"] > 0

@@ -18,7 +18,7 @@ from vhip_jax.solve.executable_cache import cache_key, controller_identity, load
 def cache_dir(tmp_path, monkeypatch):
     """A JAX cache directory of the test's own (the executables go beside it)."""
     monkeypatch.setattr(executable_cache, "jax_cache_setting", lambda: str(tmp_path / "xla"))
-    return tmp_path / "executables"
+    return tmp_path / "xla-executables"
 
 
 def _program():
@@ -56,7 +56,7 @@ def test_nothing_is_stored_without_a_jax_cache_or_a_key(tmp_path, monkeypatch):
     load_or_compile(_program(), ARGUMENTS, "entry.pkl")
     monkeypatch.setattr(executable_cache, "jax_cache_setting", lambda: str(tmp_path / "xla"))
     load_or_compile(_program(), ARGUMENTS, None)
-    assert not (tmp_path / "executables").exists()
+    assert not (tmp_path / "xla-executables").exists()
 
 
 def test_only_controllers_made_of_package_code_have_an_identity():

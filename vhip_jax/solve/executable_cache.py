@@ -3,7 +3,7 @@
 JAX's persistent compilation cache (which the CLI switches on) saves the XLA compile, but
 every process still traces and lowers the lane program first: about 0.7 s per controller,
 most of a small warm sweep. Here the compiled executable itself is serialized
-(``jax.experimental.serialize_executable``) next to JAX's cache, under a key of everything
+(``jax.experimental.serialize_executable``) beside JAX's cache, under a key of everything
 that shapes the program: the source of this package, the JAX and jaxlib versions, the
 platform, the devices and the host CPU (an executable is compiled for the host's
 instruction set), ``XLA_FLAGS``, the controller, the settings, the lane count, the device
@@ -93,10 +93,14 @@ def jax_cache_setting() -> str | None:
 
 
 def cache_directory() -> Path | None:
-    """Where executables are kept: beside JAX's persistent compilation cache, when one
-    is configured (the CLI configures one), else None (no caching)."""
+    """Where executables are kept: ``<JAX's cache>-executables`` beside JAX's persistent
+    compilation cache (``~/.cache/vhip_jax/xla-executables`` from the CLI), when one is
+    configured, else None (no caching)."""
     jax_cache = jax_cache_setting()
-    return Path(jax_cache).parent / "executables" if jax_cache else None
+    if not jax_cache:
+        return None
+    path = Path(jax_cache)
+    return path.with_name(path.name + "-executables")
 
 
 def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, arguments):
