@@ -4,6 +4,9 @@
 otherwise); ``small_config`` parses it into a :class:`vhip_jax.SweepConfig`.
 """
 
+import importlib.util
+from pathlib import Path
+
 import vhip_jax
 from vhip_jax.defaults import G, Z_FINAL
 
@@ -72,3 +75,12 @@ def config_text(
 def small_config(controllers=ALL_CONTROLLERS, **options) -> "vhip_jax.SweepConfig":
     """``config_text(controllers, **options)`` parsed and validated."""
     return vhip_jax.parse_config(config_text(controllers, **options))
+
+
+def load_experiment(name: str):
+    """The module ``experiments/<name>.py`` (the experiments are scripts, not a package)."""
+    path = Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -1,26 +1,20 @@
 """Smoke test of the throughput benchmark script (experiments/bench_throughput.py) on a
 tiny problem."""
 
-import importlib.util
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import load_experiment
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES
-
-BENCH = Path(__file__).resolve().parents[1] / "experiments" / "bench_throughput.py"
 
 
 @pytest.fixture(scope="module")
 def bench():
-    spec = importlib.util.spec_from_file_location("bench_throughput", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("bench_throughput")
 
 
 def check_rate(method):

@@ -1,22 +1,15 @@
 """The numba baseline of the benchmark solves the sweep's problem: same outcomes, same steps."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import vhip_jax
-
-BASELINE = Path(__file__).resolve().parents[1] / "experiments" / "numba_baseline.py"
+from helpers import load_experiment
 
 
 @pytest.fixture(scope="module")
 def baseline():
-    spec = importlib.util.spec_from_file_location("numba_baseline", BASELINE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("numba_baseline")
 
 
 @pytest.mark.parametrize("controller", ["orbital_energy", "clipped"])
