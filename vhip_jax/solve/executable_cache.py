@@ -26,6 +26,7 @@ import tempfile
 from pathlib import Path
 
 import jax
+import jaxlib
 from jax.experimental import serialize_executable
 
 import vhip_jax
@@ -111,7 +112,7 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     description = {
         "package": package_digest(),
         "jax": jax.__version__,
-        "jaxlib": jax.lib.version_str if hasattr(jax.lib, "version_str") else "",
+        "jaxlib": jaxlib.__version__,
         "platform": [jax.default_backend(), [d.device_kind for d in devices]],
         "host": host_description(),
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
