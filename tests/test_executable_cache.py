@@ -1,6 +1,7 @@
 """The on-disk cache of compiled lane programs: keys, loading, refusal of foreign code."""
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -57,6 +58,28 @@ def test_nothing_is_stored_without_a_jax_cache_or_a_key(tmp_path, monkeypatch):
     monkeypatch.setattr(executable_cache, "jax_cache_setting", lambda: str(tmp_path / "xla"))
     load_or_compile(_program(), ARGUMENTS, None)
     assert not (tmp_path / "xla-executables").exists()
+
+
+def test_a_program_that_cannot_be_stored_only_costs_the_compile(cache_dir, monkeypatch):
+    def refuse(compiled):
+        raise ValueError("not serializable")
+
+    monkeypatch.setattr(executable_cache.serialize_executable, "serialize", refuse)
+    compiled = load_or_compile(_program(), ARGUMENTS, "entry.pkl")
+    np.testing.assert_allclose(np.asarray(compiled(jnp.zeros(8), 3.0)), np.ones(8))
+    assert not cache_dir.exists() or not any(cache_dir.iterdir())
+
+
+def test_wrappers_of_package_functions_have_no_identity():
+    from vhip_jax.controllers import orbital_energy_input
+
+    @functools.wraps(orbital_energy_input)
+    def doubled(state, params):  # same __module__ and __qualname__, other code
+        return 2.0 * orbital_energy_input(state, params)
+
+    assert executable_cache.function_identity(orbital_energy_input) is not None
+    assert executable_cache.function_identity(doubled) is None
+    assert executable_cache.function_identity(functools.partial(orbital_energy_input)) is None
 
 
 def test_only_controllers_made_of_package_code_have_an_identity():

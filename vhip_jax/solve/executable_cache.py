@@ -9,20 +9,25 @@ platform, the devices and the host CPU (an executable is compiled for the host's
 instruction set), ``XLA_FLAGS``, the controller, the settings, the lane count, the device
 count and the queue shape.
 
-Only controllers whose every function lives in this package (the built-in ones, with the
-closure values of the adapted ones such as ``saturated``) are cached: their code is
-hashed with the package. A plug-in's code can import anything, so its programs go through
-JAX's own cache only. A cache file that cannot be read is compiled anew and replaced.
+Only controllers whose every function is a plain function defined in this package's files
+(the built-in ones, with the closure values and defaults of the adapted ones such as
+``saturated``) are cached: their code is hashed with the package. A plug-in's code can
+import anything, so its programs go through JAX's own cache only. A cache file that cannot
+be read is compiled anew and replaced; one that cannot be written only costs the compile.
+The folder is created private (mode 0700): its files are unpickled, so they must be the
+user's own.
 """
 
 import dataclasses
 import functools
 import hashlib
+import importlib.metadata
 import json
 import os
 import pickle
 import platform
 import tempfile
+import types
 from pathlib import Path
 
 import jax
@@ -35,44 +40,71 @@ import vhip_jax
 _PLAIN = (int, float, str, bool, type(None))
 
 
-@functools.lru_cache(maxsize=1)
-def package_digest() -> str:
+PACKAGE_ROOT = Path(vhip_jax.__file__).resolve().parent
+#: Libraries whose code is traced into the lane program besides JAX.
+TRACED_LIBRARIES = ("diffrax", "equinox", "lineax", "optimistix", "numpy")
+
+
+def _package_digest() -> str:
     """sha256 of every Python source file of this package."""
     digest = hashlib.sha256()
-    root = Path(vhip_jax.__file__).parent
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode())
+    for path in sorted(PACKAGE_ROOT.rglob("*.py")):
+        digest.update(str(path.relative_to(PACKAGE_ROOT)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
+#: Taken when the solver is imported, so that an edit made later in a long-lived process
+#: (a notebook, a Dask worker) cannot file the old program under the new source.
+PACKAGE_DIGEST = _package_digest()
+
+
 @functools.lru_cache(maxsize=1)
 def host_description() -> str:
-    """The CPU model and its instruction-set flags (Linux), or the platform string."""
+    """The machine, and its CPU model and instruction-set features (Linux ``cpuinfo``)."""
+    keys = ("model name", "flags", "Features", "CPU implementer", "CPU architecture", "CPU part")
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
-        return platform.platform()
-    keep = [line for line in lines if line.startswith(("model name", "flags"))][:2]
-    return "\n".join(keep) or platform.platform()
+        lines = []
+    seen, keep = set(), []
+    for line in lines:
+        key = line.split(":", 1)[0].strip()
+        if key in keys and key not in seen:
+            seen.add(key)
+            keep.append(line)
+    return "\n".join([platform.platform(), platform.machine(), *keep])
+
+
+def _plain(value) -> bool:
+    return isinstance(value, _PLAIN) or (
+        isinstance(value, tuple) and all(_plain(item) for item in value)
+    )
 
 
 def function_identity(function):
-    """A JSON-ready identity of a function defined in this package, or None: its module,
-    qualified name and the plain values (or package functions) its closure holds."""
-    module = getattr(function, "__module__", "") or ""
-    if not module.startswith("vhip_jax."):
+    """A JSON-ready identity of a plain function defined in this package's files, or
+    None: its file, qualified name, defaults and the plain values (or such functions) its
+    closure holds. Wrappers (``functools.wraps`` copies the name, not the code), bound
+    methods, partials and callable objects have none."""
+    if not isinstance(function, types.FunctionType):
         return None
-    cells = []
-    for cell in getattr(function, "__closure__", None) or ():
-        value = cell.cell_contents
-        if isinstance(value, _PLAIN):
-            cells.append(value)
-        elif callable(value) and function_identity(value) is not None:
-            cells.append(function_identity(value))
+    code_file = Path(function.__code__.co_filename).resolve()
+    if PACKAGE_ROOT not in code_file.parents:
+        return None
+    values = []
+    for value in (
+        *(cell.cell_contents for cell in function.__closure__ or ()),
+        *(function.__defaults__ or ()),
+        *(function.__kwdefaults__ or {}).values(),
+    ):
+        if _plain(value):
+            values.append(value)
+        elif function_identity(value) is not None:
+            values.append(function_identity(value))
         else:
             return None
-    return [module, function.__qualname__, cells]
+    return [str(code_file.relative_to(PACKAGE_ROOT)), function.__qualname__, values]
 
 
 def controller_identity(controller):
@@ -110,10 +142,11 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     if identity is None:
         return None
     description = {
-        "package": package_digest(),
+        "package": PACKAGE_DIGEST,
         "jax": jax.__version__,
         "jaxlib": jaxlib.__version__,
-        "platform": [jax.default_backend(), [d.device_kind for d in devices]],
+        "libraries": {name: importlib.metadata.version(name) for name in TRACED_LIBRARIES},
+        "platform": [jax.default_backend(), [[d.id, d.device_kind] for d in devices]],
         "host": host_description(),
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
         "x64": bool(jax.config.jax_enable_x64),
@@ -140,12 +173,20 @@ def load_or_compile(function, arguments, key: str | None):
             pass
     compiled = function.lower(*arguments).compile()
     if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            payload = pickle.dumps(serialize_executable.serialize(compiled))
-            with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as tmp:
-                tmp.write(payload)
-            os.replace(tmp.name, path)
-        except OSError:
-            pass  # an unwritable cache only costs the compile next time
+        _store(compiled, path)
     return compiled
+
+
+def _store(compiled, path: Path) -> None:
+    """Write ``compiled`` to ``path`` atomically; any failure only costs the compile next
+    time (a program serialization does not support, a full disk, ...)."""
+    tmp = None
+    try:
+        payload = pickle.dumps(serialize_executable.serialize(compiled))
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as tmp:
+            tmp.write(payload)
+        os.replace(tmp.name, path)
+    except Exception:  # noqa: BLE001
+        if tmp is not None:
+            Path(tmp.name).unlink(missing_ok=True)
