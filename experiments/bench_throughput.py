@@ -204,6 +204,13 @@ def build_parser() -> argparse.ArgumentParser:
         "config's default)",
     )
     p.add_argument(
+        "--in-step-samples",
+        type=int,
+        default=None,
+        help="sweep [solver] in_step_samples (default: the config's, 5); 0 tests step ends "
+        "only, as the numba baseline does",
+    )
+    p.add_argument(
         "--host-devices",
         type=int,
         default=None,
@@ -350,8 +357,12 @@ def config_text(axes: dict, controller: str, args) -> str:
 
 
 def solver_sizes(args) -> dict:
-    """The sweep's chunk_size and lanes_per_device keys that were given on the command line."""
-    sizes = {"chunk_size": args.chunk_size, "lanes_per_device": args.lanes_per_device}
+    """The sweep's [solver] keys that were given on the command line."""
+    sizes = {
+        "chunk_size": args.chunk_size,
+        "lanes_per_device": args.lanes_per_device,
+        "in_step_samples": args.in_step_samples,
+    }
     keys = {key: value for key, value in sizes.items() if value is not None}
     keys["precision"] = f'"{args.precision}"'
     return keys
