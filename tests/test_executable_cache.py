@@ -2,6 +2,10 @@
 
 import dataclasses
 import functools
+import os
+import shutil
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -9,6 +13,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import config_text
 from vhip_jax.controllers import saturated_controller
 from vhip_jax.limits import Limits
 from vhip_jax.solve import executable_cache
@@ -107,3 +112,34 @@ def test_the_key_follows_settings_and_closure_values():
     assert key(capped) != key(capped, dataclasses.replace(settings, rtol=1e-7))
     outside = vhip_jax.Controller(name="mine", command=lambda state, params: 0.0 * state[0])
     assert key(outside) is None
+
+
+def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
+    """Fresh HOME: a cold sweep, then one whose executables were deleted while JAX's cache
+    holds the programs, then one that would load what that second run stored (an
+    executable JAX loaded from its own cache serializes incompletely: it was stored and
+    failed to run with "Function ... not found"). All three give the same arrays."""
+    config = tmp_path / "small.toml"
+    grid = {"x0": (-0.4, -0.1, 7), "xd0": (0.5, 1.5, 7)}
+    config.write_text(config_text(["clipped"], grid=grid))
+    environment = {
+        key: value for key, value in os.environ.items() if not key.startswith(("JAX_", "VHIP_"))
+    }
+    environment["HOME"] = str(tmp_path / "home")
+    executables = tmp_path / "home" / ".cache" / "vhip_jax" / "xla-executables"
+    outcomes = []
+    for run in range(3):
+        if run == 1:
+            shutil.rmtree(executables)
+        output = tmp_path / f"run{run}.h5"
+        subprocess.run(
+            [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o", str(output), "-q"],
+            env=environment,
+            check=True,
+            capture_output=True,
+        )
+        outcomes.append(vhip_jax.read_result_file(output).controller("clipped")["min_u"])
+        if run == 0:
+            assert any(executables.iterdir())  # the cold run stored its fresh executable
+    np.testing.assert_array_equal(outcomes[0], outcomes[1])
+    np.testing.assert_array_equal(outcomes[0], outcomes[2])

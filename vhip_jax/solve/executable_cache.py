@@ -14,6 +14,10 @@ Only controllers whose every function is a plain function defined in this packag
 ``saturated``) are cached: their code is hashed with the package. A plug-in's code can
 import anything, so its programs go through JAX's own cache only. A cache file that cannot
 be read is compiled anew and replaced; one that cannot be written only costs the compile.
+Only freshly compiled executables are kept: one that JAX served from its own persistent
+cache serializes incompletely on the CPU (loaded again, it failed to run), so after such a
+hit the program is traced again on every run until JAX's entry is gone (as without this
+cache).
 The folder is created private (mode 0700): its files are unpickled, so they must be the
 user's own.
 """
@@ -57,6 +61,19 @@ def _package_digest() -> str:
 #: Taken when the solver is imported, so that an edit made later in a long-lived process
 #: (a notebook, a Dask worker) cannot file the old program under the new source.
 PACKAGE_DIGEST = _package_digest()
+
+#: Event JAX records when a compile is served from its persistent cache.
+_JAX_CACHE_HIT = "/jax/compilation_cache/cache_hits"
+_jax_cache_hits = 0
+
+
+def _count_jax_cache_hits(event: str, **_) -> None:
+    global _jax_cache_hits
+    if event == _JAX_CACHE_HIT:
+        _jax_cache_hits += 1
+
+
+jax.monitoring.register_event_listener(_count_jax_cache_hits)
 
 
 @functools.lru_cache(maxsize=1)
@@ -171,8 +188,11 @@ def load_or_compile(function, arguments, key: str | None):
             return serialize_executable.deserialize_and_load(*payload)
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
+    hits = _jax_cache_hits
     compiled = function.lower(*arguments).compile()
-    if path is not None:
+    # An executable JAX loaded from its own cache serializes incompletely on the CPU (run
+    # after loading, it failed with "Function ... not found"): only fresh ones are kept.
+    if path is not None and _jax_cache_hits == hits:
         _store(compiled, path)
     return compiled
 
