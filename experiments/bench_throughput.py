@@ -68,6 +68,7 @@ import scipy  # noqa: E402
 import vhip_jax  # noqa: E402
 import vhip_jax.float64  # noqa: E402, F401  (turns on float64)
 from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
+from numba_baseline import CONTROLLERS as NUMBA_CONTROLLERS  # noqa: E402
 from numba_baseline import compile_baseline, run_baseline  # noqa: E402
 from vhip_jax import (  # noqa: E402
     Outcome,
@@ -373,8 +374,21 @@ def problem_axes(name: str, args) -> dict:
 
 
 # ---------------------------------------------------------------------------------------
-# The three methods
+# The methods
 # ---------------------------------------------------------------------------------------
+
+
+def method_figures(states: int, seconds: float, mean_steps: float, outcome, **extra) -> dict:
+    """What every method reports: states, run time [s], states/s, mean steps per state and
+    the outcome codes, with ``extra`` figures."""
+    return {
+        "states": states,
+        "run_s": seconds,
+        "states_per_s": states / seconds,
+        "mean_steps": float(mean_steps),
+        "outcome": outcome,
+        **extra,
+    }
 
 
 def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> dict:
@@ -386,15 +400,13 @@ def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> d
     seconds = time.perf_counter() - started
     result = read_result_file(path).controllers[controller]
     path.unlink()
-    n = config.grid.size
-    return {
-        "states": n,
-        "run_s": seconds,
-        "states_per_s": n / seconds,
-        "mean_steps": float(np.mean(result["num_steps"])),
-        "outcome": result["outcome"].reshape(-1),
-        "config": config,
-    }
+    return method_figures(
+        config.grid.size,
+        seconds,
+        np.mean(result["num_steps"]),
+        result["outcome"].reshape(-1),
+        config=config,
+    )
 
 
 def sweep_warmup(controller: str, args, workdir: Path) -> float:
@@ -417,14 +429,10 @@ def timed_scipy(states: np.ndarray, controller: str, settings, args) -> dict:
         max_step=args.scipy_max_step,
     )
     seconds = time.perf_counter() - started
-    return {
-        "states": len(states),
-        "run_s": seconds,
-        "states_per_s": len(states) / seconds,
-        "mean_steps": float(np.mean(nfev) / 6.0),  # RK45: 6 evaluations per step
-        "budget_exceeded": int(exceeded),
-        "outcome": outcome,
-    }
+    # RK45: 6 evaluations per step
+    return method_figures(
+        len(states), seconds, np.mean(nfev) / 6.0, outcome, budget_exceeded=int(exceeded)
+    )
 
 
 def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
@@ -438,20 +446,14 @@ def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
     started = time.perf_counter()
     outcome, steps = jax.block_until_ready(compiled(batch, g, zf))
     seconds = time.perf_counter() - started
-    return {
-        "states": len(states),
-        "compile_s": compile_s,
-        "run_s": seconds,
-        "states_per_s": len(states) / seconds,
-        "mean_steps": float(np.mean(steps)),
-        "max_steps_taken": int(np.max(steps)),
-        "outcome": np.asarray(outcome),
-    }
-
-
-# ---------------------------------------------------------------------------------------
-# Comparison
-# ---------------------------------------------------------------------------------------
+    return method_figures(
+        len(states),
+        seconds,
+        np.mean(steps),
+        np.asarray(outcome),
+        compile_s=compile_s,
+        max_steps_taken=int(np.max(steps)),
+    )
 
 
 def timed_numba(states: np.ndarray, controller: str, settings) -> dict:
@@ -468,14 +470,12 @@ def timed_numba(states: np.ndarray, controller: str, settings) -> dict:
         t_max=settings.t_max,
         max_steps=settings.max_steps,
     )
-    seconds = time.perf_counter() - started
-    return {
-        "states": len(states),
-        "run_s": seconds,
-        "states_per_s": len(states) / seconds,
-        "mean_steps": float(np.mean(steps)),
-        "outcome": outcome,
-    }
+    return method_figures(len(states), time.perf_counter() - started, np.mean(steps), outcome)
+
+
+# ---------------------------------------------------------------------------------------
+# Comparison
+# ---------------------------------------------------------------------------------------
 
 
 def agreement(*outcomes) -> dict:
@@ -539,7 +539,7 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
         naive = timed_naive(states, controller, config.settings)
         naive["memory"] = memory_mib()
     numba = None
-    if not args.no_numba and controller in ("orbital_energy", "clipped"):
+    if not args.no_numba and controller in NUMBA_CONTROLLERS:
         if "numba" not in warmups:
             warmups["numba"] = compile_baseline()
         numba = timed_numba(states, controller, config.settings)

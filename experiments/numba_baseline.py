@@ -71,6 +71,8 @@ UNDECIDED = -2
 POSITION_TOL, VELOCITY_TOL, FOOT_DISTANCE, SINGULARITY_TOL = 1e-4, 1e-3, 1e-12, 1e-6
 
 _JIT = dict(error_model="numpy", fastmath=False, cache=False)
+#: The laws the baseline has.
+CONTROLLERS = ("orbital_energy", "clipped")
 
 
 @nb.njit(inline="always", **_JIT)
@@ -140,7 +142,6 @@ def solve_one(x, z, xd, zd, g, zf, clipped, rtol, atol, t_max, max_steps, pi):
     k1x, k1z, k1xd, k1zd, k1p = xd, zd, x * u, -g + z * u, xd / x
 
     # diffrax's initial step (_select_initial_step), RMS norm over the 5 components.
-    def_scale = 0.0
     d0 = (
         sq_scaled(x, x, x, rtol, atol)
         + sq_scaled(z, z, z, rtol, atol)
@@ -155,7 +156,7 @@ def solve_one(x, z, xd, zd, g, zf, clipped, rtol, atol, t_max, max_steps, pi):
         + sq_scaled(k1zd, zd, zd, rtol, atol)
         + sq_scaled(k1p, p, p, rtol, atol)
     )
-    d0 = math.sqrt(d0 / 5.0) + def_scale
+    d0 = math.sqrt(d0 / 5.0)
     d1 = math.sqrt(d1 / 5.0)
     if d0 < 1e-5 or d1 < 1e-5:
         h0 = 1e-6
@@ -305,8 +306,8 @@ def compile_baseline() -> float:
 
 def run_baseline(states, controller, g, z_final, *, rtol, atol, t_max, max_steps, pi=False):
     """Outcomes and steps of ``states`` for "orbital_energy" or "clipped"."""
-    if controller not in ("orbital_energy", "clipped"):
-        raise ValueError(f"the numba baseline has orbital_energy and clipped, not {controller!r}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"the numba baseline has {' and '.join(CONTROLLERS)}, not {controller!r}")
     states = np.ascontiguousarray(states, dtype=np.float64)
     clipped = controller == "clipped"
     return solve_all(states, g, z_final, clipped, rtol, atol, t_max, max_steps, pi)
@@ -335,7 +336,7 @@ def main(argv=None) -> None:
         states = _grid((n, 1, n, 1))
         states[:, 1], states[:, 3] = 1.0, 0.0
     print(f"compile {compile_baseline():.1f} s, {nb.get_num_threads()} threads")
-    for controller in ("orbital_energy", "clipped"):
+    for controller in CONTROLLERS:
         started = time.perf_counter()
         codes, steps = run_baseline(
             states,

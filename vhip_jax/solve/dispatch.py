@@ -29,7 +29,6 @@ from vhip_jax.controller_plugins import as_controller
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 
 
-@functools.lru_cache(maxsize=None)
 def _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices):
     """``(queues (D, capacity, 4), counts (D,), g, z_final) -> results`` of shape
     ``(D, capacity)``, one queue per device."""

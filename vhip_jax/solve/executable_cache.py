@@ -40,7 +40,8 @@ from jax.experimental import serialize_executable
 
 import vhip_jax
 
-#: Plain values a closure may hold for its function to be identified by its source.
+#: Plain values a closure or default may hold for its function to be identified by its
+#: source.
 _PLAIN = (int, float, str, bool, type(None))
 
 
