@@ -3,7 +3,8 @@
 With this folder on the Python path (``PYTHONPATH=experiments/plugins``), a config names
 them as ``"user_controllers:pd_height"`` (a factory taking the gains from
 ``[controllers.options."user_controllers:pd_height"]``) and
-``"user_controllers:orbital_energy_copy"`` (a ``Controller``). See the README, "Your own
+``"user_controllers:orbital_energy_copy"`` (a ``Controller``) and
+``"user_controllers:capture_point"`` (a factory). See the README, "Your own
 controller", and ``configs/pd_height.toml``.
 """
 
@@ -58,3 +59,40 @@ orbital_energy_copy = vhip_jax.Controller(
     description="the orbital energy controller (20), a user's copy without singularity margin",
     closed_form="orbital_energy_25",
 )
+
+
+def capture_point(pole: float = 4.0) -> vhip_jax.Controller:
+    """Capture-point feedback with height regulation:
+    ``u = max(w^2 - ka (a + w) - kz (z - zf) - kd zd, 0)`` [1/s^2], ``a = xd / x`` [1/s],
+    ``w = sqrt(g / zf)`` [1/s].
+
+    ``a = -w`` is the capture-point line of a LIP at ``z_final``; the gains put the
+    linearization in ``(a, z, zd)`` about ``(-w, zf, 0)`` at a triple pole ``-pole``. Like
+    (20) it reads ``a = xd / x``, so it is not defined at ``x = 0`` (the command there is
+    ``max(-inf, 0) = 0`` or ``+inf`` depending on the signs of ``xd`` and of the zero), and
+    its ballistic phases (``u = 0``) need the foot guard. It is symmetric under
+    ``(x, xd) -> (-x, -xd)``.
+
+    Args:
+        pole: ``p`` [1/s] > 0, the closed loop's triple pole is at ``-p``.
+    """
+    if not pole > 0:
+        raise ValueError(f"pole must be > 0, got {pole}")
+
+    def command(state, params):
+        x, z, xd, zd = state[0], state[1], state[2], state[3]
+        zf = params.z_final
+        w = jnp.sqrt(params.g / zf)
+        # det(sI - A) = (s + pole)^3 for the linearization A in (a, z, zd).
+        ka = (pole + 2.0 * w) ** 3 / (3.0 * w**2)
+        kd = (3.0 * pole + 2.0 * w - ka) / zf
+        kz = (3.0 * pole**2 + w**2 + 2.0 * w * zf * kd) / zf
+        a = xd / x
+        return jnp.maximum(w**2 - ka * (a + w) - kz * (z - zf) - kd * zd, 0.0)
+
+    return vhip_jax.Controller(
+        name="capture_point",
+        command=command,
+        description=f"capture-point feedback with height regulation, triple pole at -{pole:g} 1/s",
+        may_pull=False,
+    )

@@ -67,7 +67,8 @@ def classify_state(
         state: ``(x, z, xd, zd)`` [m, m, m/s, m/s].
         u: input commanded at that state [1/s^2].
         z_target: height of the controller's fixed point [m].
-        x_initial: initial horizontal position [m], to tell DIVERGED from PASSED_FOOT.
+        x_initial: initial horizontal position [m], to tell DIVERGED from PASSED_FOOT
+            and a start at the foot (``x0 = 0``) from reaching it.
         margin, margin_initial: the controller's singularity margin [-] at the state and
             at the initial state.
         defined_at_foot: whether the controller's input is finite at ``x = 0`` here (then
@@ -78,7 +79,10 @@ def classify_state(
         limits: the :class:`vhip_jax.limits.Limits` (static).
     """
     x, z, xd, zd = state[0], state[1], state[2], state[3]
-    moving_away = (x * xd >= 0) & (x != 0)
+    # A start at the foot (x0 = 0) is not "reaching" it: it moves off the foot, or, at
+    # xd0 = 0, stays above it while the law moves the height.
+    on_starting_foot = (x == 0) & (x_initial == 0)
+    moving_away = (x * xd >= 0) & ((x != 0) | (on_starting_foot & (xd != 0)))
     if allow_pulling:
         moving_away = moving_away & (jnp.abs(x) > tolerances.escape_distance)
     converged = (
@@ -99,7 +103,7 @@ def classify_state(
             Outcome.SINGULAR,
         ),
         (
-            jnp.abs(x) <= tolerances.foot_distance,
+            (jnp.abs(x) <= tolerances.foot_distance) & ~on_starting_foot,
             jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR),
         ),
         # Moving away is a fact about the state, whatever the law: it comes before PULLED

@@ -33,6 +33,7 @@ from vhip_jax.solve.problem import (
     augmented_state,
     error_norm,
     problem_functions,
+    start_state,
     trajectory_args,
 )
 from vhip_jax.solve.in_step import reduce_extremum, scan_step
@@ -94,6 +95,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
     """A lane at ``t = 0`` of ``state0`` (a state not decided there), as ``diffeqsolve``
     starts: the PID controller's initial step on the bare term, the solver's first stage."""
     term, solver = parts.term, parts.solver
+    state0 = start_state(state0)
     args = trajectory_args(controller, state0, g, z_final)
     y0 = augmented_state(state0)
     t0 = jnp.zeros_like(state0[0])
@@ -235,6 +237,7 @@ _STATIC = ("controller", "allow_pulling", "settings", "lanes", "refill_every", "
 def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
     """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
     input), or ``UNDECIDED``."""
+    state0 = start_state(state0)
     args = trajectory_args(controller, state0, g, z_final)
     u, measured = parts.measure(augmented_state(state0), args)
     return {

@@ -82,11 +82,27 @@ class TrajectoryArgs(NamedTuple):
     defined_at_foot: jnp.ndarray
 
 
+def start_state(state0):
+    """``state0`` with a zero ``x0`` given the sign of the side it approaches from.
+
+    The model is symmetric under ``(x, xd) -> (-x, -xd)``, but IEEE zeros are signed, and a
+    law that reads ``a = xd / x`` gets ``+inf`` or ``-inf`` at ``x = +0`` depending on the
+    sign of ``xd`` alone. Taking ``x0 = 0`` as ``-0`` when ``xd0 > 0`` and ``+0`` when
+    ``xd0 < 0`` (the limit of starts with ``x0 xd0 < 0``) makes every computation of a
+    mirrored pair of starts mirrored, bit for bit.
+    """
+    x0 = state0[0]
+    return state0.at[0].set(jnp.where(x0 == 0, jnp.copysign(jnp.zeros_like(x0), -state0[2]), x0))
+
+
 def trajectory_args(controller: Controller, state0, g, z_final) -> TrajectoryArgs:
-    """Per-trajectory constants: parameters and what the decision rule needs of the start."""
+    """Per-trajectory constants: parameters and what the decision rule needs of the start
+    (``state0`` as :func:`start_state` gives it)."""
     params = ControlParameters(g, z_final, state0[1])
-    # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once.
-    at_foot = jnp.isfinite(controller.command(state0.at[0].set(0.0), params))
+    # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once,
+    # at the zero of the side the state starts on (a = xd / x is +-inf there, by that sign).
+    foot = jnp.copysign(jnp.zeros_like(state0[0]), state0[0])
+    at_foot = jnp.isfinite(controller.command(state0.at[0].set(foot), params))
     margin = singularity_margin(controller, state0, params)
     return TrajectoryArgs(params, state0[0], margin, at_foot)
 
@@ -113,7 +129,12 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
         state = y[:4]
         u = controller.command(state, args.params)
         xdd, zdd = vhip_acceleration(state, u, args.params.g)
-        log_distance_rate = y[2] / y[0] if controller.foot_guard else jnp.zeros_like(y[4])
+        # x = 0 exactly only on a start at the foot with xd0 = 0, which stays there.
+        log_distance_rate = (
+            jnp.where(y[0] == 0, 0.0, y[2] / y[0])
+            if controller.foot_guard
+            else jnp.zeros_like(y[4])
+        )
         return jnp.stack([y[2], y[3], xdd, zdd, log_distance_rate])
 
     def measure(y, args):
@@ -147,5 +168,7 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
 
 
 def augmented_state(state):
-    """``(x, z, xd, zd, ln|x|)``: the integrated vector of ``state``."""
-    return jnp.concatenate([state, jnp.log(jnp.abs(state[:1]))])
+    """``(x, z, xd, zd, ln|x|)``: the integrated vector of ``state`` (``ln|x|`` is 0 at
+    ``x = 0``: only its rate matters to the step-size control)."""
+    distance = jnp.abs(state[:1])
+    return jnp.concatenate([state, jnp.log(jnp.where(distance == 0, 1.0, distance))])

@@ -19,6 +19,7 @@ from vhip_jax.solve.problem import (
     augmented_state,
     error_norm,
     problem_functions,
+    start_state,
     trajectory_args,
 )
 from vhip_jax.solve.in_step import scan_step
@@ -130,6 +131,7 @@ def simulate_trajectory(
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
     vector_field, _, decide, sample_code = problem_functions(controller, allow_pulling, settings)
+    state0 = start_state(state0)
     args = trajectory_args(controller, state0, g, z_final)
     initial = decide(state0, args)
     started = initial == UNDECIDED
