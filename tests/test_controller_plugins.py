@@ -164,7 +164,7 @@ def test_resume_after_the_plugin_module_changed_is_refused(tmp_path, monkeypatch
     vhip_jax.run_sweep(before, output, resume=True, progress=False)  # unchanged: accepted
 
     module.write_text(module.read_text() + "# tuned\n")
-    with pytest.raises(vhip_jax.ResultFileError, match="different config"):
+    with pytest.raises(vhip_jax.ResultFileError, match="source of plug-in 'lab_controllers:"):
         vhip_jax.run_sweep(vhip_jax.parse_config(text), output, resume=True, progress=False)
 
 

@@ -95,7 +95,7 @@ def test_resume_refuses_another_config(tmp_path):
     out = tmp_path / "a.h5"
     vhip_jax.run_sweep(config(), out, progress=False)
     other = config(grid={"xd0": (-1.5, 1.5, 25)})
-    with pytest.raises(ResultFileError, match="different config"):
+    with pytest.raises(ResultFileError, match=r"different config: \[grid\] xd0.num: 24 -> 25;"):
         vhip_jax.run_sweep(other, out, resume=True, progress=False)
 
 

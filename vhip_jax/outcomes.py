@@ -89,6 +89,11 @@ DECISION_ORDER = (
     Outcome.DIVERGED,
     Outcome.PULLED,
 )
+#: Version of the decision rule, recorded in sweep fingerprints: a resume never mixes
+#: outcomes decided by two versions. 2: a start at the foot (x0 = 0) is decided as a start
+#: (moving off the foot, or staying above it), not as a state that reached the foot.
+DECISION_RULE = 2
+
 #: Outcomes that break a [limits] bound.
 LIMIT_OUTCOMES = (Outcome.FORCE_LIMIT, Outcome.LEG_LENGTH_LIMIT, Outcome.SLIPPED)
 

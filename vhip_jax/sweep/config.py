@@ -18,7 +18,7 @@ from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 from vhip_jax.errors import ConfigError
 from vhip_jax.limits import Limits, check_fixed_point
-from vhip_jax.outcomes import BalanceTolerances
+from vhip_jax.outcomes import DECISION_RULE, BalanceTolerances
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
 from vhip_jax.sweep.grid import AXIS_NAMES, Grid
 
@@ -76,7 +76,8 @@ class SweepConfig:
         JSON: two sweeps with the same fingerprint compute the same numbers (used to refuse
         a wrong resume). It includes each plug-in's identity (path, options, source hash),
         the lane count and the executor (``"local"`` or ``"dask"``), whose float results
-        may differ in their last bits."""
+        may differ in their last bits, and the version of the decision rule
+        (:data:`vhip_jax.outcomes.DECISION_RULE`)."""
         if executor not in EXECUTORS:
             raise ValueError(f"executor {executor!r}: one of {', '.join(EXECUTORS)}")
         resolved = {
@@ -89,6 +90,7 @@ class SweepConfig:
             "chunk_size": self.chunk_size,
             "lanes_per_device": self.lanes_per_device,
             "executor": executor,
+            "decision_rule": DECISION_RULE,
         }
         return json.dumps(resolved, sort_keys=True)
 

@@ -22,6 +22,7 @@ import numpy as np
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.errors import ResultFileBroken, ResultFileError
 from vhip_jax.result_fields import RESULT_FIELDS
+from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
 from vhip_jax.sweep.result_file import (
     CLOSED_FORM_GROUP,
@@ -157,13 +158,9 @@ class ResultStore:
         for a fresh sweep, whose file :meth:`create` makes (once the first chunk is on its
         way)."""
         path, journal = self.path, self.journal
-        different = (
-            f"cannot resume {str(path)!r}: it was made from a different config (or with other "
-            "defaults, lane count or executor); use the same config, or --force to start again"
-        )
         if resume and journal.exists():
             if journal.fingerprint() != self.fingerprint:
-                raise ResultFileError(different)
+                raise ResultFileError(self._refusal(journal.fingerprint()))
             # The HDF5 file may have been left half-written: rebuild it from the journal.
             self.create()
             with self.writing():
@@ -181,7 +178,7 @@ class ResultStore:
                     "--force to start again"
                 )
             if stored != self.fingerprint:
-                raise ResultFileError(different)
+                raise ResultFileError(self._refusal(stored))
             with self._io("starting the journal of", journal.path):
                 journal.start(self.fingerprint)
                 if not complete:
@@ -195,6 +192,14 @@ class ResultStore:
             path.parent.mkdir(parents=True, exist_ok=True)
             journal.start(self.fingerprint)
         return True
+
+    def _refusal(self, stored: str) -> str:
+        """Why a resume is refused: each setting that differs, old and new value."""
+        changes = fingerprint_changes(stored, self.fingerprint)
+        return (
+            f"cannot resume {str(self.path)!r}: it was made from a different config: "
+            f"{'; '.join(changes)}; use the same config, or --force to start again"
+        )
 
     def create(self) -> None:
         """Create the empty result file."""
