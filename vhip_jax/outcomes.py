@@ -51,18 +51,19 @@ OUTCOME_MEANINGS = {
     ),
     Outcome.DIVERGED: (
         "x xd >= 0 with x != 0 on the side of the foot it started on: the CoM stopped or "
-        "turned away from the foot and, with u >= 0, can never come back; when pulling is "
-        "allowed, only once |x| also exceeds the escape distance"
+        "turned away from the foot and, with u >= 0, can never come back; also a start at "
+        "the foot (x0 = 0) moving off it (xd0 != 0) under a law defined there; when pulling "
+        "is allowed, only once |x| also exceeds the escape distance"
     ),
     Outcome.PASSED_FOOT: (
         "x xd >= 0 with x != 0 after crossing to the other side of the foot: it overshot "
-        "and, with u >= 0, can never come back; also a state reaching x = 0 unconverged "
-        "under a controller defined there (the LIP), which then crosses"
+        "and, with u >= 0, can never come back; also a state started off the foot reaching "
+        "x = 0 unconverged under a controller defined there (the LIP), which then crosses"
     ),
     Outcome.FELL: "z <= 0: the CoM reached the ground",
     Outcome.SINGULAR: (
-        "the controller is undefined (x = 0 or b = zd - z xd / x = 0, a non-finite input), "
-        "or x = 0 was reached other than by converging"
+        "the controller is undefined (x = 0 or b = zd - z xd / x = 0, a non-finite input; "
+        "a start at x0 = 0 included), or x = 0 was reached other than by converging"
     ),
     Outcome.TIMEOUT: "t_max was reached with the fate still undecided",
     Outcome.SOLVER_FAILED: "max_steps reached, or the integrated state became non-finite",
@@ -76,7 +77,9 @@ OUTCOME_MEANINGS = {
 
 #: When several outcomes hold at one instant (t = 0 included), the first of this order
 #: decides; along a trajectory the earliest instant decides, located inside each step for
-#: u < 0 and the limits. From "the numbers are broken" to "the state is decided".
+#: u < 0 and the limits. From "the numbers are broken" to "the state is decided". So a start
+#: at x0 = 0 moving off the foot under a law undefined there, (20) among them, is SINGULAR,
+#: not DIVERGED: the law cannot be evaluated, so there is no trajectory to judge.
 DECISION_ORDER = (
     Outcome.SOLVER_FAILED,
     Outcome.FORCE_LIMIT,

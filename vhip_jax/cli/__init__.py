@@ -73,6 +73,10 @@ def main(argv=None) -> int:
     except VhipError as error:
         print(f"vhip-roa {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader of our output went away (``vhip-roa ... | head``): nothing to report.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":
