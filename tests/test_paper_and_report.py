@@ -124,6 +124,20 @@ def test_report_over_a_family(tmp_path, capsys):
     )
     simulated, closed = (float(v) for v in row.split(" | ")[4:6])
     assert abs(simulated - closed) < 1e-6 and abs(closed + 0.5**0.5) < 1e-6
+    # One row per sweep and pair of its controllers, counted as compare --controllers does.
+    assert "## Controllers compared with each other" in index
+    pairs = [("orbital_energy", "clipped"), ("orbital_energy", "lip"), ("clipped", "lip")]
+    for sweep, differs in (("earth", "reference"), ("moon", "g = 1.62")):
+        result = vhip_jax.read_result_file(out / "data" / f"{sweep}.h5")
+        for first, second in pairs:
+            a, b = result.controller(first), result.controller(second)
+            changed = int(np.sum(a["outcome"] != b["outcome"]))
+            balanced_a, balanced_b = a["balanced"].astype(bool), b["balanced"].astype(bool)
+            iou = np.sum(balanced_a & balanced_b) / np.sum(balanced_a | balanced_b)
+            cells = [sweep, differs, first, second, changed, a["outcome"].size]
+            cells += [int(balanced_a.sum()), int(balanced_b.sum()), f"{iou:.4f}"]
+            assert "| " + " | ".join(map(str, cells)) + " |" in index, (sweep, first, second)
+    assert index.count("| rising | z0 = 0.9, zd0 = 0.3 | ") == 3 + len(pairs)
 
     class Page(HTMLParser):
         def __init__(self):
@@ -144,12 +158,15 @@ def test_report_over_a_family(tmp_path, capsys):
     page.feed((out / "index.html").read_text())
     tags = [tag for tag, _ in page.tags]
     assert ("section", {"class": "summary", "id": "summary"}) in page.tags
-    assert "style" in tags and tags.count("table") == 4  # cross-sweep + one per sweep
+    assert "style" in tags and tags.count("table") == 5  # cross-sweep, pairs, one per sweep
     assert tags.count("figure") == len(page.images) == page.captions
     files = {image["src"] for image in page.images}
     assert {"overlay_orbital_energy.png", "overlay_clipped.png", "overlay_lip.png"} <= files
     assert "transitions_moon.png" in files  # the Moon's grid is the reference's
     assert "transitions_rising.png" not in files  # another slice: no state-by-state picture
+    # Each pair of controllers within each sweep, the rising one included (its own slice).
+    for sweep in ("earth", "rising", "moon"):
+        assert {f"pair_{sweep}_{first}_{second}.png" for first, second in pairs} <= files
     for name in files:
         assert np.var(matplotlib.image.imread(out / name)) > 1e-3, name
     # Reusing the swept file directly.

@@ -1,4 +1,6 @@
-"""Two result files of the same grid compared state by state (``vhip-roa compare A.h5 B.h5``).
+"""Outcome maps of one grid compared state by state: two result files
+(``vhip-roa compare A.h5 B.h5``) or two controllers of one file (``vhip-roa compare OUT.h5
+--controllers A B``), both by :func:`compare_outcomes`.
 
 Outcomes are matched by name, from each file's own ``flag_meanings``, so files written by
 versions with fewer outcome codes compare with newer ones; states not computed in a file
@@ -7,7 +9,7 @@ count as ``NOT_COMPUTED``.
 
 import numpy as np
 
-from vhip_jax.errors import ResultFileError
+from vhip_jax.errors import ResultFileError, UsageError
 from vhip_jax.outcomes import NOT_COMPUTED_NAME
 from vhip_jax.sweep.grid import AXIS_NAMES
 
@@ -29,18 +31,26 @@ def _span(axis) -> str:
     return f"{axis[0]:g} .. {axis[-1]:g}, {len(axis)} values"
 
 
-def outcome_names(data) -> np.ndarray:
-    """Each state's outcome name (``NOT_COMPUTED`` where not computed), by the file's own
-    code table."""
-    codes = data["outcome"].astype(np.int64)
+def decode_outcomes(codes, table: dict) -> np.ndarray:
+    """The outcome name of each code by ``table`` (code to name, a file's ``flag_values``
+    and ``flag_meanings``); ``NOT_COMPUTED`` for any other code."""
+    codes = np.asarray(codes).astype(np.int64)
     names = np.full(codes.shape, NOT_COMPUTED_NAME, dtype=object)
-    for code, name in data.outcome_names.items():
+    for code, name in table.items():
         names[codes == code] = name
     return names
 
 
-def compare_controller(first, second) -> dict:
-    """The state-by-state comparison of one controller in two files."""
+def outcome_names(data) -> np.ndarray:
+    """Each state's outcome name (``NOT_COMPUTED`` where not computed), by the file's own
+    code table."""
+    return decode_outcomes(data["outcome"], data.outcome_names)
+
+
+def compare_outcomes(first, second) -> dict:
+    """Two :class:`vhip_jax.sweep.result_file.ControllerResult` of one grid (one controller
+    in two files, or two controllers of one file) compared state by state, each decoded by
+    its own code table: the keys of a controller in :func:`compare_files`."""
     names_a, names_b = outcome_names(first).ravel(), outcome_names(second).ravel()
     transitions: dict = {}
     pairs, counts = np.unique(np.stack([names_a, names_b]).astype(str), axis=1, return_counts=True)
@@ -81,9 +91,52 @@ def compare_files(a, b) -> dict:
         "only_in_a": [name for name in a.controllers if name not in b.controllers],
         "only_in_b": [name for name in b.controllers if name not in a.controllers],
         "controllers": {
-            name: compare_controller(a.controller(name), b.controller(name)) for name in shared
+            name: compare_outcomes(a.controller(name), b.controller(name)) for name in shared
         },
     }
+
+
+def compare_controllers(result, name_a: str, name_b: str) -> dict:
+    """Two controllers of one :class:`vhip_jax.SweepResult` (one grid by construction),
+    state by state, under stable keys: ``file``, ``grid_shape``, ``controller_a``,
+    ``controller_b``, then those of a controller in :func:`compare_files` (A being
+    ``name_a`` and B ``name_b``)."""
+    if name_a == name_b:
+        raise UsageError(f"controller {name_a!r} compared with itself: give two different ones")
+    first, second = result.controller(name_a), result.controller(name_b)
+    return {
+        "file": str(result.path),
+        "grid_shape": list(result.grid.shape),
+        "controller_a": name_a,
+        "controller_b": name_b,
+        **compare_outcomes(first, second),
+    }
+
+
+def _summary_table(first_column: str, entries: dict) -> list[str]:
+    """One row per compared entry: changed states, balanced counts, IoU."""
+    lines = [
+        f"| {first_column} | changed | balanced in A | balanced in B | IoU of the balanced sets |",
+        "|---|---|---|---|---|",
+    ]
+    for name, entry in entries.items():
+        iou = "-" if entry["iou"] is None else f"{entry['iou']:.4f}"
+        lines.append(
+            f"| {name} | {entry['changed']} | {entry['balanced_a']} | {entry['balanced_b']} "
+            f"| {iou} |"
+        )
+    return lines
+
+
+def _transition_table(title: str, transitions: dict) -> list[str]:
+    """The transition matrix: rows the outcome in A, columns the outcome in B."""
+    columns = sorted({b for row in transitions.values() for b in row})
+    lines = ["", title, "", "| A \\ B | " + " | ".join(columns) + " |"]
+    lines.append("|---|" + "---|" * len(columns))
+    for row, counts in transitions.items():
+        cells = [str(counts.get(column, 0)) for column in columns]
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def file_comparison_markdown(report: dict) -> str:
@@ -93,25 +146,31 @@ def file_comparison_markdown(report: dict) -> str:
         f"Comparison of `{report['file_a']}` (A) with `{report['file_b']}` (B), grid "
         f"{' x '.join(map(str, report['grid_shape']))}",
         "",
-        "| controller | changed | balanced in A | balanced in B | IoU of the balanced sets |",
-        "|---|---|---|---|---|",
+        *_summary_table("controller", report["controllers"]),
     ]
-    for name, entry in report["controllers"].items():
-        iou = "-" if entry["iou"] is None else f"{entry['iou']:.4f}"
-        lines.append(
-            f"| {name} | {entry['changed']} | {entry['balanced_a']} | {entry['balanced_b']} "
-            f"| {iou} |"
-        )
     for side in ("only_in_a", "only_in_b"):
         if report[side]:
             lines += ["", f"Only in {side[-1].upper()}: {', '.join(report[side])}"]
     for name, entry in report["controllers"].items():
-        rows = list(entry["transitions"])
-        columns = sorted({b for row in entry["transitions"].values() for b in row})
-        lines += ["", f"{name}: states by outcome in A (rows) and in B (columns)", ""]
-        lines.append("| A \\ B | " + " | ".join(columns) + " |")
-        lines.append("|---|" + "---|" * len(columns))
-        for row in rows:
-            cells = [str(entry["transitions"][row].get(column, 0)) for column in columns]
-            lines.append(f"| {row} | " + " | ".join(cells) + " |")
+        title = f"{name}: states by outcome in A (rows) and in B (columns)"
+        lines += _transition_table(title, entry["transitions"])
     return "\n".join(lines)
+
+
+def controller_comparison_markdown(report: dict) -> str:
+    """:func:`compare_controllers` as Markdown: the summary row and the transition matrix
+    (rows: outcome under A, columns: outcome under B)."""
+    a, b = report["controller_a"], report["controller_b"]
+    pair = f"{a} vs {b}"
+    return "\n".join(
+        [
+            f"Comparison of controller `{a}` (A) with `{b}` (B) in `{report['file']}`, grid "
+            f"{' x '.join(map(str, report['grid_shape']))}",
+            "",
+            *_summary_table("controllers", {pair: report}),
+            *_transition_table(
+                f"{pair}: states by outcome under A (rows) and under B (columns)",
+                report["transitions"],
+            ),
+        ]
+    )

@@ -5,22 +5,30 @@ headline numbers), one cross-sweep table (per sweep and controller: what differs
 reference, the balanced fraction, the boundary slope measured by bisection on simulated
 outcomes beside the closed form's, the agreement with the closed form and the compute
 time), per controller the overlay of every sweep's boundary (a limit family: its nested
-regions), for each sweep of the reference's grid the states that changed, and each sweep's
-comparison with its closed forms. It is written as ``index.html`` (self-contained, images
-beside it) and ``index.md``.
+regions), for each sweep of the reference's grid the states that changed, per sweep and
+pair of its controllers the states whose outcome differs between the two (a table row and
+a picture), and each sweep's comparison with its closed forms. It is written as
+``index.html`` (self-contained, images beside it) and ``index.md``.
 """
 
 import dataclasses
+import itertools
 import math
 from pathlib import Path
 
 import numpy as np
 
 from vhip_jax.analysis.comparison import compare_result
+from vhip_jax.analysis.file_comparison import compare_controllers
 from vhip_jax.analysis.report_page import write_pages
 from vhip_jax.closed_forms import REGION
 from vhip_jax.errors import UsageError, VhipError
-from vhip_jax.plotting.family_figures import own_slice, plot_overlay, plot_transitions
+from vhip_jax.plotting.family_figures import (
+    own_slice,
+    plot_controller_pair,
+    plot_overlay,
+    plot_transitions,
+)
 from vhip_jax.sweep.config import load_config, parse_config
 from vhip_jax.sweep.grid import AXIS_NAMES
 from vhip_jax.sweep.result_file import read_result_file
@@ -30,6 +38,8 @@ from vhip_jax.sweep.run import run_or_reuse
 SLOPE_RAYS_X0 = (-0.4, -0.2, 0.2, 0.4)
 #: Bisection steps in log(-a0): ~1e-9 relative.
 SLOPE_ITERATIONS = 30
+#: What a row of the controller pairs keeps of their comparison.
+PAIR_KEYS = ("controller_a", "controller_b", "states", "changed", "balanced_a", "balanced_b", "iou")
 
 
 @dataclasses.dataclass
@@ -152,6 +162,25 @@ def cross_rows(members) -> list[dict]:
     return sorted(rows, key=lambda r: (not r["reference"], r["differs"], r["controller"]))
 
 
+def pair_rows(members) -> list[dict]:
+    """One row per sweep and pair of its controllers (in the file's order), the two
+    compared state by state (:func:`vhip_jax.analysis.file_comparison.compare_controllers`),
+    the sweeps in the order given."""
+    rows = []
+    for index, member in enumerate(members):
+        for first, second in itertools.combinations(member.result.controllers, 2):
+            entry = compare_controllers(member.result, first, second)
+            rows.append(
+                {
+                    "sweep": member.name,
+                    "reference": index == 0,
+                    "differs": "reference" if index == 0 else (member.label or "nothing shown"),
+                    **{key: entry[key] for key in PAIR_KEYS},
+                }
+            )
+    return rows
+
+
 def _is_limit_family(members) -> bool:
     return all(
         m.differences and all(d.startswith("limits") for d in m.differences) for m in members[1:]
@@ -223,4 +252,21 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
                 "kind": "transitions",
             }
         )
-    return write_pages(output_dir, members, cross_rows(members), figures)
+    for member in members:
+        for first, second in itertools.combinations(member.result.controllers, 2):
+            path = plot_controller_pair(
+                member.result,
+                first,
+                second,
+                member.name,
+                output_dir / f"pair_{member.name}_{first}_{second}.png",
+            )
+            figures.append(
+                {
+                    "file": path.name,
+                    "caption": f"{member.name}: the states whose outcome under {first} differs "
+                    f"from that under {second}, by transition",
+                    "kind": "pair",
+                }
+            )
+    return write_pages(output_dir, members, cross_rows(members), figures, pair_rows(members))

@@ -15,6 +15,22 @@ CROSS_COLUMNS = (
     ("agreement", "agreement with the closed form"),
     ("seconds", "compute time [s]"),
 )
+PAIR_COLUMNS = (
+    ("sweep", "sweep"),
+    ("differs", "differs from the reference"),
+    ("controller_a", "controller A"),
+    ("controller_b", "controller B"),
+    ("changed", "states whose outcome differs"),
+    ("states", "states"),
+    ("balanced_a", "balanced under A"),
+    ("balanced_b", "balanced under B"),
+    ("iou", "IoU of the balanced sets"),
+)
+PAIR_NOTE = (
+    "Each pair of a sweep's controllers compared state by state over the whole grid, as "
+    "'vhip-roa compare FILE --controllers A B' does; states not computed count as "
+    "NOT_COMPUTED."
+)
 MEMBER_COLUMNS = (
     "controller",
     "closed form",
@@ -70,6 +86,10 @@ def cross_cells(row: dict) -> list[str]:
     return [_fmt(row[key], specs.get(key, ".4g")) for key, _ in CROSS_COLUMNS]
 
 
+def pair_cells(row: dict) -> list[str]:
+    return [_fmt(row[key], ".4f" if key == "iou" else ".4g") for key, _ in PAIR_COLUMNS]
+
+
 def member_rows(member) -> list[list[str]]:
     rows = []
     for name, entry in member.comparison["controllers"].items():
@@ -121,7 +141,7 @@ def summary(members, rows) -> list[str]:
     return lines
 
 
-def _markdown(members, rows, figures) -> str:
+def _markdown(members, rows, figures, pairs) -> str:
     md = ["# Sweep family report", ""]
     md += [f"- {line}" for line in summary(members, rows)] + [""]
     md += ["## Sweeps compared with each other", ""]
@@ -137,6 +157,15 @@ def _markdown(members, rows, figures) -> str:
         "ends). Compute time includes each process's first compile.",
         "",
     ]
+    if pairs:
+        md += ["## Controllers compared with each other", ""]
+        md += [
+            "| " + " | ".join(title for _, title in PAIR_COLUMNS) + " |",
+            "|" + "---|" * len(PAIR_COLUMNS),
+        ]
+        md += ["| " + " | ".join(pair_cells(r)) + " |" for r in pairs]
+        md += ["", PAIR_NOTE, ""]
+    md += ["## Figures", ""]
     for figure in figures:
         md += [f"![{figure['caption']}]({figure['file']})", "", f"*{figure['caption']}*", ""]
     md += ["## Each sweep against its closed forms", ""]
@@ -152,13 +181,15 @@ def _markdown(members, rows, figures) -> str:
     return "\n".join(md)
 
 
-def _table(header, rows, reference_rows=()) -> str:
+def _table(header, rows, reference_rows=(), text_columns=3) -> str:
     cells = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = [f"<table><thead><tr>{cells}</tr></thead><tbody>"]
     for index, row in enumerate(rows):
         kind = ' class="reference"' if index in reference_rows else ""
         tds = "".join(
-            f'<td class="text">{html.escape(v)}</td>' if i < 3 else f"<td>{html.escape(v)}</td>"
+            f'<td class="text">{html.escape(v)}</td>'
+            if i < text_columns
+            else f"<td>{html.escape(v)}</td>"
             for i, v in enumerate(row)
         )
         body.append(f"<tr{kind}>{tds}</tr>")
@@ -166,7 +197,7 @@ def _table(header, rows, reference_rows=()) -> str:
     return "".join(body)
 
 
-def _html(members, rows, figures) -> str:
+def _html(members, rows, figures, pairs) -> str:
     items = "".join(f"<li>{html.escape(line)}</li>" for line in summary(members, rows))
     parts = [
         "<!doctype html><html lang=en><head><meta charset=utf-8>",
@@ -183,8 +214,19 @@ def _html(members, rows, figures) -> str:
         "<p class=note>Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and "
         "the sweep's own z0 slice (none under limits, where a ray's balanced set can have two "
         "ends). Compute time includes each process's first compile.</p>",
-        "<h2>Figures</h2>",
     ]
+    if pairs:
+        parts += [
+            "<h2>Controllers compared with each other</h2>",
+            _table(
+                [t for _, t in PAIR_COLUMNS],
+                [pair_cells(r) for r in pairs],
+                {i for i, r in enumerate(pairs) if r["reference"]},
+                text_columns=4,
+            ),
+            f"<p class=note>{html.escape(PAIR_NOTE)}</p>",
+        ]
+    parts.append("<h2>Figures</h2>")
     for figure in figures:
         caption = html.escape(figure["caption"])
         parts.append(
@@ -200,9 +242,10 @@ def _html(members, rows, figures) -> str:
     return "\n".join(parts)
 
 
-def write_pages(output_dir: Path, members, rows, figures) -> Path:
-    """Write ``index.md`` and ``index.html``; returns ``index.md``."""
+def write_pages(output_dir: Path, members, rows, figures, pairs=()) -> Path:
+    """Write ``index.md`` and ``index.html`` (``pairs``: the rows of controller pairs, a
+    table when any); returns ``index.md``."""
     index = output_dir / "index.md"
-    index.write_text(_markdown(members, rows, figures))
-    (output_dir / "index.html").write_text(_html(members, rows, figures))
+    index.write_text(_markdown(members, rows, figures, pairs))
+    (output_dir / "index.html").write_text(_html(members, rows, figures, pairs))
     return index

@@ -2,15 +2,23 @@
 
 ``vhip_jax.open_result(path)`` gives the four axes as coordinates (with ``units`` and
 ``long_name``), every result field as a variable over ``(controller, x0, z0, xd0, zd0)``,
-every closed form as a variable over the axes, and the file's attributes::
+every closed form as a variable over the axes, and the file's attributes. ``outcome``
+keeps the file's code table as CF ``flag_values`` and ``flag_meanings``, which
+:func:`outcome_names` decodes and :func:`plot_outcomes` writes on the colour bar::
 
     data = vhip_jax.open_result("results/fig6.h5")
     data["balanced"].sel(controller="clipped", z0=1.0, zd0=0.0).plot(x="x0")
+    vhip_jax.outcome_names(data.outcome)  # "BALANCED", "PULLED", ... ("NOT_COMPUTED")
+    vhip_jax.plot_outcomes(data.outcome.sel(controller="clipped", z0=1.0, zd0=0.0))
 """
+
+import itertools
 
 import numpy as np
 
+from vhip_jax.analysis.file_comparison import decode_outcomes
 from vhip_jax.errors import UsageError
+from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME
 from vhip_jax.sweep.grid import AXIS_LONG_NAMES, AXIS_NAMES, AXIS_UNITS
 from vhip_jax.sweep.result_file import read_result_file
 
@@ -44,8 +52,13 @@ def open_result(path):
             continue
         record = FIELDS_BY_NAME.get(field)
         attrs = {"units": record.units, "long_name": record.long_name} if record else {}
-        stacked = [result.controller(n)[field] for n in names]
-        variables[field] = (("controller", *AXIS_NAMES), np.stack(stacked), attrs)
+        if field == "outcome":
+            table, values = _shared_codes([result.controller(n) for n in names])
+            attrs["flag_values"] = np.array(list(table), values.dtype)
+            attrs["flag_meanings"] = " ".join(table.values())
+        else:
+            values = np.stack([result.controller(n)[field] for n in names])
+        variables[field] = (("controller", *AXIS_NAMES), values, attrs)
     for name, values in result.closed_form.items():
         form = result.closed_forms[name]
         attrs = {
@@ -58,6 +71,105 @@ def open_result(path):
     return xarray.Dataset(variables, coords=coordinates, attrs=attrs)
 
 
+def _shared_codes(controllers) -> tuple[dict, np.ndarray]:
+    """One code table for the outcome of every controller (the first's; the codes of a
+    group whose table differs renumbered by name) and the stacked codes."""
+    table = dict(controllers[0].outcome_names)
+    stacked = []
+    for data in controllers:
+        codes = data["outcome"]
+        if data.outcome_names != table:
+            by_name = {name: code for code, name in table.items()}
+            renumbered = np.full_like(codes, NOT_COMPUTED)
+            for code, name in data.outcome_names.items():
+                if name not in by_name:
+                    by_name[name] = max(table) + 1
+                    table[by_name[name]] = name
+                renumbered[codes == code] = by_name[name]
+            codes = renumbered
+        stacked.append(codes)
+    return table, np.stack(stacked)
+
+
 def _attribute(value) -> bool:
     """Whether xarray can keep ``value`` as an attribute as it is."""
     return isinstance(value, (str, int, float, bool)) or hasattr(value, "dtype")
+
+
+def flag_table(outcome) -> dict:
+    """Code to outcome name, from the CF ``flag_values`` and ``flag_meanings`` of an
+    ``outcome`` DataArray of :func:`open_result` (or a selection of it)."""
+    attrs = getattr(outcome, "attrs", {})
+    if "flag_values" not in attrs or "flag_meanings" not in attrs:
+        raise UsageError(
+            "this array has no flag_values and flag_meanings attributes: give the outcome "
+            "variable of vhip_jax.open_result (or a selection of it, whose attributes stay)"
+        )
+    values = np.atleast_1d(attrs["flag_values"])
+    meanings = str(attrs["flag_meanings"]).split()
+    return {int(code): name for code, name in zip(values, meanings)}
+
+
+def outcome_names(outcome):
+    """The outcome name of each state of ``outcome`` (``open_result(path).outcome`` or a
+    selection of it), by its own ``flag_values`` and ``flag_meanings``: a DataArray of
+    strings on the same coordinates, ``NOT_COMPUTED`` where not computed.
+
+    E.g. ``(vhip_jax.outcome_names(data.outcome) == "PULLED").sum("x0")``.
+    """
+    names = outcome.copy(data=decode_outcomes(outcome.values, flag_table(outcome)).astype(str))
+    names.attrs = {"long_name": "outcome name"}
+    return names.rename("outcome_name")
+
+
+def plot_outcomes(outcome, **kwargs):
+    """Plot a selection of ``open_result(path).outcome`` by xarray, one colour per outcome
+    (those of ``vhip-roa plot``) and the outcome names on the colour bar.
+
+    A 2D selection is drawn as xarray draws it (``pcolormesh``), ``x0`` horizontal unless
+    ``x`` or ``y`` says otherwise; more dimensions need ``col`` or ``row`` (a facet grid,
+    e.g. ``col="controller"``), and dimensions of one value are dropped where there are
+    more; a 1D selection is a line with the names on the y axis. Only the outcomes present
+    are shown. ``kwargs`` go to ``DataArray.plot`` (``cbar_kwargs``
+    merged with the colour bar's ticks). Returns what it returns.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.ticker import FuncFormatter
+
+    from vhip_jax.plotting.outcome_colors import OTHER_OUTCOME_COLORS, OUTCOME_COLORS_BY_NAME
+
+    table = flag_table(outcome)
+    names = decode_outcomes(outcome.values, table)
+    order = dict.fromkeys([NOT_COMPUTED_NAME, *(table[code] for code in sorted(table))])
+    shown = [name for name in order if np.any(names == name)]
+    index = np.zeros(names.shape, np.int8)
+    for position, name in enumerate(shown):
+        index[names == name] = position
+    data = outcome.copy(data=index)
+    data.attrs = {"long_name": "outcome"}
+    unknown = itertools.cycle(OTHER_OUTCOME_COLORS)
+    colors = [OUTCOME_COLORS_BY_NAME.get(name) or next(unknown) for name in shown]
+    facets = [kwargs[key] for key in ("row", "col") if kwargs.get(key) is not None]
+    if data.ndim - len(facets) > 2:  # e.g. a single-valued z0 and zd0 not selected
+        data = data.squeeze([d for d in data.dims if data.sizes[d] == 1 and d not in facets])
+    if data.ndim == 1:
+        lines = data.plot(marker="o", drawstyle="steps-mid", **kwargs)
+        lines[0].axes.set_yticks(range(len(shown)), shown)
+        lines[0].axes.set_ylabel("outcome")
+        return lines
+    if data.ndim - len(facets) != 2:
+        raise UsageError(
+            f"plot_outcomes draws 1D or 2D selections (or facets of them with col= or row=); "
+            f"this one has dimensions {', '.join(map(str, data.dims))}: select the others, "
+            "e.g. .sel(controller='clipped', z0=1.0, zd0=0.0)"
+        )
+    if "x" not in kwargs and "y" not in kwargs and "x0" in data.dims and "x0" not in facets:
+        kwargs["x"] = "x0"
+    ticks = FuncFormatter(lambda v, _: shown[round(v)] if 0 <= round(v) < len(shown) else "")
+    cbar_kwargs = {"ticks": range(len(shown)), "format": ticks, "label": "outcome"}
+    return data.plot(
+        cmap=ListedColormap(colors),
+        norm=BoundaryNorm(np.arange(len(shown) + 1) - 0.5, len(shown)),
+        cbar_kwargs={**cbar_kwargs, **kwargs.pop("cbar_kwargs", {})},
+        **kwargs,
+    )

@@ -12,19 +12,34 @@ from vhip_jax.errors import UsageError
 
 
 def cmd_compare(args) -> int:
+    from vhip_jax.analysis import file_comparison
     from vhip_jax.analysis.comparison import compare_result, comparison_markdown
-    from vhip_jax.analysis.file_comparison import compare_files, file_comparison_markdown
     from vhip_jax.sweep.result_file import read_result_file
 
     if len(args.result) > 2:
         raise UsageError(f"compare takes one or two result files, got {len(args.result)}")
+    if args.controllers is not None:
+        if len(args.result) != 1:
+            raise UsageError(
+                "--controllers compares two controllers of one result file: give one file, "
+                f"not {len(args.result)}"
+            )
+        if len(args.controllers) != 2:
+            raise UsageError(
+                f"--controllers takes two controller names, got {len(args.controllers)}"
+                + (f" ({', '.join(args.controllers)})" if args.controllers else "")
+            )
     results = [read_result_file(path) for path in args.result]
-    if len(results) == 2:
-        report = compare_files(*results)
-        print(json.dumps(report, indent=2) if args.json else file_comparison_markdown(report))
-        return 0
-    report = compare_result(results[0])
-    print(json.dumps(report, indent=2) if args.json else comparison_markdown(report))
+    if args.controllers is not None:
+        report = file_comparison.compare_controllers(results[0], *args.controllers)
+        markdown = file_comparison.controller_comparison_markdown
+    elif len(results) == 2:
+        report = file_comparison.compare_files(*results)
+        markdown = file_comparison.file_comparison_markdown
+    else:
+        report = compare_result(results[0])
+        markdown = comparison_markdown
+    print(json.dumps(report, indent=2) if args.json else markdown(report))
     return 0
 
 
@@ -76,7 +91,9 @@ def add_commands(subparsers) -> None:
             "controller under unilateral contact, (5)+(7) for the clipped controller, none "
             "or a line for others): confusion counts, agreement, IoU, outcome counts and the "
             "relative xd0 distance of the disagreeing states to the closed-form boundary. "
-            "--json keys are stable (see vhip_jax.compare_result)."
+            "--json keys are stable (see vhip_jax.compare_result). Two files of one grid, or "
+            "two controllers of one file (--controllers A B), are compared with each other "
+            "state by state instead."
         ),
     )
     compare.add_argument(
@@ -87,6 +104,14 @@ def add_commands(subparsers) -> None:
         help="result .h5 file from 'vhip-roa sweep'; with two files of one grid, they are "
         "compared with each other state by state (changed outcomes, transition matrix, "
         "balanced counts and IoU; --json keys in vhip_jax.analysis.file_comparison)",
+    )
+    compare.add_argument(
+        "--controllers",
+        nargs="*",
+        metavar="NAME",
+        help="two controllers A B of the one result file, compared with each other state by "
+        "state as two files are (changed outcomes, transition matrix, balanced counts and "
+        "IoU; --json keys in vhip_jax.analysis.file_comparison.compare_controllers)",
     )
     output = compare.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="one JSON object")

@@ -5,6 +5,9 @@
   0), one colour per sweep, the legend naming what differs from the reference.
 - :func:`plot_transitions`: the states whose outcome changed between the reference and a
   sweep of the same grid, coloured by transition.
+- :func:`plot_controller_pair`: the states of one sweep whose outcome differs between two
+  of its controllers, coloured by transition (drawn as :func:`plot_transitions` is, by
+  :func:`draw_transitions`).
 """
 
 from pathlib import Path
@@ -15,7 +18,14 @@ from matplotlib.lines import Line2D
 from vhip_jax.closed_forms import LINE
 from vhip_jax.plotting.roa_figures import dress_plane, draw_level
 from vhip_jax.plotting.slices import resolve_slice
-from vhip_jax.plotting.style import LINE_COLORS, axis_label, check_output_path, cycled, save_figure
+from vhip_jax.plotting.style import (
+    LINE_COLORS,
+    axis_label,
+    check_output_path,
+    cycled,
+    save_figure,
+    states_text,
+)
 
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
@@ -82,6 +92,39 @@ def plot_overlay(members, controller: str, output) -> Path:
     return save_figure(fig, output)
 
 
+def draw_transitions(ax, x, y, before: np.ndarray, after: np.ndarray) -> int:
+    """Mark the states of a 2D slice whose outcome name differs from ``before`` to ``after``
+    (arrays of names over ``(x, y)``), one colour per transition, the commonest named in
+    the legend with their counts; returns how many states differ."""
+    changed = before != after
+    pairs = [f"{a} -> {b}" for a, b in zip(before[changed], after[changed])]
+    kinds, counts = np.unique(pairs, return_counts=True) if pairs else ([], [])
+    ranked = [k for _, k in sorted(zip(-np.asarray(counts), kinds))]
+    shown = ranked[:MOST_TRANSITIONS]
+    i, j = np.nonzero(changed)
+    handles = []
+    for index, kind in enumerate(shown + (["other"] if len(ranked) > len(shown) else [])):
+        if kind == "other":
+            mask = np.array([p not in shown for p in pairs])
+        else:
+            mask = np.array([p == kind for p in pairs])
+        color = cycled(LINE_COLORS + ("black", "tab:pink"), index)
+        ax.plot(x[i[mask]], y[j[mask]], "s", color=color, markersize=3.5, linestyle="")
+        handles.append(
+            Line2D(
+                [], [], color=color, marker="s", linestyle="", label=f"{kind}: {int(mask.sum())}"
+            )
+        )
+    if not pairs:
+        ax.text(0.5, 0.5, "no state differs", transform=ax.transAxes, ha="center", va="center")
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+    ax.legend(handles=handles, fontsize=7, loc="upper right")
+    return int(changed.sum())
+
+
 def plot_transitions(reference, member, label: str, output) -> Path:
     """The states whose outcome changed from ``reference`` to ``member`` (same grid), on the
     reference's slice, one panel per controller in both, coloured by transition."""
@@ -102,37 +145,30 @@ def plot_transitions(reference, member, label: str, output) -> Path:
     for ax, name in zip(axes[0], names):
         before = cut.take(outcome_names(reference.controller(name)))
         after = cut.take(outcome_names(member.controller(name)))
-        changed = before != after
-        pairs = [f"{a} -> {b}" for a, b in zip(before[changed], after[changed])]
-        kinds, counts = np.unique(pairs, return_counts=True) if pairs else ([], [])
-        ranked = [k for _, k in sorted(zip(-np.asarray(counts), kinds))]
-        shown = ranked[:MOST_TRANSITIONS]
-        i, j = np.nonzero(changed)
-        handles = []
-        for index, kind in enumerate(shown + (["other"] if len(ranked) > len(shown) else [])):
-            if kind == "other":
-                mask = np.array([p not in shown for p in pairs])
-            else:
-                mask = np.array([p == kind for p in pairs])
-            color = cycled(LINE_COLORS + ("black", "tab:pink"), index)
-            ax.plot(x[i[mask]], y[j[mask]], "s", color=color, markersize=3.5, linestyle="")
-            handles.append(
-                Line2D(
-                    [],
-                    [],
-                    color=color,
-                    marker="s",
-                    linestyle="",
-                    label=f"{kind}: {int(mask.sum())}",
-                )
-            )
-        ax.set_xlim(x[0], x[-1])
-        ax.set_ylim(y[0], y[-1])
-        ax.set_xlabel(axis_label("x0"))
-        ax.set_ylabel(axis_label("xd0"))
-        ax.set_title(f"{name}: {int(changed.sum())} states changed", fontsize=10)
-        ax.legend(handles=handles, fontsize=7, loc="upper right")
+        changed = draw_transitions(ax, x, y, before, after)
+        ax.set_title(f"{name}: {changed} states changed", fontsize=10)
     fig.suptitle(
         f"Outcomes that changed from the reference to {label} ({cut.describe()})", fontsize=10
+    )
+    return save_figure(fig, output)
+
+
+def plot_controller_pair(result, first: str, second: str, label: str, output) -> Path:
+    """The states of one sweep whose outcome under controller ``first`` differs from that
+    under ``second``, on the sweep's own slice, coloured by transition; ``label`` names
+    the sweep."""
+    from vhip_jax.analysis.file_comparison import outcome_names
+
+    output = check_output_path(output)
+    fig, ax = plt.subplots(figsize=(6.2, 5.6), layout="constrained")
+    cut = own_slice(result)
+    x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
+    before = cut.take(outcome_names(result.controller(first)))
+    after = cut.take(outcome_names(result.controller(second)))
+    changed = draw_transitions(ax, x, y, before, after)
+    ax.set_title(
+        f"{label}: outcome under {first} -> under {second}\n"
+        f"{states_text(changed)} differ ({cut.describe()})",
+        fontsize=10,
     )
     return save_figure(fig, output)

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from vhip_jax.errors import UsageError  # noqa: E402
-from vhip_jax.outcomes import NOT_COMPUTED, Outcome  # noqa: E402
+from vhip_jax.plotting.outcome_colors import OUTCOME_COLORS  # noqa: E402, F401  (re-exported)
 from vhip_jax.sweep.grid import AXIS_UNITS  # noqa: E402
 
 OUTPUT_SUFFIXES = (".png", ".pdf")
@@ -19,21 +19,6 @@ AXIS_SYMBOLS = {"x0": r"$x_0$", "z0": r"$z_0$", "xd0": r"$\dot x_0$", "zd0": r"$
 REGION_COLORS = ("#fd8d3c", "#9ecae1", "tab:green", "#bcbddc", "#fdd0a2", "#c7e9c0", "#d9d9d9")
 #: Line and marker colours, in the same order.
 LINE_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive")
-#: Colour of each outcome code and of states not computed yet.
-OUTCOME_COLORS = {
-    NOT_COMPUTED: "white",
-    Outcome.BALANCED: "tab:green",
-    Outcome.PULLED: "tab:red",
-    Outcome.DIVERGED: "tab:orange",
-    Outcome.PASSED_FOOT: "tab:purple",
-    Outcome.FELL: "tab:brown",
-    Outcome.SINGULAR: "black",
-    Outcome.TIMEOUT: "tab:gray",
-    Outcome.SOLVER_FAILED: "tab:pink",
-    Outcome.FORCE_LIMIT: "tab:olive",
-    Outcome.LEG_LENGTH_LIMIT: "tab:cyan",
-    Outcome.SLIPPED: "gold",
-}
 #: Opacity of a filled simulated region.
 FILL_ALPHA = 0.55
 
