@@ -1,13 +1,18 @@
 """``vhip-roa plot`` and ``vhip-roa plot-trajectory``: figures are drawn, errors are clear."""
 
 import matplotlib.image
+import matplotlib.pyplot
 import numpy as np
 import pytest
+from matplotlib.collections import QuadMesh
+from matplotlib.patches import Patch
 
 import vhip_jax
 from helpers import G, small_config
 from vhip_jax.cli import main
 from vhip_jax.cli.types import parse_fix
+from vhip_jax.outcomes import LIMIT_OUTCOMES
+from vhip_jax.plotting import roa_figures
 from vhip_jax.plotting.trajectory_figures import densify
 
 GRID = {"x0": (-0.4, 0.4, 9), "z0": (0.8, 1.2, 3), "xd0": (-1.5, 1.5, 11)}
@@ -26,6 +31,47 @@ def flat_result_path(tmp_path_factory):
     path = tmp_path_factory.mktemp("plot") / "flat.h5"
     config = small_config(["lip"], grid={**GRID, "z0": 1.0}, solver=SOLVER)
     return vhip_jax.run_sweep(config, path, progress=False)
+
+
+@pytest.fixture(scope="module")
+def limited_path(tmp_path_factory):
+    """A Fig 6 plane swept under a leg-force maximum: the limits remove states from the
+    closed forms of orbital_energy and clipped, and saturated (which saturates to it)
+    fails inside its closed form without breaking a limit."""
+    path = tmp_path_factory.mktemp("plot") / "limited.h5"
+    config = small_config(
+        ["orbital_energy", "clipped", "saturated"],
+        grid={**GRID, "z0": 1.0},
+        solver=SOLVER,
+        limits="leg_force = { max = 2 }",
+    )
+    return vhip_jax.run_sweep(config, path, progress=False)
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures the plotting functions draw, kept (drawn) as they are saved."""
+    figures = []
+    save = roa_figures.save_figure
+
+    def keep(fig, output):
+        fig.canvas.draw()
+        figures.append(fig)
+        return save(fig, output)
+
+    monkeypatch.setattr(roa_figures, "save_figure", keep)
+    return figures
+
+
+def legend_labels(fig) -> list:
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    return [text.get_text() for legend in legends for text in legend.get_texts()]
+
+
+def plane(array):
+    """The ``(x0, xd0)`` plane of a 4D array whose z0 and zd0 axes have one value."""
+    assert array.shape[1] == 1 and array.shape[3] == 1
+    return array[:, 0, :, 0]
 
 
 def assert_drawn(path):
@@ -167,3 +213,138 @@ def test_densify_is_exact_on_a_ballistic_phase():
     assert len(dense) == 11 and np.all(force == 0)
     time = (dense[:, 0] + 0.3) / 0.8
     np.testing.assert_allclose(dense[:, 1], 1.0 - 0.5 * g * time**2, atol=1e-12)
+
+
+def filled_cells(fig) -> list:
+    """Per filled mesh of the first axes: (RGBA of each cell, mask of the cells filled)."""
+    meshes = [c for c in fig.axes[0].collections if isinstance(c, QuadMesh)]
+    return [(m.get_facecolors(), m.get_facecolors()[:, 3] > 0) for m in meshes]
+
+
+def test_fig6_regions_do_not_overlap_and_each_colour_is_in_the_legend(result_path, tmp_path, drawn):
+    result = vhip_jax.read_result_file(result_path)
+    roa_figures.plot_result(result, "fig6", tmp_path / "fig6.png")
+    (fig,) = drawn
+    meshes = filled_cells(fig)
+    assert len(meshes) >= 2
+    covered = np.sum([filled for _, filled in meshes], axis=0)
+    assert covered.max() == 1  # no cell is painted twice: no blend of two colours
+    legend = fig.legends[0]
+    patch_colors = {
+        tuple(np.round(h.get_facecolor(), 6)) for h in legend.legend_handles if isinstance(h, Patch)
+    }
+    for colors, filled in meshes:
+        assert np.all(colors[filled, 3] == 1.0)  # opaque: what lies beneath never shows
+        for color in np.unique(np.round(colors[filled], 6), axis=0):
+            assert tuple(color) in patch_colors
+    # The classes, counted from the file: the nested region and the rest of clipped's.
+    k = int(np.argmin(np.abs(result.grid.axes["z0"] - result.z_final)))
+    orbital = result.controller("orbital_energy")["balanced"][:, k, :, 0].astype(bool)
+    clipped = result.controller("clipped")["balanced"][:, k, :, 0].astype(bool)
+    labels = legend_labels(fig)
+    both = f"simulated: balanced by orbital_energy and clipped ({int((orbital & clipped).sum())} "
+    only = (
+        f"simulated: balanced by clipped, not by orbital_energy ({int((clipped & ~orbital).sum())} "
+    )
+    assert any(label.startswith(both) for label in labels), labels
+    assert any(label.startswith(only) for label in labels), labels
+    assert covered.sum() == int((orbital | clipped).sum())
+    assert not any("removed by the limits" in label for label in labels)
+    assert "limits" not in fig.axes[0].get_title()
+
+
+def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path):
+    a = np.array([[1, 1, 0, 0]], bool)
+    b = np.array([[0, 1, 1, 1]], bool)
+    classes = roa_figures.region_classes({"a": a, "b": b})
+    assert [members for members, _ in classes] == [("b",), ("a", "b"), ("a",)]
+    assert [m.tolist() for _, m in classes] == [
+        [[False, False, True, True]],
+        [[False, True, False, False]],
+        [[True, False, False, False]],
+    ]
+    fig, ax = matplotlib.pyplot.subplots()
+    handles = roa_figures.draw_region_classes(
+        ax, np.arange(1.0), np.arange(4.0), {"a": a, "b": b}, {"a": "tab:orange", "b": "tab:blue"}
+    )
+    colors = [tuple(h.get_facecolor()) for h in handles]
+    assert len(set(colors)) == 3
+    assert [h.get_label() for h in handles] == [
+        "simulated: balanced by b, not by a (2 states)",
+        "simulated: balanced by a and b (1 state)",
+        "simulated: balanced by a, not by b (1 state)",
+    ]
+    matplotlib.pyplot.close(fig)
+
+
+def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path, tmp_path, drawn):
+    result = vhip_jax.read_result_file(limited_path)
+    out = tmp_path / "limited.png"
+    assert main(["plot", str(limited_path), "--figure", "fig6", "-o", str(out)]) == 0
+    assert_drawn(out)
+    (fig,) = drawn
+    description = result.attrs["limits_description"]
+    assert description != "none" and description in fig.get_suptitle()
+    labels = legend_labels(fig)
+    limit_codes = [int(o) for o in LIMIT_OUTCOMES]
+    removed_total = unexplained_total = 0
+    for name in result.controllers:
+        data = result.controller(name)
+        balanced = plane(data["balanced"]).astype(bool)
+        closed = plane(result.closed_form[data.closed_form]).astype(bool)
+        outcome = plane(data["outcome"])
+        removed = closed & np.isin(outcome, limit_codes)
+        unexplained = (balanced != closed) & ~removed & (outcome >= 0)
+        removed_total += int(removed.sum())
+        unexplained_total += int(unexplained.sum())
+        assert f"{name}, simulated: balanced ({int(balanced.sum())} state" in " | ".join(labels)
+        removed_labels = [t for t in labels if t.startswith(f"{name}: removed by the limits (")]
+        assert len(removed_labels) == 1
+        assert removed_labels[0].startswith(f"{name}: removed by the limits ({int(removed.sum())} ")
+        what = f"{name} vs {data.closed_form} disagree, not explained by the limits: "
+        assert [t for t in labels if t.startswith(what)] == [
+            what + ("1 state" if unexplained.sum() == 1 else f"{int(unexplained.sum())} states")
+        ]
+    assert removed_total > 0 and unexplained_total > 0  # both classes are exercised
+    # One panel per controller, each titled with it, in its own colour.
+    assert [ax.get_title() for ax in fig.axes] == list(result.controllers)
+    fills = [
+        tuple(h.get_facecolor())
+        for ax in fig.axes
+        for h in ax.get_legend().legend_handles
+        if isinstance(h, Patch) and "simulated: balanced" in h.get_label()
+    ]
+    assert len(fills) == 3 and len(set(fills)) == 3
+
+
+def test_fig5_has_a_panel_of_z0_slices(result_path, tmp_path, drawn):
+    result = vhip_jax.read_result_file(result_path)
+    roa_figures.plot_result(result, "fig5", tmp_path / "fig5.png", controller="clipped")
+    (fig,) = drawn
+    assert len(fig.axes) == 2
+    three_d, plane_ax = fig.axes
+    assert three_d.name == "3d" and plane_ax.name == "rectilinear"
+    z0, x0, xd0 = (result.grid.axes[n] for n in ("z0", "x0", "xd0"))
+    balanced = result.controller("clipped")["balanced"][:, :, :, 0].astype(bool)  # x0, z0, xd0
+    closed = result.closed_form["necessary_7"][:, :, :, 0].astype(bool)
+    labels = legend_labels(fig)
+    solid = [line for line in plane_ax.get_lines() if line.get_marker() == "o"]
+    dashed = [line for line in plane_ax.get_lines() if line.get_linestyle() == "--"]
+    assert len(solid) == len(dashed) == len(z0) == 3  # this grid: every z0 value
+    for k, (line, guide) in enumerate(zip(solid, dashed)):
+        disagree = int((balanced[:, k] != closed[:, k]).sum())
+        assert f"$z_0$ = {z0[k]:.3g} m ({disagree} state" in " | ".join(labels)
+        # The simulated boundary lies between a failing and a balanced grid value of xd0.
+        for i, y in enumerate(line.get_ydata()):
+            if not np.isfinite(y) or x0[i] == 0:
+                continue
+            inside = xd0 > y if x0[i] < 0 else xd0 < y
+            assert balanced[i, k][inside][0 if x0[i] < 0 else -1]
+            if y not in (xd0[0], xd0[-1]):
+                assert not balanced[i, k][~inside][-1 if x0[i] < 0 else 0]
+        # The closed form's boundary passes between its region and the rest.
+        slope = guide.get_ydata()[-1] / guide.get_xdata()[-1]
+        for i in np.nonzero(x0)[0]:
+            np.testing.assert_array_equal(
+                closed[i, k], xd0 > slope * x0[i] if x0[i] < 0 else xd0 < slope * x0[i]
+            )
