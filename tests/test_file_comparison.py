@@ -180,6 +180,12 @@ def test_open_result_keeps_the_flag_table_and_names_the_outcomes(earth_and_moon,
     assert attrs["flag_meanings"].split() == [o.name for o in vhip_jax.Outcome]
     names = vhip_jax.outcome_names(data["outcome"])
     assert names.dims == data["outcome"].dims and names.name == "outcome_name"
+    # The dataset saves as netCDF with its flag table (booleans stored as 0 or 1).
+    data.to_netcdf(tmp_path / "saved.nc", engine="h5netcdf")
+    import xarray
+
+    with xarray.open_dataset(tmp_path / "saved.nc", engine="h5netcdf") as saved:
+        assert saved["outcome"].attrs["flag_meanings"] == attrs["flag_meanings"]
     codes = vhip_jax.read_result_file(path).controller("clipped")["outcome"]
     expected = np.vectorize(lambda code: vhip_jax.Outcome(code).name)(codes)
     np.testing.assert_array_equal(names.sel(controller="clipped").values, expected)

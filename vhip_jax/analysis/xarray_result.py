@@ -67,7 +67,9 @@ def open_result(path):
             "kind": form.kind,
         }
         variables[name] = (AXIS_NAMES, values, attrs)
-    attrs = {key: value for key, value in result.attrs.items() if _attribute(value)}
+    attrs = {
+        key: _netcdf_attribute(value) for key, value in result.attrs.items() if _attribute(value)
+    }
     return xarray.Dataset(variables, coords=coordinates, attrs=attrs)
 
 
@@ -94,6 +96,13 @@ def _shared_codes(controllers) -> tuple[dict, np.ndarray]:
 def _attribute(value) -> bool:
     """Whether xarray can keep ``value`` as an attribute as it is."""
     return isinstance(value, (str, int, float, bool)) or hasattr(value, "dtype")
+
+
+def _netcdf_attribute(value):
+    """``value`` as netCDF can store it: booleans as 0 or 1 (``to_netcdf`` refuses them)."""
+    if isinstance(value, (bool, np.bool_)):
+        return int(value)
+    return value
 
 
 def flag_table(outcome) -> dict:
