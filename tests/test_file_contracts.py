@@ -39,7 +39,7 @@ def test_resume_with_another_lane_count_is_refused(tmp_path):
     path = tmp_path / "out.h5"
     vhip_jax.run_sweep(config(), path, progress=False)
     other = config(lanes_per_device=16)
-    with pytest.raises(vhip_jax.ResultFileError, match="lane count"):
+    with pytest.raises(vhip_jax.ResultFileError, match=r"\[solver\] lanes_per_device: 8 -> 16"):
         vhip_jax.run_sweep(other, path, resume=True, progress=False)
 
 
