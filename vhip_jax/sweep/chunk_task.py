@@ -1,15 +1,45 @@
 """One unit of sweep work: a controller on one chunk of the grid.
 
-A task is described by plain values (the config text, a controller's name and a chunk
-number) so that it can run in this process, on another local device, or on a Dask
-worker on another machine, and always give the same numbers.
+A task is described by plain values (the config text, a controller's name and a chunk:
+a number, for the contiguous flat range of a full sweep, or a :class:`RoundChunk` of
+scattered states, for a round of a boundary-adaptive sweep) so that it can run in this
+process, on another local device, or on a Dask worker on another machine, and always give
+the same numbers.
 """
 
+import dataclasses
 import functools
 import time
 
+import numpy as np
+
 from vhip_jax.result_fields import stored_arrays
 from vhip_jax.sweep.config import SweepConfig, parse_config
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RoundChunk:
+    """Part ``part`` of round ``round`` of a boundary-adaptive sweep: the states at the
+    sorted flat grid indices ``indices``."""
+
+    round: int
+    part: int
+    indices: np.ndarray
+
+    @property
+    def key(self) -> str:
+        """Its name in journals and task keys, ``r003-0000002``."""
+        return f"r{self.round:03d}-{self.part:07d}"
+
+    def __str__(self) -> str:
+        return self.key
+
+
+def chunk_states(config: SweepConfig, chunk) -> np.ndarray:
+    """The initial states of a chunk (a number or a :class:`RoundChunk`), ``(N, 4)``."""
+    if isinstance(chunk, RoundChunk):
+        return config.grid.states_at(chunk.indices)
+    return config.grid.states(*config.grid.chunk_bounds(chunk, config.chunk_size))
 
 
 @functools.lru_cache(maxsize=8)
@@ -45,16 +75,16 @@ class PendingChunk:
 
 
 def start_chunk(
-    config_text: str, controller_name: str, chunk: int, num_devices: int | None = None
+    config_text: str, controller_name: str, chunk, num_devices: int | None = None
 ) -> PendingChunk:
-    """Start simulating one chunk of controller ``controller_name`` and return at once."""
+    """Start simulating one chunk (a number or a :class:`RoundChunk`) of controller
+    ``controller_name`` and return at once."""
     from vhip_jax.solve.dispatch import dispatch_states
 
     config, controllers = _config(config_text)
     started = time.perf_counter()
-    start, stop = config.grid.chunk_bounds(chunk, config.chunk_size)
     pending = dispatch_states(
-        config.grid.states(start, stop),
+        chunk_states(config, chunk),
         config.g,
         config.z_final,
         controller=controllers[controller_name],
@@ -67,7 +97,7 @@ def start_chunk(
 
 
 def compute_chunk(
-    config_text: str, controller_name: str, chunk: int, num_devices: int | None = None
+    config_text: str, controller_name: str, chunk, num_devices: int | None = None
 ) -> tuple[dict, float]:
     """Simulate one chunk; returns its stored arrays and the seconds it took."""
     return start_chunk(config_text, controller_name, chunk, num_devices).finish()

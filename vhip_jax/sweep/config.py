@@ -21,6 +21,7 @@ from vhip_jax.limits import Limits, check_fixed_point
 from vhip_jax.outcomes import DECISION_RULE, BalanceTolerances
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
 from vhip_jax.sweep.grid import AXIS_NAMES, Grid
+from vhip_jax.sweep.refinement import RefineSettings
 
 #: Where a sweep's chunks ran: part of the fingerprint, since float fields may differ in
 #: their last bits between the two (see the README, "Devices and clusters").
@@ -45,6 +46,8 @@ class SweepConfig:
             ``chunk_size``. Float results may differ in their last bits between lane
             counts, so it is part of the fingerprint.
         text: the TOML text the config was read from (stored with the results).
+        refine: the ``[refine]`` section of a boundary-adaptive sweep, or None for a full
+            sweep (every state integrated).
     """
 
     g: float
@@ -56,6 +59,7 @@ class SweepConfig:
     chunk_size: int
     lanes_per_device: int
     text: str
+    refine: RefineSettings | None = None
 
     def resolve_controllers(self) -> tuple[Controller, ...]:
         """The controllers (plug-ins imported and checked); a :class:`ConfigError` naming
@@ -92,6 +96,8 @@ class SweepConfig:
             "executor": executor,
             "decision_rule": DECISION_RULE,
         }
+        if self.refine is not None:  # absent from a full sweep's, which stays as it was
+            resolved["refine"] = dataclasses.asdict(self.refine)
         return json.dumps(resolved, sort_keys=True)
 
 
@@ -214,13 +220,33 @@ def parse_limits(table) -> Limits:
     )
 
 
+def parse_refine(table) -> RefineSettings:
+    """The ``[refine]`` section: ``coarse`` (an integer >= 1), ``audit`` (a share in
+    ``[0, 1)`` or a count >= 1) and ``audit_rounds`` (an integer >= 0), each optional."""
+    _check_keys(table, "refine", ("coarse", "audit", "audit_rounds"))
+    defaults = RefineSettings()
+    coarse = _number(table, "refine", "coarse", defaults.coarse, positive=True, integer=True)
+    audit = table.get("audit", defaults.audit)
+    if isinstance(audit, bool) or not isinstance(audit, (int, float)) or not audit >= 0:
+        raise ConfigError(
+            f"[refine] audit = {audit!r}: must be a share in [0, 1) of the inferred states, "
+            "or a count >= 1"
+        )
+    if audit >= 1 and audit != int(audit):
+        raise ConfigError(f"[refine] audit = {audit!r}: a count (>= 1) must be a whole number")
+    rounds = table.get("audit_rounds", defaults.audit_rounds)
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+        raise ConfigError(f"[refine] audit_rounds = {rounds!r}: must be an integer >= 0")
+    return RefineSettings(coarse=int(coarse), audit=float(audit), audit_rounds=rounds)
+
+
 def parse_config(text: str) -> SweepConfig:
     """Validate a TOML sweep configuration given as text."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"not valid TOML: {error}") from None
-    _check_keys(data, "", ("model", "controllers", "grid", "solver", "balance", "limits"))
+    _check_keys(data, "", ("model", "controllers", "grid", "solver", "balance", "limits", "refine"))
     for section in ("model", "controllers", "grid"):
         if section not in data:
             raise ConfigError(f"section [{section}] is missing")
@@ -324,6 +350,7 @@ def parse_config(text: str) -> SweepConfig:
         chunk_size=chunk_size,
         lanes_per_device=min(lanes, chunk_size),
         text=text,
+        refine=parse_refine(data["refine"]) if "refine" in data else None,
     )
 
 

@@ -67,6 +67,8 @@ def fingerprint_changes(stored: str, current: str) -> list[str]:
             changes += _controller_changes(a, b)
         elif key == "settings" and isinstance(a, dict) and isinstance(b, dict):
             changes += _settings_changes(a, b)
+        elif key == "refine":
+            changes += _section_changes("[refine]", a, b)
         else:
             changes.append(_line(_TOP_LEVEL.get(key, key), a, b))
     return changes
@@ -142,6 +144,18 @@ def _controller_changes(old: list, new: list) -> list[str]:
                     _line(f"controller {label!r} {key}", a.get(key, _ABSENT), b.get(key, _ABSENT))
                 )
     return changes
+
+
+def _section_changes(section: str, old, new) -> list[str]:
+    """A config section held as a table (absent: the section was not given)."""
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        shown = [_ABSENT if v is _ABSENT else "given" for v in (old, new)]
+        return [f"{section}: {shown[0]} -> {shown[1]}"]
+    return [
+        _line(f"{section} {key}", old.get(key, _ABSENT), new.get(key, _ABSENT))
+        for key in sorted(old.keys() | new.keys())
+        if old.get(key, _ABSENT) != new.get(key, _ABSENT)
+    ]
 
 
 def _settings_changes(old: dict, new: dict) -> list[str]:

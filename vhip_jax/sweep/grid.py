@@ -38,6 +38,11 @@ class Grid:
         index = np.unravel_index(np.arange(start, stop), self.shape)
         return np.stack([self.axes[n][i] for n, i in zip(AXIS_NAMES, index)], axis=1)
 
+    def states_at(self, indices) -> np.ndarray:
+        """Initial states at the given flat indices, shape ``(len(indices), 4)``."""
+        index = np.unravel_index(np.asarray(indices, np.int64), self.shape)
+        return np.stack([self.axes[n][i] for n, i in zip(AXIS_NAMES, index)], axis=1)
+
     def num_chunks(self, chunk_size: int) -> int:
         return -(-self.size // chunk_size)
 

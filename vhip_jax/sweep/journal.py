@@ -59,9 +59,14 @@ class Journal:
             raise
 
     def chunks(self, controller: str) -> list[int]:
-        """Chunk numbers recorded for ``controller``."""
+        """Chunk numbers recorded for ``controller`` (a full sweep's)."""
         prefix = f"{controller}-"
-        return sorted(int(p.stem[len(prefix) :]) for p in self.path.glob(f"{prefix}*.npz"))
+        stems = (p.stem[len(prefix) :] for p in self.path.glob(f"{prefix}*.npz"))
+        return sorted(int(stem) for stem in stems if stem.isdigit())
+
+    def has(self, controller: str, chunk) -> bool:
+        """Whether the chunk (a number or a round chunk) of ``controller`` is recorded."""
+        return self._chunk_path(controller, chunk).exists()
 
     def load(self, controller: str, chunk: int) -> dict:
         try:
@@ -75,8 +80,9 @@ class Journal:
     def remove(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
 
-    def _chunk_path(self, controller: str, chunk: int) -> Path:
-        return self.path / f"{controller}-{chunk:07d}.npz"
+    def _chunk_path(self, controller: str, chunk) -> Path:
+        name = chunk.key if hasattr(chunk, "key") else f"{chunk:07d}"
+        return self.path / f"{controller}-{name}.npz"
 
     @staticmethod
     def _atomic_write(target: Path, data: bytes) -> None:

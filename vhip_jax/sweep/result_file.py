@@ -51,6 +51,18 @@ PROGRESS_GROUP = "sweep_progress"
 SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]
 #: Fields every controller group must have to be read at all.
 REQUIRED_FIELDS = ("outcome", "balanced")
+#: Of a boundary-adaptive sweep: the subgroup of a controller holding the fields of the
+#: integrated states only (``index``: their C-order flat grid index, then one 1-D dataset
+#: per field), and the dense mask of the integrated states.
+INTEGRATED_GROUP = "integrated"
+SIMULATED = "simulated"
+#: Inside PROGRESS_GROUP: a refinement's bookkeeping, one subgroup per controller.
+REFINE_GROUP = "refine"
+#: The phases of a refinement's rounds, by code (``rounds`` column 1).
+REFINE_PHASES = ("lattice", "refine", "faces", "audit", "audit refine")
+#: Elements per HDF5 chunk of the dense int8 arrays of a boundary-adaptive sweep (written
+#: whole at the end, read whole).
+LARGE_CHUNK = 1 << 20
 
 
 def package_version() -> str:
@@ -83,12 +95,12 @@ def storage_chunks(shape, target: int = 1 << 13) -> tuple[int, ...]:
     return tuple(chunks)
 
 
-def _new_variable(group, name, dtype, units, long_name, fill, shape, scales):
+def _new_variable(group, name, dtype, units, long_name, fill, shape, scales, chunk=1 << 13):
     dataset = group.create_dataset(
         name,
         shape=shape,
         dtype=dtype,
-        chunks=storage_chunks(shape),
+        chunks=storage_chunks(shape, chunk),
         fillvalue=fill,
         compression="gzip",
         compression_opts=1,  # most of the size gain of gzip at a fraction of its time
@@ -107,7 +119,10 @@ def _controller_group(f, controller: Controller, reference, config, scales):
     group.attrs["options"] = reference.options_json
     group.attrs["closed_form"] = controller.closed_form_for(config.allow_pulling) or ""
     group.attrs["may_pull"] = controller.may_pull
-    for field in RESULT_FIELDS:
+    refined = config.refine is not None
+    dense = [f for f in RESULT_FIELDS if not refined or f.name in REQUIRED_FIELDS]
+    chunk = LARGE_CHUNK if refined else 1 << 13
+    for field in dense:
         dataset = _new_variable(
             group,
             field.name,
@@ -117,12 +132,80 @@ def _controller_group(f, controller: Controller, reference, config, scales):
             field.fill,
             config.grid.shape,
             scales,
+            chunk,
         )
         if field.name == "outcome":
             dataset.attrs["flag_values"] = np.array([int(o) for o in Outcome], "i1")
             dataset.attrs["flag_meanings"] = " ".join(o.name for o in Outcome)
             for outcome in Outcome:
                 dataset.attrs[f"meaning_{outcome.name}"] = outcome.meaning
+
+
+def _integrated_fields(group, config, scales) -> None:
+    """The layout of a boundary-adaptive sweep's controller: the dense ``simulated`` mask
+    and the fields of the integrated states, stored sparsely as resizable 1-D datasets
+    (created up front: SWMR allows no new objects while the sweep writes)."""
+    dataset = _new_variable(
+        group,
+        SIMULATED,
+        "u1",
+        "1",
+        "1 where the state was integrated (lattice, refinement or audit), 0 where its "
+        "outcome was inferred from the uniform box holding it",
+        0,
+        config.grid.shape,
+        scales,
+        LARGE_CHUNK,
+    )
+    dataset.attrs["flag_values"] = np.array([0, 1], "u1")
+    dataset.attrs["flag_meanings"] = "inferred integrated"
+    sparse = group.create_group(INTEGRATED_GROUP)
+    sparse.attrs["description"] = (
+        "fields of the integrated states: index is the C-order flat index into the grid "
+        "(x0, z0, xd0, zd0); every other dataset holds one value per index. At inferred "
+        "states the float fields read as NaN."
+    )
+    for name, dtype, units, long_name in [
+        ("index", "i8", "1", "C-order flat index of the integrated state"),
+        *[
+            (f.name, f.dtype, f.units, f.long_name)
+            for f in RESULT_FIELDS
+            if f.name not in REQUIRED_FIELDS
+        ],
+    ]:
+        column = sparse.create_dataset(
+            name,
+            shape=(0,),
+            maxshape=(None,),
+            dtype=dtype,
+            chunks=(1 << 16,),
+            compression="gzip",
+            compression_opts=1,
+            shuffle=True,
+        )
+        column.attrs["units"] = units
+        column.attrs["long_name"] = long_name
+
+
+def _refine_bookkeeping(progress, names) -> None:
+    """Per controller, resizable tables of the rounds and the audit, filled as it runs."""
+    group = progress.create_group(REFINE_GROUP)
+    group.attrs["phases"] = list(REFINE_PHASES)
+    for name in names:
+        mine = group.create_group(name)
+        rounds = mine.create_dataset("rounds", shape=(0, 4), maxshape=(None, 4), dtype="f8")
+        rounds.attrs["columns"] = ["round", "phase code (see phases)", "states", "seconds"]
+        audit = mine.create_dataset("audit", shape=(0, 2), maxshape=(None, 2), dtype="i8")
+        audit.attrs["columns"] = ["audit round", "sample size"]
+        mismatches = mine.create_dataset(
+            "audit_mismatches", shape=(0, 4), maxshape=(None, 4), dtype="i8"
+        )
+        mismatches.attrs["columns"] = [
+            "audit round",
+            "inferred outcome code",
+            "integrated outcome code",
+            "states",
+        ]
 
 
 def create_result_file(path, config, controllers, fingerprint: str, num_chunks: int) -> None:
@@ -146,6 +229,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
             scales.append(axis)
         for controller, reference in zip(controllers, config.controllers):
             _controller_group(f, controller, reference, config, scales)
+            if config.refine is not None:
+                _integrated_fields(f[controller.name], config, scales)
         closed = f.create_group(CLOSED_FORM_GROUP)
         for form in CLOSED_FORMS.values():
             fill = 0 if form.kind == REGION else np.nan
@@ -170,6 +255,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         for name in names:
             dataset = seconds.create_dataset(name, shape=(num_chunks,), dtype="f8")
             dataset.attrs["units"] = "s"
+        if config.refine is not None:
+            _refine_bookkeeping(progress, names)
         attrs = f.attrs
         attrs["g"] = config.g
         attrs["z_final"] = config.z_final
@@ -191,6 +278,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["in_step_samples"] = settings.in_step_samples
         attrs["chunk_size"] = config.chunk_size
         attrs["lanes_per_device"] = config.lanes_per_device
+        if config.refine is not None:
+            attrs["refine"] = json.dumps(dataclasses.asdict(config.refine))
         attrs["complete"] = False
 
 

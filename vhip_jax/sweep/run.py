@@ -17,12 +17,17 @@ from vhip_jax.errors import ResultFileError, UsageError
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
 from vhip_jax.sweep.output_lock import output_lock
+from vhip_jax.sweep.refined_store import RefinedStore
+from vhip_jax.sweep.refined_sweep import run_refined
 from vhip_jax.sweep.store import ResultStore, is_complete, stored_fingerprint
 
 
 def _run(store: ResultStore, executor, force, resume, progress) -> bool:
     """The sweep itself (with the output locked); returns whether the file is complete."""
     config = store.config
+    if config.refine is not None:
+        store.prepare(force=force, resume=resume)
+        return run_refined(store, executor, progress)
     grid, chunk_size = config.grid, config.chunk_size
     results = None
     if store.prepare(force=force, resume=resume):
@@ -91,7 +96,8 @@ def run_sweep(
             f"(got {kind!r}): it says whose roundings its results share"
         )
     controllers = config.resolve_controllers()  # before any file is touched
-    store = ResultStore(path, config, controllers, config.fingerprint(kind))
+    kind_of_store = ResultStore if config.refine is None else RefinedStore
+    store = kind_of_store(path, config, controllers, config.fingerprint(kind))
     with output_lock(path) as remove_lock:
         try:
             if _run(store, executor, force, resume, progress):

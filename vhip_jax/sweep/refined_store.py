@@ -1,0 +1,154 @@
+"""The result file and journal of a boundary-adaptive sweep (``[refine]``).
+
+As for a full sweep (:class:`~vhip_jax.sweep.store.ResultStore`), every finished chunk goes
+to the journal first. The HDF5 file then gets, at the end of each round, the fields of the
+round's integrated states appended to the resizable datasets of ``/<controller>/integrated``
+(in the round's sorted index order, so the file does not depend on the chunk size, the
+order in which chunks finish or an interruption) and a row of the round table; at the end,
+the dense ``outcome``, ``balanced`` and ``simulated`` arrays and the audit's summary.
+
+A resumed sweep always rebuilds the file: the rounds are replayed from the journal, which
+holds each chunk's indices and arrays.
+"""
+
+import json
+
+import h5py
+import numpy as np
+
+from vhip_jax.errors import ResultFileError
+from vhip_jax.outcomes import Outcome
+from vhip_jax.result_fields import RESULT_FIELDS
+from vhip_jax.sweep.result_file import (
+    INTEGRATED_GROUP,
+    PROGRESS_GROUP,
+    REFINE_GROUP,
+    REFINE_PHASES,
+    REQUIRED_FIELDS,
+    SIMULATED,
+)
+from vhip_jax.sweep.store import ResultStore
+
+#: Fields stored only at the integrated states.
+SPARSE_FIELDS = tuple(f.name for f in RESULT_FIELDS if f.name not in REQUIRED_FIELDS)
+
+
+def _append(dataset, values) -> None:
+    start = dataset.shape[0]
+    dataset.resize((start + len(values),) + dataset.shape[1:])
+    dataset[start:] = values
+
+
+class RefinedStore(ResultStore):
+    """The result file ``path`` and its journal for one boundary-adaptive sweep."""
+
+    def prepare(self, *, force: bool, resume: bool) -> bool:
+        """Refuse, or start the journal; a resume keeps the journal and rebuilds the file
+        (returns True whenever a file is to be created)."""
+        path, journal = self.path, self.journal
+        if resume and journal.exists():
+            if journal.fingerprint() != self.fingerprint:
+                raise ResultFileError(self._refusal(journal.fingerprint()))
+            return True
+        if resume and path.exists():
+            stored, _ = self._stored_fingerprint()
+            if stored is not None and stored != self.fingerprint:
+                raise ResultFileError(self._refusal(stored))
+        elif path.exists() and not force:
+            raise ResultFileError(
+                f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
+            )
+        with self._io("starting the journal of", journal.path):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            journal.start(self.fingerprint)
+        return True
+
+    def journal_chunk(self, name: str, chunk, arrays: dict, seconds: float) -> None:
+        """Keep one finished chunk of a round in the journal, with its indices."""
+        num_bytes = sum(np.asarray(values).nbytes for values in arrays.values())
+        self._ensure_space("writing the journal of", 2 * num_bytes)
+        with self._io("writing the journal of", self.journal.path):
+            entry = {**arrays, "_indices": chunk.indices, "_seconds": np.float64(seconds)}
+            self.journal.record(name, chunk, entry)
+
+    def journaled_chunk(self, name: str, chunk) -> tuple[dict, float] | None:
+        """The arrays and seconds of a chunk the journal holds for exactly these indices,
+        or None."""
+        if not self.journal.has(name, chunk):
+            return None
+        arrays = self.journal.load(name, chunk)
+        indices = arrays.pop("_indices")
+        seconds = float(arrays.pop("_seconds"))
+        if not np.array_equal(indices, chunk.indices):
+            return None  # another sweep's entry under the same name: compute it again
+        return arrays, seconds
+
+    def write_round(self, name: str, round_number: int, phase: str, indices, arrays, seconds):
+        """Append one controller's round: the fields of its states (sorted ``indices``)
+        and a row of the round table."""
+        num_bytes = sum(np.asarray(values).nbytes for values in arrays.values())
+        self._ensure_space("writing", 2 * num_bytes)
+        with self._io("writing"):
+            group = self._file[name][INTEGRATED_GROUP]
+            _append(group["index"], np.asarray(indices, np.int64))
+            for field in SPARSE_FIELDS:
+                _append(group[field], arrays[field])
+            table = self._file[PROGRESS_GROUP][REFINE_GROUP][name]
+            row = [round_number, REFINE_PHASES.index(phase), len(indices), seconds]
+            _append(table["rounds"], np.array([row], np.float64))
+            self._file.flush()
+
+    def write_audit(self, name: str, audit_round: int, sample: int, mismatches: dict):
+        """Append an audit round's sample size and its mismatches by outcome pair."""
+        with self._io("writing"):
+            table = self._file[PROGRESS_GROUP][REFINE_GROUP][name]
+            _append(table["audit"], np.array([[audit_round, sample]], np.int64))
+            rows = [[audit_round, a, b, n] for (a, b), n in sorted(mismatches.items())]
+            if rows:
+                _append(table["audit_mismatches"], np.array(rows, np.int64))
+
+    def finish_refined(self, refinements: dict) -> bool:
+        """Write the dense outcome, balanced and simulated arrays of every controller,
+        mark every chunk done and the file complete, with the audit's summary per
+        controller (group attributes ``refine_integrated``, ``refine_audit``)."""
+        with self._io("finishing"):
+            f = self._file
+            summaries = {}
+            for name, refinement in refinements.items():
+                outcome = refinement.final_outcome()
+                f[name]["outcome"][...] = outcome
+                f[name]["balanced"][...] = (outcome == Outcome.BALANCED).astype("u1")
+                integrated = refinement.outcome >= 0
+                f[name][SIMULATED][...] = integrated.astype("u1")
+                f[PROGRESS_GROUP][name][...] = 1
+                summaries[name] = {
+                    "refine_integrated": int(integrated.sum()),
+                    "refine_audit": _audit_summary(refinement),
+                }
+            self._file = None
+            f.close()
+            with h5py.File(self.path, "r+") as g:
+                for name, attrs in summaries.items():
+                    g[name].attrs.update(attrs)
+                g.attrs["complete"] = True
+        return True
+
+
+def _audit_summary(refinement) -> str:
+    """``"clean"`` (the last audit round found no mismatch), ``"rounds exhausted"`` (it
+    still found some) or ``"none"`` (no audit ran), with the counts as JSON."""
+    audits = refinement.audits
+    if not audits:
+        verdict = "none"
+    else:
+        verdict = "clean" if refinement.audit_clean else "rounds exhausted"
+    rounds = [
+        {
+            "sample": a["sample"],
+            "mismatches": {
+                f"{Outcome(p).name}->{Outcome(q).name}": n for (p, q), n in a["mismatches"].items()
+            },
+        }
+        for a in audits
+    ]
+    return json.dumps({"verdict": verdict, "rounds": rounds})

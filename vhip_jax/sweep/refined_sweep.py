@@ -1,0 +1,126 @@
+"""Boundary-adaptive sweeps: the rounds of :mod:`.refinement` run as chunk tasks.
+
+Every controller is refined on its own outcomes, all of them round by round: a round's
+states are split into chunks of at most ``chunk_size`` states (:class:`RoundChunk`), run on
+the executor (local devices or Dask), journaled as they finish, and written to the file in
+the round's order once the round is complete. A round depends only on the outcomes of the
+rounds before it, so a resumed sweep replays the journaled chunks and computes the others:
+the result is the same file as an uninterrupted run's.
+"""
+
+import hashlib
+
+import numpy as np
+from tqdm import tqdm
+
+from vhip_jax.sweep.chunk_task import RoundChunk
+from vhip_jax.sweep.refinement import Refinement
+
+
+def audit_seed(fingerprint: str) -> int:
+    """The audit's random seed, from the sweep's fingerprint (64 bits of its SHA-256)."""
+    return int.from_bytes(hashlib.sha256(fingerprint.encode()).digest()[:8], "little")
+
+
+def round_chunks(round_number: int, indices: np.ndarray, chunk_size: int) -> list:
+    """A round's sorted indices cut into :class:`RoundChunk` of at most ``chunk_size``."""
+    return [
+        RoundChunk(round_number, part, indices[start : start + chunk_size])
+        for part, start in enumerate(range(0, len(indices), chunk_size))
+    ]
+
+
+def run_refined(store, executor, progress: bool) -> bool:
+    """The rounds of every controller, into ``store`` (a
+    :class:`~vhip_jax.sweep.refined_store.RefinedStore` whose :meth:`prepare` ran); returns
+    whether the file is complete."""
+    config = store.config
+    shape, chunk_size = config.grid.shape, config.chunk_size
+    seed = audit_seed(store.fingerprint)
+    refinements = {name: Refinement(shape, config.refine, seed) for name in store.names}
+    wanted = {name: r.first_round() for name, r in refinements.items()}
+    total_states = config.grid.size * len(store.names)
+    store.create()
+    with store.writing(), _RoundBar(total_states, progress) as bar:
+        store.write_closed_forms()
+        round_number = 0
+        while any(indices.size for indices in wanted.values()):
+            phases = {name: refinements[name].phase for name in store.names}
+            bar.start_round(round_number, phases, sum(i.size for i in wanted.values()))
+            results, seconds = _run_round(store, executor, round_number, wanted, chunk_size, bar)
+            for name, refinement in refinements.items():
+                indices = wanted[name]
+                if not indices.size:
+                    continue
+                count = -(-indices.size // chunk_size)
+                parts = [results[(name, part)] for part in range(count)]
+                arrays = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+                store.write_round(
+                    name, round_number, phases[name], indices, arrays, seconds.get(name, 0.0)
+                )
+                audits_before = len(refinement.audits)
+                wanted[name] = refinement.next_round(arrays["outcome"])
+                if phases[name] == "audit":
+                    last = refinement.audits[audits_before - 1]
+                    store.write_audit(name, audits_before - 1, last["sample"], last["mismatches"])
+            round_number += 1
+        return store.finish_refined(refinements)
+
+
+def _run_round(store, executor, round_number, wanted, chunk_size, bar):
+    """Every chunk of one round: from the journal where it holds them, else computed (and
+    journaled). Returns the arrays by ``(controller, part)`` and the seconds per
+    controller."""
+    results, seconds, tasks = {}, {}, []
+    for name, indices in wanted.items():
+        for chunk in round_chunks(round_number, indices, chunk_size):
+            journaled = store.journaled_chunk(name, chunk)
+            if journaled is None:
+                tasks.append((name, chunk))
+                continue
+            results[(name, chunk.part)], spent = journaled
+            seconds[name] = seconds.get(name, 0.0) + spent
+            bar.done(name, len(chunk.indices))
+    if tasks:
+        for name, chunk, arrays, spent in executor.run(store.config.text, tasks):
+            store.journal_chunk(name, chunk, arrays, spent)
+            results[(name, chunk.part)] = arrays
+            seconds[name] = seconds.get(name, 0.0) + spent
+            bar.done(name, len(chunk.indices))
+    return results, seconds
+
+
+class _RoundBar:
+    """The progress bar of a refined sweep: the round and its phase, the states
+    integrated so far and their share of the grid (every controller)."""
+
+    def __init__(self, total_states: int, progress: bool):
+        self.total_states = total_states
+        self.integrated = 0
+        self.bar = tqdm(
+            total=0,
+            unit="state",
+            unit_scale=True,
+            disable=not progress,
+            desc="refine",
+            dynamic_ncols=True,
+            smoothing=0.1,
+        )
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.close()
+
+    def start_round(self, round_number: int, phases: dict, states: int) -> None:
+        kinds = sorted(set(phases.values()) - {"done"})
+        self.bar.total += states
+        self.bar.set_description(f"round {round_number} ({', '.join(kinds)})")
+        self.bar.refresh()
+
+    def done(self, name: str, states: int) -> None:
+        self.integrated += states
+        share = self.integrated / self.total_states
+        self.bar.set_postfix_str(f"{name}, integrated {self.integrated:,} = {share:.2%}")
+        self.bar.update(states)

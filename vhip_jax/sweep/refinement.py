@@ -1,0 +1,277 @@
+"""Boundary-adaptive refinement: integrate a coarse lattice, split only the boxes whose
+corners disagree, infer the outcome of the rest, and audit what was inferred.
+
+This module holds the bookkeeping only (NumPy, no JAX, no files): :class:`Refinement`
+says which flat grid indices to integrate next, is told their outcomes, and in the end
+gives every state an outcome, integrated or inferred. The sweep (:mod:`.refined_sweep`)
+runs each round's states as chunk tasks and journals them, so a resumed sweep replays the
+same rounds from the journal.
+
+The rules, for one controller on a grid of shape ``shape``:
+
+- Level 0 integrates the lattice: along each axis with more than one point, every
+  ``min(coarse, n - 1)``-th index and the last one.
+- A box is the closed set of grid states between two lattice (or split) points along each
+  such axis, with ``2^d`` corners. A box whose corners all have one outcome is *uniform*:
+  its states get that outcome as *inferred*. Otherwise it is split at its midpoints
+  (rounded down) along every axis wider than one step, and the new corners are integrated
+  in the next round, down to boxes one grid step wide (all of whose states are corners).
+- A state in two uniform boxes of different outcomes (on a shared face) is integrated,
+  never inferred. So the inferred map does not depend on the order of the boxes.
+- The audit, in rounds: a sample of the states still inferred is integrated (``audit``
+  of them, a share when < 1, a count when >= 1; the seed comes from the sweep). Every
+  mismatch is recorded, and every state of every smallest uniform box holding a
+  mismatched state is integrated in the next round. Rounds stop at one without a
+  mismatch, or after ``audit_rounds``.
+"""
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+
+#: Outcome code of a state not integrated yet (as the result files' fill value).
+UNKNOWN = -1
+
+
+@dataclasses.dataclass(frozen=True)
+class RefineSettings:
+    """The ``[refine]`` section of a sweep config.
+
+    Attributes:
+        coarse: lattice spacing of level 0 [grid steps], >= 1 (``min(coarse, n - 1)`` on
+            an axis with ``n`` points).
+        audit: states of the inferred ones integrated as a check in each audit round: a
+            share in ``[0, 1)``, or a count when >= 1.
+        audit_rounds: the most audit rounds, >= 0.
+    """
+
+    coarse: int = 16
+    audit: float = 0.002
+    audit_rounds: int = 3
+
+    def sample_size(self, inferred: int) -> int:
+        """States an audit round draws of ``inferred`` inferred ones."""
+        wanted = int(self.audit) if self.audit >= 1 else math.ceil(self.audit * inferred)
+        return min(wanted, inferred)
+
+
+def lattice_axis(n: int, coarse: int) -> np.ndarray:
+    """Level-0 indices along an axis of ``n`` points: every ``min(coarse, n - 1)``-th and the
+    last."""
+    if n == 1:
+        return np.zeros(1, np.int64)
+    step = min(coarse, n - 1)
+    return np.unique(np.append(np.arange(0, n, step), n - 1))
+
+
+class Refinement:
+    """The rounds of the refinement of one controller's outcomes.
+
+    Use: ``indices = r.first_round()``; then, while ``indices.size``, integrate them and
+    ``indices = r.next_round(outcomes)``. :attr:`phase` names the round asked for last
+    (``"lattice"``, ``"refine"``, ``"faces"``, ``"audit"``, ``"audit refine"``, ``"done"``).
+    The rounds depend only on the shape, the settings, the seed and the outcomes, so a
+    resumed sweep that replays the outcomes gets the same rounds.
+
+    Args:
+        shape: the grid's shape.
+        settings: the :class:`RefineSettings`.
+        seed: the audit's random seed (from the sweep's fingerprint).
+    """
+
+    def __init__(self, shape, settings: RefineSettings, seed: int):
+        self.shape = tuple(int(n) for n in shape)
+        self.settings = settings
+        self.seed = int(seed)
+        #: Outcome of every integrated state, ``UNKNOWN`` elsewhere.
+        self.outcome = np.full(self.shape, UNKNOWN, np.int8)
+        self.phase = "lattice"
+        #: Per audit round: ``{"sample": n, "mismatches": {(inferred, integrated): count}}``.
+        self.audits: list[dict] = []
+        self._asked = np.empty(0, np.int64)
+        self._pending = np.empty((0, 2, len(self.shape)), np.int64)  # boxes (lo, hi)
+        self._uniform_boxes = []  # arrays (B, 2, d) of uniform boxes
+        self._uniform_outcomes = []  # arrays (B,) of their outcomes
+        self._inferred = None  # the inferred map, once the splitting is over
+        self._inferred_before = np.empty(0, np.int8)  # of the audit sample
+
+    @property
+    def audit_clean(self) -> bool:
+        """Whether the last audit round found no mismatch."""
+        return bool(self.audits) and not self.audits[-1]["mismatches"]
+
+    # ----------------------------------------------------------------------------------
+    # Rounds
+
+    def first_round(self) -> np.ndarray:
+        """Flat indices of the lattice (level 0), sorted."""
+        axes = [lattice_axis(n, self.settings.coarse) for n in self.shape]
+        lows = [a[:-1] if a.size > 1 else a for a in axes]
+        highs = [a[1:] if a.size > 1 else a for a in axes]
+        self._pending = np.stack([_product(lows), _product(highs)], axis=1)
+        self.phase = "lattice"
+        return self._ask(np.ravel_multi_index(_product(axes).T, self.shape))
+
+    def next_round(self, outcomes) -> np.ndarray:
+        """Record the outcomes of the states asked for last (in their order); the sorted
+        flat indices of the next round, empty once the refinement is done."""
+        outcomes = np.asarray(outcomes, np.int8)
+        if outcomes.shape != self._asked.shape:
+            raise ValueError(f"{outcomes.size} outcomes for {self._asked.size} states")
+        if self.phase == "audit":
+            self._record_audit(outcomes)
+        self.outcome.flat[self._asked] = outcomes
+        self._inferred = None
+        if self.phase in ("lattice", "refine"):
+            wanted = self._split_until_unknown()
+            if wanted.size:
+                self.phase = "refine"
+                return self._ask(wanted)
+            conflicts = self._fill()
+            if conflicts.size:
+                self.phase = "faces"
+                return self._ask(conflicts)
+        if self.phase == "audit" and self.audits[-1]["mismatches"]:
+            boxes = self._smallest_boxes(self._asked[outcomes != self._inferred_before])
+            self.phase = "audit refine"
+            wanted = self._unknown_in(boxes)
+            if wanted.size:
+                return self._ask(wanted)
+        if self.phase == "audit" or len(self.audits) >= self.settings.audit_rounds:
+            return self._done()
+        return self._audit()
+
+    def inferred(self) -> np.ndarray:
+        """Per state, the outcome of the uniform boxes holding it where it was not
+        integrated and they agree; ``UNKNOWN`` elsewhere (integrated, or no box yet)."""
+        if self._inferred is None:
+            self._fill()
+        return self._inferred
+
+    def final_outcome(self) -> np.ndarray:
+        """Integrated outcomes where integrated, inferred ones elsewhere."""
+        return np.where(self.outcome != UNKNOWN, self.outcome, self.inferred())
+
+    # ----------------------------------------------------------------------------------
+    # Splitting
+
+    def _ask(self, indices) -> np.ndarray:
+        self._asked = np.unique(np.asarray(indices, np.int64))
+        return self._asked
+
+    def _done(self) -> np.ndarray:
+        self.phase = "done"
+        return self._ask(np.empty(0, np.int64))
+
+    def _corners(self, boxes: np.ndarray) -> np.ndarray:
+        """Flat indices of the ``2^d`` corners of each box, ``(B, 2^d)``."""
+        columns = [
+            np.ravel_multi_index(np.where(np.array(upper), boxes[:, 1], boxes[:, 0]).T, self.shape)
+            for upper in itertools.product((False, True), repeat=len(self.shape))
+        ]
+        return np.stack(columns, axis=1)
+
+    def _split_until_unknown(self) -> np.ndarray:
+        """Sort the pending boxes (corners all integrated) into uniform ones, kept, and
+        mixed ones, split; until the new boxes have corners not integrated yet, which are
+        returned (empty: no box left to split)."""
+        while self._pending.shape[0]:
+            boxes = self._pending
+            corners = self.outcome.flat[self._corners(boxes)]
+            uniform = np.all(corners == corners[:, :1], axis=1)
+            self._uniform_boxes.append(boxes[uniform])
+            self._uniform_outcomes.append(corners[uniform, 0])
+            mixed = boxes[~uniform]
+            self._pending = _halves(mixed[np.any(mixed[:, 1] - mixed[:, 0] > 1, axis=1)])
+            if self._pending.shape[0]:
+                wanted = np.unique(self._corners(self._pending))
+                wanted = wanted[self.outcome.flat[wanted] == UNKNOWN]
+                if wanted.size:
+                    return wanted
+        return np.empty(0, np.int64)
+
+    def _fill(self) -> np.ndarray:
+        """Build the inferred map from the uniform boxes; returns the states that two
+        boxes of different outcomes hold and that were not integrated (to integrate)."""
+        first = np.full(self.shape, UNKNOWN, np.int8)
+        conflict = np.zeros(self.shape, bool)
+        outcomes = np.concatenate([*self._uniform_outcomes, np.empty(0, np.int8)])
+        for (lo, hi), value in zip(self._boxes(), outcomes):
+            box = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+            seen = first[box]
+            conflict[box] |= (seen != UNKNOWN) & (seen != value)
+            seen[seen == UNKNOWN] = value
+        integrated = self.outcome != UNKNOWN
+        self._inferred = np.where(integrated | conflict, UNKNOWN, first).astype(np.int8)
+        return np.flatnonzero(conflict & ~integrated)
+
+    def _boxes(self) -> np.ndarray:
+        """Every uniform box so far, ``(B, 2, d)``."""
+        return np.concatenate([*self._uniform_boxes, np.empty((0, 2, len(self.shape)), int)])
+
+    def _smallest_boxes(self, indices: np.ndarray) -> np.ndarray:
+        """Every smallest uniform box holding each of the states ``indices``."""
+        boxes = self._boxes()
+        volume = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1)
+        chosen = []
+        for point in np.stack(np.unravel_index(indices, self.shape), axis=1):
+            holds = np.all((boxes[:, 0] <= point) & (point <= boxes[:, 1]), axis=1)
+            if holds.any():
+                chosen.append(boxes[holds & (volume == volume[holds].min())])
+        return np.concatenate([*chosen, np.empty((0, 2, len(self.shape)), int)])
+
+    def _unknown_in(self, boxes: np.ndarray) -> np.ndarray:
+        wanted = []
+        for lo, hi in boxes:
+            box = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+            local = np.argwhere(self.outcome[box] == UNKNOWN) + lo
+            wanted.append(np.ravel_multi_index(local.T, self.shape))
+        return np.unique(np.concatenate([*wanted, np.empty(0, np.int64)]))
+
+    # ----------------------------------------------------------------------------------
+    # Audit
+
+    def _audit(self) -> np.ndarray:
+        """A sample of the inferred states, drawn with this round's seed."""
+        candidates = np.flatnonzero(self.inferred() != UNKNOWN)
+        size = self.settings.sample_size(candidates.size)
+        if size == 0:
+            return self._done()
+        rng = np.random.default_rng([self.seed, len(self.audits)])
+        sample = rng.choice(candidates, size=size, replace=False)
+        self.audits.append({"sample": int(size), "mismatches": {}})
+        self._inferred_before = self.inferred().flat[np.sort(sample)]
+        self.phase = "audit"
+        return self._ask(sample)
+
+    def _record_audit(self, outcomes: np.ndarray) -> None:
+        mismatches = self.audits[-1]["mismatches"]
+        for guess, found in zip(self._inferred_before, outcomes):
+            if guess != found:
+                key = (int(guess), int(found))
+                mismatches[key] = mismatches.get(key, 0) + 1
+
+
+def _product(axes) -> np.ndarray:
+    """Every combination of the index arrays ``axes``, ``(N, d)``."""
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+
+
+def _halves(boxes: np.ndarray) -> np.ndarray:
+    """Each box split at its midpoints (rounded down) along every axis wider than one
+    step: up to ``2^d`` boxes each."""
+    if not boxes.shape[0]:
+        return np.empty((0, 2, boxes.shape[2]), np.int64)
+    lo, hi = boxes[:, 0], boxes[:, 1]
+    mid = (lo + hi) // 2
+    wide = (hi - lo) > 1
+    parts = []
+    for upper in itertools.product((False, True), repeat=boxes.shape[2]):
+        upper = np.array(upper)
+        keep = np.all(wide | ~upper, axis=1)  # no upper half along an axis not split
+        new_lo = np.where(upper & wide, mid, lo)
+        new_hi = np.where(~upper & wide, mid, hi)
+        parts.append(np.stack([new_lo[keep], new_hi[keep]], axis=1))
+    return np.concatenate(parts)
