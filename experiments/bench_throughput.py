@@ -245,6 +245,40 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PATH",
         help="write every figure to this JSON file",
     )
+    refine = p.add_argument_group(
+        "boundary-adaptive sweeps (--refine: experiments/refine_benchmark.py instead of the above)"
+    )
+    refine.add_argument(
+        "--refine",
+        action="store_true",
+        help="time the adaptive sweep ([refine]) against the full sweep and numba on the "
+        "full grid, both laws, warm, the fixed costs of a tiny sweep subtracted",
+    )
+    refine.add_argument(
+        "--refine-sizes",
+        type=int,
+        nargs="*",
+        default=[1001, 2001, 4001],
+        metavar="N",
+        help="Fig 6 slices of N x N states",
+    )
+    refine.add_argument(
+        "--refine-grid4d",
+        type=int,
+        nargs=4,
+        default=[100, 10, 100, 10],
+        metavar=("NX", "NZ", "NXD", "NZD"),
+        help="a 4D grid (0 0 0 0: none)",
+    )
+    refine.add_argument(
+        "--refine-skip-full",
+        nargs="*",
+        default=["fig6_4001"],
+        metavar="GRID",
+        help="grids (fig6_N, grid4d_AxBxCxD) without the full sweep: compared with numba",
+    )
+    refine.add_argument("--refine-coarse", type=int, default=16, help="[refine] coarse")
+    refine.add_argument("--refine-audit", type=float, default=0.002, help="[refine] audit")
     return p
 
 
@@ -700,6 +734,18 @@ def main(argv=None) -> dict:
     args = parse_args(argv)
     header = machine_header()
     print_header(header, args)
+    if args.refine:
+        import refine_benchmark
+
+        if not any(args.refine_grid4d):
+            args.refine_grid4d = None
+        records = refine_benchmark.run(args, (compile_baseline, run_baseline))
+        report = to_json({"header": header, "refine": records})
+        if args.json is not None:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(report, indent=2))
+            print(f"\nwrote {args.json}")
+        return report
     warmups = {}
     results = []
     with tempfile.TemporaryDirectory(prefix="vhip_bench_") as tmp:

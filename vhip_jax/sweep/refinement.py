@@ -94,7 +94,8 @@ class Refinement:
         self._pending = np.empty((0, 2, len(self.shape)), np.int64)  # boxes (lo, hi)
         self._uniform_boxes = []  # arrays (B, 2, d) of uniform boxes
         self._uniform_outcomes = []  # arrays (B,) of their outcomes
-        self._inferred = None  # the inferred map, once the splitting is over
+        self._first = self._conflict = None  # the painted boxes, once the splitting ends
+        self._inferred = None  # ``_first`` less what is integrated or disputed
         self._inferred_before = np.empty(0, np.int8)  # of the audit sample
 
     @property
@@ -145,9 +146,13 @@ class Refinement:
 
     def inferred(self) -> np.ndarray:
         """Per state, the outcome of the uniform boxes holding it where it was not
-        integrated and they agree; ``UNKNOWN`` elsewhere (integrated, or no box yet)."""
+        integrated and they agree; ``UNKNOWN`` elsewhere (integrated, disputed, or no box
+        painted yet)."""
+        if self._first is None:
+            return np.full(self.shape, UNKNOWN, np.int8)
         if self._inferred is None:
-            self._fill()
+            integrated = self.outcome != UNKNOWN
+            self._inferred = np.where(integrated | self._conflict, UNKNOWN, self._first)
         return self._inferred
 
     def final_outcome(self) -> np.ndarray:
@@ -193,19 +198,25 @@ class Refinement:
         return np.empty(0, np.int64)
 
     def _fill(self) -> np.ndarray:
-        """Build the inferred map from the uniform boxes; returns the states that two
-        boxes of different outcomes hold and that were not integrated (to integrate)."""
-        first = np.full(self.shape, UNKNOWN, np.int8)
-        conflict = np.zeros(self.shape, bool)
+        """Paint the uniform boxes once the splitting is over: per state, the outcome the
+        boxes holding it give, and whether two of them disagree. Returns the states so
+        disputed that were not integrated (to integrate); from then on :meth:`inferred`
+        only masks what gets integrated.
+
+        Each outcome's boxes are counted per state with an n-dimensional difference
+        array (a +-1 at the corners, then a cumulative sum per axis), so the cost does
+        not grow with the number of boxes."""
+        boxes = self._boxes()
         outcomes = np.concatenate([*self._uniform_outcomes, np.empty(0, np.int8)])
-        for (lo, hi), value in zip(self._boxes(), outcomes):
-            box = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
-            seen = first[box]
-            conflict[box] |= (seen != UNKNOWN) & (seen != value)
-            seen[seen == UNKNOWN] = value
-        integrated = self.outcome != UNKNOWN
-        self._inferred = np.where(integrated | conflict, UNKNOWN, first).astype(np.int8)
-        return np.flatnonzero(conflict & ~integrated)
+        first = np.full(self.shape, UNKNOWN, np.int8)
+        claims = np.zeros(self.shape, np.int8)  # distinct outcomes holding each state
+        for value in np.unique(outcomes):
+            covered = _covered(self.shape, boxes[outcomes == value])
+            first[covered] = value
+            claims += covered
+        self._first, self._conflict = first, claims > 1
+        self._inferred = None
+        return np.flatnonzero(self._conflict & (self.outcome == UNKNOWN))
 
     def _boxes(self) -> np.ndarray:
         """Every uniform box so far, ``(B, 2, d)``."""
@@ -252,6 +263,24 @@ class Refinement:
             if guess != found:
                 key = (int(guess), int(found))
                 mismatches[key] = mismatches.get(key, 0) + 1
+
+
+def _covered(shape, boxes: np.ndarray) -> np.ndarray:
+    """Mask of the states that at least one of the closed ``boxes`` holds."""
+    if not boxes.shape[0]:
+        return np.zeros(shape, bool)
+    wide = [n > 1 for n in shape]  # a box spans the single point of the other axes
+    # Counts stay small (a state is in at most 2^d boxes of one round): int8 is enough.
+    counts = np.zeros(tuple(n + 1 if w else n for n, w in zip(shape, wide)), np.int8)
+    lo, hi = boxes[:, 0], boxes[:, 1] + np.array(wide, np.int64)
+    for upper in itertools.product((False, True), repeat=sum(wide)):
+        choice = np.zeros(len(shape), bool)
+        choice[np.flatnonzero(wide)] = upper
+        corner = np.where(choice, hi, lo)
+        np.add.at(counts, tuple(corner.T), -1 if sum(upper) % 2 else 1)
+    for axis in np.flatnonzero(wide):
+        np.cumsum(counts, axis=axis, dtype=np.int8, out=counts)
+    return counts[tuple(slice(0, n) for n in shape)] > 0
 
 
 def _product(axes) -> np.ndarray:
