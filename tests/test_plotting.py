@@ -12,7 +12,15 @@ from helpers import G, small_config
 from vhip_jax.cli import main
 from vhip_jax.cli.types import parse_fix
 from vhip_jax.outcomes import LIMIT_OUTCOMES
-from vhip_jax.plotting import roa_figures
+from vhip_jax.plotting import (
+    fig5_figure,
+    fig6_figure,
+    limits_panels,
+    roa_figures,
+    slice_figure,
+    style,
+)
+from vhip_jax.plotting.region_classes import draw_region_classes, region_classes
 from vhip_jax.plotting.trajectory_figures import densify
 
 GRID = {"x0": (-0.4, 0.4, 9), "z0": (0.8, 1.2, 3), "xd0": (-1.5, 1.5, 11)}
@@ -52,14 +60,15 @@ def limited_path(tmp_path_factory):
 def drawn(monkeypatch):
     """The figures the plotting functions draw, kept (drawn) as they are saved."""
     figures = []
-    save = roa_figures.save_figure
+    save = style.save_figure
 
     def keep(fig, output):
         fig.canvas.draw()
         figures.append(fig)
         return save(fig, output)
 
-    monkeypatch.setattr(roa_figures, "save_figure", keep)
+    for module in (fig6_figure, limits_panels, fig5_figure, slice_figure):
+        monkeypatch.setattr(module, "save_figure", keep)
     return figures
 
 
@@ -256,7 +265,7 @@ def test_fig6_regions_do_not_overlap_and_each_colour_is_in_the_legend(result_pat
 def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path):
     a = np.array([[1, 1, 0, 0]], bool)
     b = np.array([[0, 1, 1, 1]], bool)
-    classes = roa_figures.region_classes({"a": a, "b": b})
+    classes = region_classes({"a": a, "b": b})
     assert [members for members, _ in classes] == [("b",), ("a", "b"), ("a",)]
     assert [m.tolist() for _, m in classes] == [
         [[False, False, True, True]],
@@ -264,7 +273,7 @@ def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path)
         [[True, False, False, False]],
     ]
     fig, ax = matplotlib.pyplot.subplots()
-    handles = roa_figures.draw_region_classes(
+    handles = draw_region_classes(
         ax, np.arange(1.0), np.arange(4.0), {"a": a, "b": b}, {"a": "tab:orange", "b": "tab:blue"}
     )
     colors = [tuple(h.get_facecolor()) for h in handles]

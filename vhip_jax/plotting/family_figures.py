@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
-from vhip_jax.plotting.roa_figures import dress_plane, draw_level
+from vhip_jax.plotting.plane_drawing import dress_plane, draw_level
 from vhip_jax.plotting.slices import resolve_slice
 from vhip_jax.plotting.style import (
     LINE_COLORS,

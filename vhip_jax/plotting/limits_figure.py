@@ -19,7 +19,7 @@ from matplotlib.patches import Patch
 
 from vhip_jax.analysis.comparison import kept_fraction
 from vhip_jax.errors import UsageError
-from vhip_jax.plotting.roa_figures import draw_cells, draw_closed_form, model_text
+from vhip_jax.plotting.plane_drawing import draw_cells, draw_closed_form, model_text
 from vhip_jax.plotting.slices import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
 

@@ -1,0 +1,71 @@
+"""One controller's simulated map beside the closed form it is compared with, on a plane
+(``(x0, xd0)`` arrays of shape ``(len(x), len(y))``): its balanced states as dots where that
+form is a line (the LIP), ``x`` markers where it and a region disagree."""
+
+import numpy as np
+from matplotlib.lines import Line2D
+
+from vhip_jax.closed_forms import LINE, REGION
+from vhip_jax.plotting.plane_drawing import line_color
+from vhip_jax.plotting.style import states_text
+
+
+def compared_with_line(result, name) -> bool:
+    """Whether controller ``name`` is compared with a closed form that is a line (the LIP)."""
+    pairing = result.paired_closed_form(name)
+    return pairing is not None and pairing[0].kind == LINE
+
+
+def draw_disagreement(ax, x, y, simulated, closed_form, color, computed=True):
+    """``x`` markers where the simulated and closed-form regions differ, among the
+    ``computed`` states (a sweep still running has not computed them all); returns the
+    count."""
+    differ = np.asarray(simulated, bool) != np.asarray(closed_form, bool)
+    i, j = np.nonzero(differ & np.asarray(computed, bool))
+    if len(i):
+        ax.plot(x[i], y[j], "x", color=color, markersize=6, markeredgewidth=1.5, zorder=5)
+    return len(i)
+
+
+def draw_on_line(ax, x, y, cut, result, name) -> list:
+    """A controller compared with a line (the LIP): its balanced states as dots."""
+    balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
+    label = f"{name}, simulated: balanced ({states_text(int(balanced.sum()))})"
+    color = line_color(result, name)
+    i, j = np.nonzero(balanced)
+    ax.plot(x[i], y[j], "o", color=color, markersize=4, zorder=4)
+    return [Line2D([], [], color=color, marker="o", linestyle="", label=label)]
+
+
+def draw_controller_disagreement(ax, x, y, cut, result, name, color, removed=None) -> list:
+    """``x`` markers where controller ``name`` and the region it is compared with disagree,
+    and their legend handle (none unless it is compared with a region).
+
+    Args:
+        cut: the :class:`vhip_jax.plotting.slices.Slice` drawn.
+        removed: the states of the plane that the limits remove from the region (a file
+            swept under ``[limits]``): left out, the rest counted as not explained by them.
+    """
+    pairing = result.paired_closed_form(name)
+    if pairing is None or pairing[0].kind != REGION:
+        return []
+    form, values = pairing
+    data = result.controller(name)
+    counted = cut.take(data.computed)
+    if removed is not None:
+        counted = counted & ~removed
+    count = draw_disagreement(
+        ax, x, y, cut.take(data["balanced"]), cut.take(values), color, counted
+    )
+    what = "disagree" if removed is None else "disagree, not explained by the limits"
+    return [
+        Line2D(
+            [],
+            [],
+            color=color,
+            marker="x",
+            linestyle="",
+            markeredgewidth=1.5,
+            label=f"{name} vs {form.name} {what}: {states_text(count)}",
+        )
+    ]

@@ -1,0 +1,231 @@
+"""Fig 5: the 3D slice at ``zd0 = 0`` with axes ``x0, xd0, z0`` of one controller, its
+simulated boundary a surface beside the closed form's, and the same data on a few ``z0``
+slices of the ``(x0, xd0)`` plane."""
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from vhip_jax.closed_forms import REGION
+from vhip_jax.plotting.plane_drawing import (
+    completeness_note,
+    default_controller,
+    draw_level,
+    dress_plane,
+    line_color,
+    model_text,
+    selected_controllers,
+)
+from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.plotting.style import (
+    AXIS_SYMBOLS,
+    axis_label,
+    check_output_path,
+    save_figure,
+    states_text,
+)
+
+import matplotlib  # noqa: E402  (after style, which selects the backend)
+import matplotlib.pyplot as plt  # noqa: E402
+
+#: How many ``z0`` values the 2D panel of Fig 5 shows (at most).
+Z0_SLICES = 5
+
+
+def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
+    """3D slice at ``zd0 = 0`` (nearest grid value), axes ``x0, xd0, z0``, like Fig 5, and
+    beside it the same data on a few ``z0`` slices.
+
+    Left: the boundary of the controller's simulated balanced states (on each ``(x0, z0)``
+    line of the grid, midway between the last state that fails and the first that
+    balances) is a surface; the closed-form boundary ``xd0 = a0*(z0) x0`` (both nappes of
+    the cone, within the plotted box) is a wireframe beside it, and red ``x`` markers show
+    every grid state where simulation and closed form disagree. Right: the ``(x0, xd0)``
+    plane at up to ``Z0_SLICES`` grid values of ``z0`` (:func:`z0_slice_indices`), one
+    colour each, the simulated boundary (solid) beside the closed form's (dashed).
+    """
+    output = check_output_path(output)
+    name = selected_controllers(result, controller or default_controller(result))[0]
+    cut = resolve_slice(result, ("x0", "xd0", "z0"), fixed or {}, {"zd0": 0.0})
+    axes = result.grid.axes
+    balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
+    fig = plt.figure(figsize=(15, 7.4), layout="constrained")
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1))
+    ax = fig.add_subplot(grid[0], projection="3d", computed_zorder=False)
+    handles = _draw_simulated_surface(ax, axes, balanced, name, line_color(result, name))
+    pairing = result.paired_closed_form(name)
+    if pairing is not None and pairing[0].kind == REGION:
+        form, values = pairing
+        if form.ratio_threshold is not None:
+            handles += _draw_closed_form_surface(ax, result, cut, form)
+        count = _draw_disagreement_3d(ax, result, cut, name, values)
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="red",
+                marker="x",
+                linestyle="",
+                markeredgewidth=1.5,
+                label=f"{name} vs {form.name} disagree: {states_text(count)}",
+            )
+        )
+    ax.set_xlim(axes["x0"][0], axes["x0"][-1])
+    ax.set_ylim(axes["xd0"][0], axes["xd0"][-1])
+    ax.set_zlim(axes["z0"][0], axes["z0"][-1])
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+    ax.set_zlabel(axis_label("z0"))
+    ax.view_init(elev=28, azim=-58)
+    ax.set_title("boundary surface in 3D", fontsize=10)
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    _draw_z0_slices(fig.add_subplot(grid[1]), result, cut, name, balanced)
+    fig.suptitle(
+        f"{name}: states from which balance is achieved, {cut.describe()}\n"
+        f"{model_text(result)}" + completeness_note(result),
+        fontsize=11,
+    )
+    return save_figure(fig, output)
+
+
+def z0_slice_indices(z0, count: int = Z0_SLICES) -> list:
+    """Up to ``count`` indices of the ``z0`` grid, evenly spread, both ends included."""
+    return sorted({int(round(v)) for v in np.linspace(0, len(z0) - 1, min(count, len(z0)))})
+
+
+def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
+    """The 2D panel of Fig 5: the ``(x0, xd0)`` plane at a few ``z0``, one colour each."""
+    axes = result.grid.axes
+    x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
+    boundary = simulated_boundary(balanced, x0, xd0)
+    data = result.controller(name)
+    pairing = result.paired_closed_form(name)
+    form, closed = (pairing[0], cut.take(pairing[1]).astype(bool)) if pairing else (None, None)
+    compared = form is not None and form.kind == REGION
+    computed = cut.take(data.computed)
+    indices = z0_slice_indices(z0)
+    colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, len(indices)))
+    handles = []
+    for color, k in zip(colors, indices):
+        ax.plot(x0, boundary[:, k], "-", marker="o", markersize=2.5, color=color, linewidth=1.4)
+        label = f"{AXIS_SYMBOLS['z0']} = {z0[k]:.3g} m"
+        if compared:
+            ratio = None
+            if form.ratio_threshold is not None and z0[k] > 0:
+                zd0 = cut.values["zd0"]
+                ratio = form.ratio_threshold(z0[k : k + 1], zd0, result.g, result.z_final)[0]
+            if ratio is not None and np.isfinite(ratio):
+                ax.plot(x0, ratio * x0, "--", color=color, linewidth=1.2)
+            else:
+                draw_level(ax, x0, xd0, closed[:, :, k], 0.5, color, "--")
+            i, j = np.nonzero((balanced[:, :, k] != closed[:, :, k]) & computed[:, :, k])
+            if len(i):
+                ax.plot(x0[i], xd0[j], "x", color=color, markersize=6, markeredgewidth=1.5)
+            label += f" ({states_text(len(i))} disagree)"
+        handles.append(Line2D([], [], color=color, linewidth=2.5, label=label))
+    handles.append(
+        Line2D([], [], color="0.2", marker="o", markersize=2.5, label=f"{name}, simulated boundary")
+    )
+    if compared:
+        handles.append(
+            Line2D([], [], color="0.2", linestyle="--", label=f"closed form {form.equation}")
+        )
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="0.2",
+                marker="x",
+                linestyle="",
+                markeredgewidth=1.5,
+                label="disagreement (colour of its z0)".replace("z0", AXIS_SYMBOLS["z0"]),
+            )
+        )
+    dress_plane(ax, x0, xd0)
+    ax.set_title(f"the same data at {len(indices)} values of {AXIS_SYMBOLS['z0']}", fontsize=10)
+    ax.legend(handles=handles, loc="upper right", fontsize=8)
+
+
+def simulated_boundary(balanced, x0, xd0):
+    """``xd0`` [m/s] of the simulated boundary on each ``(x0, z0)`` line of a 3D slice
+    (``balanced`` of shape ``(x0, xd0, z0)``): midway between the last failing and the first
+    balanced grid value, from below where ``x0 < 0`` (balance needs ``xd0`` large enough),
+    from above where ``x0 > 0``; NaN where the line has no balanced state or ``x0 = 0``."""
+    boundary = np.full((len(x0), balanced.shape[2]), np.nan)
+    for i, x in enumerate(x0):
+        if x == 0:
+            continue
+        for k in range(balanced.shape[2]):
+            (where,) = np.nonzero(balanced[i, :, k])
+            if not where.size:
+                continue
+            if x < 0:
+                j = where[0]
+                boundary[i, k] = xd0[j] if j == 0 else 0.5 * (xd0[j - 1] + xd0[j])
+            else:
+                j = where[-1]
+                boundary[i, k] = xd0[j] if j == len(xd0) - 1 else 0.5 * (xd0[j] + xd0[j + 1])
+    return boundary
+
+
+def _draw_simulated_surface(ax, axes, balanced, name, color) -> list:
+    """The simulated boundary as a surface, one sheet per side of the foot."""
+    x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
+    boundary = simulated_boundary(balanced, x0, xd0)
+    for side in (x0 < 0, x0 > 0):
+        if side.sum() < 2:
+            continue
+        x_mesh, z_mesh = np.meshgrid(x0[side], z0, indexing="ij")
+        sheet = np.ma.masked_invalid(boundary[side])
+        ax.plot_surface(
+            x_mesh,
+            sheet,
+            z_mesh,
+            color=color,
+            alpha=0.55,
+            linewidth=0.2,
+            edgecolor=color,
+            shade=True,
+            zorder=2,
+        )
+    label = f"{name}, simulated boundary ({int(balanced.sum())} states balanced)"
+    return [Patch(facecolor=color, alpha=0.55, label=label)]
+
+
+def _draw_closed_form_surface(ax, result, cut, form) -> list:
+    """Wireframe of the closed-form boundary ``xd0 = a0*(z0, zd0) x0`` inside the box."""
+    axes = result.grid.axes
+    z0 = axes["z0"][axes["z0"] > 0]
+    ratio = form.ratio_threshold(z0, cut.values["zd0"], result.g, result.z_final)  # [1/s] < 0
+    for side, x_edge in ((-1, axes["x0"][0]), (1, axes["x0"][-1])):
+        if side * x_edge <= 0:
+            continue
+        xd_edge = axes["xd0"][-1] if side < 0 else axes["xd0"][0]
+        reach = np.minimum(abs(x_edge), abs(xd_edge / ratio))  # largest |x0| inside the box
+        x = side * np.linspace(0.0, 1.0, 15)[:, None] * reach[None, :]
+        sheet = (x, ratio[None, :] * x, np.broadcast_to(z0, x.shape))  # x0, xd0, z0
+        ax.plot_surface(*sheet, color=form.color, alpha=0.25, linewidth=0, shade=False, zorder=1)
+        ax.plot_wireframe(*sheet, color=form.color, linewidth=0.5, rstride=2, cstride=2, zorder=1)
+    return [
+        Patch(
+            facecolor=form.color,
+            alpha=0.35,
+            edgecolor=form.color,
+            label=f"boundary of {form.label}",
+        )
+    ]
+
+
+def _draw_disagreement_3d(ax, result, cut, name, values) -> int:
+    """Red ``x`` markers where the simulated map and the closed form disagree."""
+    simulated = cut.take(result.controller(name)["balanced"]).astype(bool)
+    closed = cut.take(values).astype(bool)
+    i, j, k = np.nonzero((simulated != closed) & cut.take(result.controller(name).computed))
+    if len(i):
+        axes = result.grid.axes
+        ax.scatter(
+            axes["x0"][i], axes["xd0"][j], axes["z0"][k], marker="x", color="red", s=20, zorder=3
+        )
+    return len(i)

@@ -1,0 +1,120 @@
+"""What the ``(x0, xd0)`` plane figures share: which controllers a figure shows, their
+colours, the title texts, and drawing the plane, its cells, contours and closed forms (how
+one controller is drawn beside its closed form: :mod:`vhip_jax.plotting.closed_form_comparison`).
+
+Arrays drawn on a plane have shape ``(len(x), len(y))``, ``x`` and ``y`` the grid values of
+its horizontal and vertical axes [m or m/s].
+"""
+
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.lines import Line2D
+
+from vhip_jax.closed_forms import REGION
+from vhip_jax.errors import ResultFileError
+from vhip_jax.plotting.style import LINE_COLORS, REGION_COLORS, axis_label, cycled
+
+
+# --------------------------------------------------------------------------------------
+# What a figure shows
+
+
+def selected_controllers(result, requested=None) -> list:
+    """Names of the requested controllers (default: all), each checked to be in ``result``."""
+    if requested is None:
+        return list(result.controllers)
+    names = [requested] if isinstance(requested, str) else list(requested)
+    for name in names:
+        result.controller(name)  # a clear error if absent
+    return names
+
+
+def default_controller(result, preferred: str = "orbital_energy") -> str:
+    """``preferred`` if the result holds it, else its first controller."""
+    if preferred in result.controllers:
+        return preferred
+    if not result.controllers:
+        raise ResultFileError(f"{str(result.path)!r} holds no controller")
+    return next(iter(result.controllers))
+
+
+def region_color(result, name: str) -> str:
+    """Fill colour of controller ``name``'s simulated region (by its place in the file)."""
+    return cycled(REGION_COLORS, list(result.controllers).index(name))
+
+
+def line_color(result, name: str) -> str:
+    """Line and marker colour of controller ``name`` (by its place in the file)."""
+    return cycled(LINE_COLORS, list(result.controllers).index(name))
+
+
+def model_text(result) -> str:
+    """``"g = 9.8 m/s², zf = 1 m"`` from the result's attributes."""
+    return f"$g$ = {result.g:g} m/s$^2$, $z_f$ = {result.z_final:g} m"
+
+
+def completeness_note(result) -> str:
+    """A title suffix for a result file whose sweep did not finish."""
+    return "" if result.complete else " (INCOMPLETE sweep)"
+
+
+# --------------------------------------------------------------------------------------
+# Drawing helpers
+
+
+def dress_plane(ax, x, y):
+    """Limits, axes through the foot and labels of the ``(x0, xd0)`` plane."""
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
+    ax.set_xlabel(axis_label("x0"))
+    ax.set_ylabel(axis_label("xd0"))
+
+
+def draw_cells(ax, x, y, mask, color, alpha=0.35):
+    """Fill the grid cells where ``mask`` (shape ``(len(x), len(y))``) is true."""
+    values = np.where(mask, 1.0, np.nan).T
+    ax.pcolormesh(
+        x,
+        y,
+        values,
+        shading="nearest",
+        cmap=ListedColormap([color]),
+        vmin=0,
+        vmax=1,
+        alpha=alpha,
+        linewidth=0,
+        rasterized=True,
+    )
+
+
+def draw_level(ax, x, y, values, level, color, linestyle) -> bool:
+    """Contour of ``values`` (shape ``(len(x), len(y))``) at ``level``; False if none."""
+    values = np.asarray(values, float).T
+    finite = values[np.isfinite(values)]
+    if (
+        not finite.size
+        or finite.min() > level
+        or finite.max() < level
+        or finite.min() == finite.max()
+    ):
+        return False
+    ax.contour(x, y, values, levels=[level], colors=[color], linestyles=[linestyle], linewidths=1.6)
+    return True
+
+
+def draw_closed_form(ax, x, y, form, values, color=None) -> bool:
+    """A closed form on a 2D slice: a region's boundary or a line (zero of its distance)."""
+    if form.kind == REGION:
+        return draw_level(
+            ax, x, y, np.asarray(values, float), 0.5, color or form.color, form.linestyle
+        )
+    return draw_level(ax, x, y, values, 0.0, color or form.color, form.linestyle)
+
+
+def closed_form_handle(form, label=None) -> Line2D:
+    """Legend entry of a closed form drawn as :func:`draw_closed_form` draws it."""
+    return Line2D(
+        [], [], color=form.color, linestyle=form.linestyle, linewidth=1.6, label=label or form.label
+    )
