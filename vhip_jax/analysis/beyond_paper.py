@@ -25,19 +25,29 @@ PERCENTILES = (10, 50, 90)
 
 
 def extreme_actions(result, controllers=("orbital_energy", "clipped")) -> list[dict]:
-    """Per controller and peak: percentiles over the simulated balanced states."""
+    """Per controller and peak: percentiles over the balanced states that were integrated
+    (every balanced state of a full sweep; of a boundary-adaptive one, whose other states
+    have no trajectory, those of its lattice, refinement and audit: ``integrated_only``)."""
     rows = []
     for name in controllers:
         if name not in result.controllers:
             continue
         data = result.controller(name)
         balanced = data["balanced"].astype(bool)
+        integrated = balanced & data.simulated
         for field, label, unit in PEAKS:
             if field not in data.fields:
                 continue
-            values = data[field][balanced]
+            values = data.fields.read(field)[integrated]
             values = values[np.isfinite(values)]
-            row = {"controller": name, "quantity": label, "unit": unit, "states": int(values.size)}
+            row = {
+                "controller": name,
+                "quantity": label,
+                "unit": unit,
+                "states": int(values.size),
+                "balanced": int(balanced.sum()),
+                "integrated_only": data.refined,
+            }
             for p in PERCENTILES:
                 row[f"p{p}"] = float(np.percentile(values, p)) if values.size else None
             row["max"] = float(values.max()) if values.size else None
@@ -100,6 +110,16 @@ def beyond_markdown(actions: list[dict], regions: list[dict], limits: str) -> st
             f"| {r['controller']} | {quantity(r)} | {r['states']} | {fmt(r['p10'])} "
             f"| {fmt(r['p50'])} | {fmt(r['p90'])} | {fmt(r['max'])} | {r['unit']} |"
         )
+    refined = {r["controller"]: r["balanced"] for r in actions if r.get("integrated_only")}
+    if refined:
+        counts = ", ".join(f"{name} {count:,}" for name, count in refined.items())
+        lines += [
+            "",
+            "The sweep is boundary-adaptive: the peaks are over its integrated balanced states "
+            f"only (column states; balanced states in all, inferred included: {counts}); an "
+            "inferred state has no trajectory. The integrated states crowd the region's "
+            "boundary, so these percentiles are not those of the whole region.",
+        ]
     lines += [
         "",
         f"The same grid under realistic limits ({limits}):",

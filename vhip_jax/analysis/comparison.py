@@ -82,6 +82,7 @@ def controller_comparison(result, name: str, axes_mesh) -> dict:
     data = result.controller(name)
     pairing = result.paired_closed_form(name)
     form, values = pairing if pairing is not None else (None, None)
+    simulated = data.simulated
     entry = {
         "description": data.description,
         "reference": data.reference,
@@ -89,6 +90,8 @@ def controller_comparison(result, name: str, axes_mesh) -> dict:
         "closed_form_kind": form.kind if form is not None else None,
         "states": int(data["outcome"].size),
         "computed": int(data.computed.sum()),
+        "integrated": data.integrated,
+        "inferred": int(np.sum(data.computed & ~simulated)),
         "outcome_counts": outcome_counts(data["outcome"]),
     }
     if form is None or form.kind != REGION:
@@ -96,6 +99,7 @@ def controller_comparison(result, name: str, axes_mesh) -> dict:
     computed = data.computed
     stats = agreement(data["balanced"], values, computed)
     disagree = computed & (data["balanced"].astype(bool) != values.astype(bool))
+    entry["disagreements_inferred"] = int(np.sum(disagree & ~simulated))
     x0, z0, xd0, zd0 = (axis[disagree] for axis in axes_mesh)
     distance = relative_boundary_distance(form, x0, z0, xd0, zd0, result.g, result.z_final)
     entry["confusion"] = {
@@ -123,11 +127,15 @@ def compare_result(result) -> dict:
     Keys: ``file``, ``complete``, ``grid_shape``, ``g``, ``z_final``, ``allow_pulling`` and
     ``controllers``: per controller ``description``, ``reference`` (built-in name or
     plug-in import path), ``closed_form`` (name or None) and ``closed_form_kind``
-    (``"region"``, ``"line"`` or None), ``states``, ``computed`` (states simulated so far),
-    ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any) and, where the closed form
+    (``"region"``, ``"line"`` or None), ``states``, ``computed`` (states with an outcome so
+    far), ``integrated`` (states integrated: all computed ones of a full sweep) and
+    ``inferred`` (computed states whose outcome a boundary-adaptive sweep inferred, 0 for a
+    full sweep), ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any; every state,
+    inferred ones included) and, where the closed form
     is a region, ``confusion`` (``both``, ``simulated_only``, ``closed_form_only``,
     ``neither``), ``agreement`` and ``iou`` (fractions of the computed states; IoU None if
-    both regions are empty), ``disagreements`` (count), ``boundary_distance`` (``max``
+    both regions are empty), ``disagreements`` (count) and ``disagreements_inferred`` (how
+    many of them were inferred), ``boundary_distance`` (``max``
     and ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none
     or if the closed form has no ratio threshold) and ``closed_form_removed`` (the states of
     the closed-form region that did not balance, by outcome: with limits, how much of the
@@ -148,6 +156,28 @@ def compare_result(result) -> dict:
             name: controller_comparison(result, name, mesh) for name in result.controllers
         },
     }
+
+
+def inferred_lines(entries: dict) -> list[str]:
+    """One sentence per controller of a boundary-adaptive sweep (``inferred`` > 0): how many
+    states were integrated and how many of those counted were inferred."""
+    lines = []
+    for name, e in entries.items():
+        if not e.get("inferred"):
+            continue
+        text = (
+            f"{name}: {e['integrated']:,} of {e['states']:,} states integrated, "
+            f"{e['inferred']:,} inferred (boundary-adaptive sweep)"
+        )
+        if e.get("disagreements"):
+            text += (
+                f"; of the {e['disagreements']:,} disagreeing with the closed form, "
+                f"{e['disagreements_inferred']:,} inferred"
+            )
+        lines.append(text + ".")
+    if lines:
+        lines.append("Counts are over every state, inferred ones included.")
+    return lines
 
 
 def comparison_markdown(report: dict) -> str:
@@ -178,6 +208,9 @@ def comparison_markdown(report: dict) -> str:
             f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
             f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
         )
+    inferred = inferred_lines(report["controllers"])
+    if inferred:
+        lines += ["", *inferred]
     names = [o.name for o in Outcome]
     if any(NOT_COMPUTED_NAME in e["outcome_counts"] for e in report["controllers"].values()):
         names.append(NOT_COMPUTED_NAME)

@@ -56,18 +56,25 @@ def compare_outcomes(first, second) -> dict:
     pairs, counts = np.unique(np.stack([names_a, names_b]).astype(str), axis=1, return_counts=True)
     for (name_a, name_b), count in zip(pairs.T, counts):
         transitions.setdefault(str(name_a), {})[str(name_b)] = int(count)
-    both = first.computed.ravel() & second.computed.ravel()
+    computed_a, computed_b = first.computed.ravel(), second.computed.ravel()
+    both = computed_a & computed_b
     balanced_a = first["balanced"].astype(bool).ravel()
     balanced_b = second["balanced"].astype(bool).ravel()
     union = int(np.sum((balanced_a | balanced_b) & both))
+    inferred_a = computed_a & ~first.simulated.ravel()
+    inferred_b = computed_b & ~second.simulated.ravel()
+    changed = names_a != names_b
     return {
         "states": int(names_a.size),
         "computed_in_both": int(both.sum()),
-        "changed": int(np.sum(names_a != names_b)),
+        "changed": int(np.sum(changed)),
         "transitions": transitions,
-        "balanced_a": int(np.sum(balanced_a & first.computed.ravel())),
-        "balanced_b": int(np.sum(balanced_b & second.computed.ravel())),
+        "balanced_a": int(np.sum(balanced_a & computed_a)),
+        "balanced_b": int(np.sum(balanced_b & computed_b)),
         "iou": int(np.sum(balanced_a & balanced_b & both)) / union if union else None,
+        "inferred_a": int(inferred_a.sum()),
+        "inferred_b": int(inferred_b.sum()),
+        "changed_inferred": int(np.sum(changed & (inferred_a | inferred_b))),
     }
 
 
@@ -79,8 +86,10 @@ def compare_files(a, b) -> dict:
     ``states``, ``computed_in_both``, ``changed`` (states whose outcome name differs),
     ``transitions`` (outcome name in A, then outcome name in B, to a count; every state,
     ``NOT_COMPUTED`` included), ``balanced_a`` and ``balanced_b`` (balanced states computed
-    in each file) and ``iou`` (of the two balanced sets, over the states computed in both;
-    None if both are empty).
+    in each file), ``iou`` (of the two balanced sets, over the states computed in both;
+    None if both are empty), ``inferred_a`` and ``inferred_b`` (states whose outcome a
+    boundary-adaptive sweep inferred in each, 0 for a full sweep; they are counted in
+    everything above) and ``changed_inferred`` (changed states inferred in A or B).
     """
     check_same_grid(a, b)
     shared = [name for name in a.controllers if name in b.controllers]
@@ -113,8 +122,23 @@ def compare_controllers(result, name_a: str, name_b: str) -> dict:
     }
 
 
+def _inferred_lines(entries: dict) -> list[str]:
+    """Where A or B was a boundary-adaptive sweep: how many of the states counted were
+    inferred (nothing for full sweeps)."""
+    lines = [
+        f"{name}: {e['inferred_a']:,} states inferred in A, {e['inferred_b']:,} in B; of the "
+        f"{e['changed']:,} changed, {e['changed_inferred']:,} inferred in A or B."
+        for name, e in entries.items()
+        if e.get("inferred_a") or e.get("inferred_b")
+    ]
+    if lines:
+        lines = ["", *lines, "Counts are over every state, inferred ones included."]
+    return lines
+
+
 def _summary_table(first_column: str, entries: dict) -> list[str]:
-    """One row per compared entry: changed states, balanced counts, IoU."""
+    """One row per compared entry: changed states, balanced counts, IoU (then how many
+    states were inferred, where any were)."""
     lines = [
         f"| {first_column} | changed | balanced in A | balanced in B | IoU of the balanced sets |",
         "|---|---|---|---|---|",
@@ -125,7 +149,7 @@ def _summary_table(first_column: str, entries: dict) -> list[str]:
             f"| {name} | {entry['changed']} | {entry['balanced_a']} | {entry['balanced_b']} "
             f"| {iou} |"
         )
-    return lines
+    return lines + _inferred_lines(entries)
 
 
 def _transition_table(title: str, transitions: dict) -> list[str]:

@@ -116,6 +116,29 @@ def member_rows(member) -> list[list[str]]:
     return rows
 
 
+def refine_note(member) -> str | None:
+    """For a boundary-adaptive sweep: its integrated share and audit per controller, and
+    what that means for the numbers; None for a full sweep."""
+    result = member.result
+    if not result.refined:
+        return None
+    parts = []
+    for name, entry in member.comparison["controllers"].items():
+        audit = result.controller(name).refine or {}
+        parts.append(
+            f"{name} integrated {entry['integrated']:,} of {entry['states']:,} states "
+            f"({entry['integrated'] / entry['states']:.1%}), {entry['inferred']:,} inferred, "
+            f"audit {audit.get('verdict', 'not finished')}"
+        )
+    return (
+        "Boundary-adaptive sweep: "
+        + "; ".join(parts)
+        + ". Counts, fractions, agreements and boundary distances are over every state, "
+        "inferred ones included (no float field enters the report: they are known at the "
+        "integrated states only); states/s are grid states per second of integration."
+    )
+
+
 def summary(members, rows) -> list[str]:
     """The summary's lines: what varies, and the headline numbers."""
     varying = sorted({d.split(" = ")[0].split(":")[0] for m in members for d in m.differences})
@@ -138,6 +161,9 @@ def summary(members, rows) -> list[str]:
         if errors:
             text += f", simulated slope within {max(errors):.1e} of the closed form"
         lines.append(text)
+    refined = [m.name for m in members if m.result.refined]
+    if refined:
+        lines.append(f"boundary-adaptive sweeps (outcomes partly inferred): {', '.join(refined)}")
     return lines
 
 
@@ -178,6 +204,9 @@ def _markdown(members, rows, figures, pairs) -> str:
         ]
         md += ["| " + " | ".join(r) + " |" for r in member_rows(member)]
         md.append("")
+        note = refine_note(member)
+        if note:
+            md += [note, ""]
     return "\n".join(md)
 
 
@@ -238,6 +267,9 @@ def _html(members, rows, figures, pairs) -> str:
         title = member.name + (f" ({member.label})" if member.label else " (reference)")
         parts.append(f"<h3>{html.escape(title)}</h3>")
         parts.append(_table(MEMBER_COLUMNS, member_rows(member)))
+        note = refine_note(member)
+        if note:
+            parts.append(f"<p class=note>{html.escape(note)}</p>")
     parts.append("</body></html>")
     return "\n".join(parts)
 

@@ -7,32 +7,88 @@ from vhip_jax.result_fields import FIELDS_BY_NAME
 from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
 
 
-def _field_range(name, values, computed) -> str:
+def _field_range(name, values, known) -> str:
+    """``name [units] min .. max`` over the states of mask ``known`` (finite values)."""
     field = FIELDS_BY_NAME.get(name)
     units = f" [{field.units}]" if field is not None and field.units != "1" else ""
-    finite = (
-        values[computed & np.isfinite(values)] if values.dtype.kind == "f" else values[computed]
-    )
+    finite = values[known & np.isfinite(values)] if values.dtype.kind == "f" else values[known]
     if not finite.size:
         return f"{name}{units}: -"
     return f"{name}{units} {finite.min():.4g} .. {finite.max():.4g}"
 
 
+def share(part: int, whole: int) -> str:
+    """``2.2 % (8,952 of 40,401)``."""
+    percent = f"{100 * part / whole:.1f} %" if whole else "-"
+    return f"{percent} ({part:,} of {whole:,})"
+
+
+def _last_round(result) -> str:
+    """Where a boundary-adaptive sweep stands, from its round tables: ``round 4 under way
+    (round 3 written last: orbital_energy refine, clipped audit)``."""
+    last = {
+        name: data.rounds[-1]
+        for name, data in result.controllers.items()
+        if data.refined and data.rounds
+    }
+    if not last:
+        return "refinement round 0 (lattice) under way"
+    number = max(r["round"] for r in last.values())
+    phases = ", ".join(f"{n} {r['phase']}" for n, r in last.items() if r["round"] == number)
+    return f"refinement round {number + 1} under way (round {number} written last: {phases})"
+
+
+def _progress_of(result, data) -> str:
+    """What one controller's line says of its progress: chunks done, or for a refined
+    sweep its integrated share (and while it runs, its last round)."""
+    size = result.grid.size
+    if not data.refined:
+        done = data.chunks_done
+        return f"{int(done.sum())}/{len(done)} chunks" if done is not None else ""
+    integrated = f"integrated {share(data.integrated, size)}"
+    if result.complete:
+        return integrated
+    if not data.rounds:
+        return f"no round written yet, {integrated} so far"
+    last = data.rounds[-1]
+    return f"round {last['round']} ({last['phase']}) written last, {integrated} so far"
+
+
+def audit_text(audit: dict | None) -> str:
+    """The audit summary of a refined controller in words: the verdict, then per audit
+    round the states sampled and the mismatches (inferred outcome -> integrated outcome)."""
+    if audit is None:
+        return "audit: not finished"
+    rounds = audit.get("rounds", [])
+    verdict = audit.get("verdict", "none")
+    if verdict == "none" or not rounds:
+        return f"audit: {verdict} (no state sampled)"
+    parts = []
+    for number, entry in enumerate(rounds):
+        found = entry.get("mismatches", {})
+        mismatches = ", ".join(f"{k} {v}" for k, v in found.items()) if found else "no mismatch"
+        parts.append(f"round {number}: {entry.get('sample', 0):,} sampled, {mismatches}")
+    return f"audit: {verdict}; " + "; ".join(parts)
+
+
 def describe(result) -> str:
-    """Grid, settings, per-controller chunks done, outcome counts, ranges of the result
-    fields and agreement with the closed forms, of a :class:`vhip_jax.SweepResult`."""
+    """Grid, settings, per-controller chunks done (a refined sweep: the integrated share,
+    the audit and, while it runs, its round), outcome counts, ranges of the result fields
+    (over the integrated states of a refined sweep) and agreement with the closed forms,
+    of a :class:`vhip_jax.SweepResult`."""
     from vhip_jax.sweep.output_lock import running_sweep
 
     a = result.attrs
     done = sum(int(d.sum()) for n, d in result.progress.items() if n in result.controllers)
     total = sum(len(d) for n, d in result.progress.items() if n in result.controllers)
     writer = None if result.complete else running_sweep(result.path)
+    where = _last_round(result) if result.refined else f"{done}/{total} chunks done"
     if result.complete:
         status = "complete"
     elif writer is not None:
-        status = f"RUNNING (sweep process {writer}): {done}/{total} chunks done so far"
+        status = f"RUNNING (sweep process {writer}): {where} so far"
     else:
-        status = f"INCOMPLETE, {done}/{total} chunks done (resume with vhip-roa sweep ... --resume)"
+        status = f"INCOMPLETE, {where} (resume with vhip-roa sweep ... --resume)"
     lines = [
         f"{result.path}: {status}",
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
@@ -43,6 +99,12 @@ def describe(result) -> str:
         f"chunk_size = {a.get('chunk_size')}",
         f"grid: {result.grid.size} states, shape {result.grid.shape}",
     ]
+    if result.refine is not None:
+        settings = ", ".join(f"{k} = {v}" for k, v in result.refine.items())
+        lines.append(
+            f"boundary-adaptive ([refine] {settings}): outcomes integrated or inferred, "
+            "the other fields known at the integrated states only"
+        )
     for name in AXIS_NAMES:
         axis = result.grid.axes[name]
         span = (
@@ -54,24 +116,29 @@ def describe(result) -> str:
     report = compare_result(result)
     for name, entry in report["controllers"].items():
         data = result.controller(name)
-        done = data.chunks_done
-        chunks = f"{int(done.sum())}/{len(done)} chunks" if done is not None else ""
-        rate = (
-            f", {result.grid.size / data.seconds:,.0f} states/s (compile included)"
-            if data.seconds and result.complete
-            else ""
-        )
+        rate = ""
+        if data.seconds and result.complete:
+            rate = f", {result.grid.size / data.seconds:,.0f} states/s (compile included)"
+            if data.refined:
+                rate += f", {data.integrated / data.seconds:,.0f} integrated states/s"
         source = f" (plug-in {data.reference})" if data.reference != name else ""
-        lines.append(f"{name}{source}: {chunks}{rate}")
+        lines.append(f"{name}{source}: {_progress_of(result, data)}{rate}")
+        if data.refined and result.complete:
+            lines.append("  " + audit_text(data.refine))
         counts = entry["outcome_counts"]
-        lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
-        computed = data.computed
+        if data.refined and not entry["computed"]:
+            lines.append("  outcomes: written when the refinement ends")
+        else:
+            lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
+        # The fields beside the outcome are known at the integrated states only.
+        known = data.simulated if data.refined else data.computed
         ranges = [
-            _field_range(field, values, computed)
-            for field, values in data.fields.items()
+            _field_range(field, data.fields.read(field), known)
+            for field in data.fields
             if field not in ("outcome", "balanced")
         ]
-        lines.append("  " + "; ".join(ranges))
+        over = "over the integrated states: " if data.refined else ""
+        lines.append("  " + over + "; ".join(ranges))
         if entry["closed_form"] is None:
             lines.append("  closed form: none applies")
         elif "confusion" not in entry:

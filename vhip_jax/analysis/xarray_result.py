@@ -2,7 +2,9 @@
 
 ``vhip_jax.open_result(path)`` gives the four axes as coordinates (with ``units`` and
 ``long_name``), every result field as a variable over ``(controller, x0, z0, xd0, zd0)``,
-every closed form as a variable over the axes, and the file's attributes. ``outcome``
+``simulated`` (1 where the state was integrated; 0 where a boundary-adaptive sweep
+inferred its outcome, and the float fields are NaN), every closed form as a variable over
+the axes, and the file's attributes. ``outcome``
 keeps the file's code table as CF ``flag_values`` and ``flag_meanings``, which
 :func:`outcome_names` decodes and :func:`plot_outcomes` writes on the colour bar::
 
@@ -20,7 +22,7 @@ from vhip_jax.analysis.file_comparison import decode_outcomes
 from vhip_jax.errors import UsageError
 from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME
 from vhip_jax.sweep.grid import AXIS_LONG_NAMES, AXIS_NAMES, AXIS_UNITS
-from vhip_jax.sweep.result_file import read_result_file
+from vhip_jax.sweep.result_file import SIMULATED, read_result_file
 
 
 def open_result(path):
@@ -57,10 +59,24 @@ def open_result(path):
             attrs["flag_values"] = np.array(list(table), values.dtype)
             attrs["flag_meanings"] = " ".join(table.values())
         else:
-            values = np.stack([result.controller(n)[field] for n in names])
+            # Read without keeping: the stack is the one copy in memory.
+            values = np.stack([result.controller(n).fields.read(field) for n in names])
         variables[field] = (("controller", *AXIS_NAMES), values, attrs)
-    for name, values in result.closed_form.items():
-        form = result.closed_forms[name]
+    if names:
+        simulated = np.stack([result.controller(n).simulated for n in names]).astype("u1")
+        variables[SIMULATED] = (
+            ("controller", *AXIS_NAMES),
+            simulated,
+            {
+                "units": "1",
+                "long_name": "1 where the state was integrated, 0 where a boundary-adaptive "
+                "sweep inferred its outcome (every other field is NaN there)",
+                "flag_values": np.array([0, 1], "u1"),
+                "flag_meanings": "inferred integrated",
+            },
+        )
+    for name in result.closed_form:
+        values, form = result.closed_form.read(name), result.closed_forms[name]
         attrs = {
             "units": form.units,
             "long_name": f"{form.equation}: {form.description}",

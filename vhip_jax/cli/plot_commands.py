@@ -33,8 +33,9 @@ def cmd_plot(args) -> int:
     output = check_output_path(args.output)
     fixed = parse_fix(args.fix)
     axes = parse_axes(args.axes) if args.axes else None
-    if axes is not None and args.figure != "slice":
-        raise UsageError(f"--axes applies to --figure slice only, not {args.figure}")
+    for flag, given in (("--axes", axes is not None), ("--show-simulated", args.show_simulated)):
+        if given and args.figure != "slice":
+            raise UsageError(f"{flag} applies to --figure slice only, not {args.figure}")
     if args.figure == "limits":
         from vhip_jax.plotting.limits_figure import plot_limits
 
@@ -48,7 +49,13 @@ def cmd_plot(args) -> int:
         raise UsageError(f"--figure {args.figure} draws one result file, got {len(args.result)}")
     result = read_result_file(args.result[0])
     path = plot_result(
-        result, args.figure, output, controller=args.controller, fixed=fixed, axes=axes
+        result,
+        args.figure,
+        output,
+        controller=args.controller,
+        fixed=fixed,
+        axes=axes,
+        show_simulated=args.show_simulated,
     )
     print(f"wrote {path}")
     return 0
@@ -111,6 +118,12 @@ def add_commands(subparsers) -> None:
         "--axes",
         metavar="H,V",
         help="slice only: horizontal and vertical axes, out of x0, z0, xd0, zd0 (default x0,xd0)",
+    )
+    plot.add_argument(
+        "--show-simulated",
+        action="store_true",
+        help="slice only: mark the integrated states with small dots (a boundary-adaptive "
+        "sweep, [refine], infers the others' outcomes, drawn like the integrated ones)",
     )
     plot.set_defaults(run=cmd_plot)
 

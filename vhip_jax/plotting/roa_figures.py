@@ -22,7 +22,9 @@ from vhip_jax.plotting.slice_figure import plot_slice
 FIGURES = ("fig6", "fig5", "slice")
 
 
-def plot_result(result, figure: str, output, *, controller=None, fixed=None, axes=None):
+def plot_result(
+    result, figure: str, output, *, controller=None, fixed=None, axes=None, show_simulated=False
+):
     """Draw ``figure`` (one of ``FIGURES``) of a :class:`vhip_jax.SweepResult` to ``output``.
 
     Args:
@@ -31,15 +33,24 @@ def plot_result(result, figure: str, output, *, controller=None, fixed=None, axe
             else the first).
         fixed: values of axes not shown [m, m/s], e.g. ``{"z0": 1.0, "zd0": 0.0}``.
         axes: slice only: the horizontal and vertical axes (default ``("x0", "xd0")``).
+        show_simulated: slice only: mark the integrated states (of a boundary-adaptive
+            sweep, whose other outcomes were inferred) with small dots.
     """
     if figure not in FIGURES:
         raise UsageError(f"unknown figure {figure!r}; figures: {', '.join(FIGURES)}")
     if axes is not None and figure != "slice":
         raise UsageError(f"--axes applies to --figure slice only, not {figure}")
+    if show_simulated and figure != "slice":
+        raise UsageError(f"--show-simulated applies to --figure slice only, not {figure}")
     if figure == "fig6":
         return plot_fig6(result, output, controllers=controller, fixed=fixed)
     if figure == "fig5":
         return plot_fig5(result, output, controller=controller, fixed=fixed)
     return plot_slice(
-        result, output, controller=controller, axes=axes or ("x0", "xd0"), fixed=fixed
+        result,
+        output,
+        controller=controller,
+        axes=axes or ("x0", "xd0"),
+        fixed=fixed,
+        show_simulated=show_simulated,
     )

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
@@ -22,11 +23,27 @@ from vhip_jax.plotting.style import OUTCOME_COLORS, axis_label, check_output_pat
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 
-def plot_slice(result, output, *, controller=None, axes=("x0", "xd0"), fixed=None) -> Path:
+#: The marker of the integrated states (``show_simulated``): white with a black edge, seen
+#: on every outcome colour (SINGULAR is black).
+SIMULATED_MARKER = {
+    "marker": "o",
+    "markersize": 2.2,
+    "markerfacecolor": "white",
+    "markeredgecolor": "black",
+    "markeredgewidth": 0.3,
+    "linestyle": "",
+}
+
+
+def plot_slice(
+    result, output, *, controller=None, axes=("x0", "xd0"), fixed=None, show_simulated=False
+) -> Path:
     """A 2D slice of the outcome codes of one controller, with its closed form.
 
     Axes not in ``axes`` sit at their nearest grid value to ``fixed`` (default ``z0 = zf``
-    and ``zd0 = 0``; others must be fixed unless they have a single value).
+    and ``zd0 = 0``; others must be fixed unless they have a single value). Inferred
+    outcomes of a boundary-adaptive sweep are drawn like integrated ones; with
+    ``show_simulated`` a small dot marks each integrated state.
     """
     output = check_output_path(output)
     name = selected_controllers(result, controller or default_controller(result))[0]
@@ -46,6 +63,8 @@ def plot_slice(result, output, *, controller=None, axes=("x0", "xd0"), fixed=Non
         if draw_closed_form(ax, x, y, form, cut.take(values), color="white"):
             draw_closed_form(ax, x, y, form, cut.take(values))
             handles.append(closed_form_handle(form))
+    if show_simulated:
+        handles.append(_mark_simulated(ax, x, y, cut.take(result.controller(name).simulated)))
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(y[0], y[-1])
     ax.set_xlabel(axis_label(cut.axes[0]))
@@ -56,6 +75,15 @@ def plot_slice(result, output, *, controller=None, axes=("x0", "xd0"), fixed=Non
     )
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
     return save_figure(fig, output)
+
+
+def _mark_simulated(ax, x, y, mask: np.ndarray):
+    """A dot at each integrated state of the slice (``mask``: ``(len(x), len(y))``); the
+    legend handle, with their count."""
+    i, j = np.nonzero(mask)
+    ax.plot(x[i], y[j], rasterized=True, **SIMULATED_MARKER)
+    label = f"integrated ({int(mask.sum()):,} of {mask.size:,}; others inferred)"
+    return Line2D([], [], label=label, **SIMULATED_MARKER)
 
 
 def _outcome_handles(codes: np.ndarray) -> list:

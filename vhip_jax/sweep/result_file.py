@@ -20,12 +20,22 @@ Layout:
   ``vhip_jax_version``, the solver settings, ``chunk_size``, ``lanes_per_device`` and
   ``complete``.
 
+A boundary-adaptive sweep (``[refine]``, root attribute ``refine``) stores per controller
+only dense ``outcome``, ``balanced`` and ``simulated`` (1 integrated, 0 inferred), and in
+``/<controller>/integrated`` the C-order flat ``index`` of each integrated state and one
+1-D dataset per other field; ``/sweep_progress/refine/<controller>`` holds its ``rounds``,
+``audit`` and ``audit_mismatches`` tables, the group attributes ``refine_integrated`` and
+``refine_audit`` (JSON) its summary. :func:`read_result_file` reads both layouts alike,
+each array when first asked for: the fields of a refined file as dense arrays, NaN (an
+integer field: its fill value) at the inferred states.
+
 Every failure to read is a :class:`vhip_jax.errors.ResultFileError` naming the file and
 what it lacks.
 """
 
 import dataclasses
 import json
+from collections.abc import Mapping
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -307,11 +317,114 @@ def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
     return values
 
 
+class LazyArrays(Mapping):
+    """Arrays of a result file by name, each read from the file (reopened by path with
+    :func:`open_for_reading`) on first access and kept, so that a reader holds only what it
+    asked for (a float field of a 4001 x 4001 grid is 128 MB).
+
+    ``name in arrays``, ``len`` and iteration do not read anything. :meth:`read` gives an
+    array without keeping it. The fields of a boundary-adaptive sweep's integrated states
+    (``/<controller>/integrated``) read as dense arrays: their values at the integrated
+    states, the field's fill value (NaN for floats) at the inferred ones. Every sparse field
+    is expanded with the same ``index`` (read once), so that the fields of a file a sweep is
+    still writing stay consistent with each other.
+    """
+
+    def __init__(self, path, shape, dense: dict, sparse: dict | None = None, sparse_group=None):
+        self.path = Path(path)
+        self.shape = tuple(shape)
+        self._dense = dict(dense)  # name -> dataset path in the file
+        self._sparse = dict(sparse or {})  # name -> (fill, dtype) under sparse_group
+        self._sparse_group = sparse_group
+        self._index = None
+        self._kept: dict = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._kept:
+            self._kept[name] = self.read(name)
+        return self._kept[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._dense or name in self._sparse
+
+    def __iter__(self):
+        return iter([*self._dense, *self._sparse])
+
+    def __len__(self) -> int:
+        return len(self._dense) + len(self._sparse)
+
+    @property
+    def loaded(self) -> tuple[str, ...]:
+        """The names read and kept so far."""
+        return tuple(self._kept)
+
+    @property
+    def refined(self) -> bool:
+        """Whether these are the fields of a boundary-adaptive sweep's controller."""
+        return self._sparse_group is not None
+
+    @property
+    def sparse(self) -> tuple[str, ...]:
+        """The names stored at the integrated states only (a boundary-adaptive sweep)."""
+        return tuple(self._sparse)
+
+    def read(self, name: str) -> np.ndarray:
+        """The array ``name``, the kept one if it was read before, else read from the file
+        and not kept (KeyError for a name the file does not hold)."""
+        if name in self._kept:
+            return self._kept[name]
+        if name not in self:
+            raise KeyError(name)
+        with self._open(name) as f:
+            try:
+                if name in self._dense:
+                    return f[self._dense[name]][()]
+                fill, dtype = self._sparse[name]
+                index = self._integrated_index(f)
+                column = f[self._sparse_group][name]
+                count = min(len(index), column.shape[0])  # a round being appended
+                values = np.full(int(np.prod(self.shape)), fill, dtype)
+                values[index[:count]] = column[:count]
+                return values.reshape(self.shape)
+            except (KeyError, OSError, ValueError) as error:
+                raise ResultFileError(
+                    f"{str(self.path)!r}: cannot read {name!r} ({error}); the file changed "
+                    "since it was read"
+                ) from None
+
+    def integrated_index(self) -> np.ndarray:
+        """The C-order flat indices of the integrated states (a boundary-adaptive sweep's
+        ``integrated/index``), read once; None for a full sweep."""
+        if self._sparse_group is None:
+            return None
+        if self._index is None:
+            with self._open("index") as f:
+                self._integrated_index(f)
+        return self._index
+
+    def _integrated_index(self, f) -> np.ndarray:
+        if self._index is None:
+            self._index = f[self._sparse_group]["index"][()]
+        return self._index
+
+    def _open(self, name):
+        try:
+            return open_for_reading(self.path)
+        except OSError as error:
+            raise ResultFileError(
+                f"cannot reopen {str(self.path)!r} to read {name!r}: {error}"
+            ) from None
+
+
 @dataclasses.dataclass
 class ControllerResult:
-    """One controller's group of a result file, read into memory.
+    """One controller's group of a result file.
 
-    ``result["outcome"]`` gives a field's 4D array (``(x0, z0, xd0, zd0)`` axes).
+    ``result["outcome"]`` gives a field's 4D array (``(x0, z0, xd0, zd0)`` axes), read from
+    the file on first access (:class:`LazyArrays`). In a boundary-adaptive sweep
+    (``refined``) the outcome is dense (integrated or inferred) and the other fields are
+    known at the integrated states only: the float fields read NaN at the inferred states,
+    the integer ones (``num_steps``) their fill value; ``simulated`` tells the two apart.
 
     Attributes:
         name: group name (the controller's name).
@@ -319,12 +432,19 @@ class ControllerResult:
         reference: built-in name or plug-in import path it was simulated from.
         options: a plug-in's options.
         closed_form: name of the closed form its map is compared with, or None.
-        fields: the result fields the file holds, by name.
+        fields: the result fields the file holds, by name (a :class:`LazyArrays`).
         chunks_done: per chunk, 1 once written.
-        seconds: compute time of its chunks [s], or None if the file does not record it.
+        seconds: compute time of its chunks [s] (of its rounds for a refined sweep), or
+            None if the file does not record it.
         outcome_names: outcome name of each stored code, from the file's own
             ``flag_values`` and ``flag_meanings`` (files of other versions may have other
             codes).
+        refined: whether the file holds a boundary-adaptive sweep of it (``[refine]``).
+        refine: the audit's summary of a complete refined sweep (``{"verdict": "clean" |
+            "rounds exhausted" | "none", "rounds": [{"sample": n, "mismatches": {"A->B":
+            k}}]}``), else None.
+        rounds: the rounds a refined sweep has written so far, each ``{"round", "phase",
+            "states", "seconds"}``; None for a full sweep.
     """
 
     name: str
@@ -332,11 +452,14 @@ class ControllerResult:
     reference: str
     options: dict
     closed_form: str | None
-    fields: dict
+    fields: Mapping
     chunks_done: np.ndarray | None
     seconds: float | None
     path: Path
     outcome_names: dict = dataclasses.field(default_factory=dict)
+    refined: bool = False
+    refine: dict | None = None
+    rounds: list | None = None
 
     def __getitem__(self, field: str) -> np.ndarray:
         try:
@@ -350,20 +473,41 @@ class ControllerResult:
 
     @property
     def computed(self) -> np.ndarray:
-        """Mask of the states computed so far."""
+        """Mask of the states computed so far (integrated or inferred)."""
         return self.fields["outcome"] >= 0
+
+    @property
+    def simulated(self) -> np.ndarray:
+        """Mask of the states that were integrated: every state of a full sweep, the
+        lattice, refined and audited states of a boundary-adaptive one (False where the
+        outcome was inferred, or, while it runs, is not known yet)."""
+        index = getattr(self.fields, "integrated_index", lambda: None)()
+        shape = getattr(self.fields, "shape", None) or self.fields["outcome"].shape
+        if index is None:
+            return np.ones(shape, bool)
+        mask = np.zeros(int(np.prod(shape)), bool)
+        mask[index] = True
+        return mask.reshape(shape)
+
+    @property
+    def integrated(self) -> int:
+        """States integrated so far (a full sweep: the computed ones)."""
+        index = getattr(self.fields, "integrated_index", lambda: None)()
+        if index is None:
+            return int(self.computed.sum())
+        return int(np.unique(index).size)
 
 
 @dataclasses.dataclass
 class SweepResult:
-    """A result file read into memory.
+    """A result file (its arrays read when first asked for).
 
     Attributes:
         path: where it was read from.
         grid: the grid of initial states.
         attrs: the root attributes.
         controllers: per controller, its :class:`ControllerResult`.
-        closed_form: the closed-form arrays (4D) by name.
+        closed_form: the closed-form arrays (4D) by name (a :class:`LazyArrays`).
         closed_forms: the :class:`vhip_jax.closed_forms.ClosedForm` of each of them (the
             registered one, or one rebuilt from the file's attributes).
         progress: per controller (and ``closed_form``), the chunk done flags.
@@ -373,7 +517,7 @@ class SweepResult:
     grid: Grid
     attrs: dict
     controllers: dict
-    closed_form: dict
+    closed_form: Mapping
     closed_forms: dict
     progress: dict
 
@@ -384,6 +528,21 @@ class SweepResult:
     @property
     def g(self) -> float:
         return float(self.attrs["g"])
+
+    @property
+    def refine(self) -> dict | None:
+        """The ``[refine]`` settings of a boundary-adaptive sweep (``coarse``, ``audit``,
+        ``audit_rounds``), None for a full sweep."""
+        try:
+            return json.loads(self.attrs["refine"])
+        except (KeyError, TypeError, json.JSONDecodeError):
+            return None
+
+    @property
+    def refined(self) -> bool:
+        """Whether any controller of the file was refined (``[refine]``): some outcomes
+        inferred, the other fields known at the integrated states only."""
+        return self.refine is not None or any(c.refined for c in self.controllers.values())
 
     @property
     def z_final(self) -> float:
@@ -439,7 +598,62 @@ def _pairing(group, name: str, allow_pulling: bool) -> str | None:
     return builtin.closed_form_for(allow_pulling) if builtin is not None else None
 
 
-def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult:
+def _group_arrays(group, path, shape) -> LazyArrays:
+    """The fields of a controller's group, read when asked for: one dense dataset per
+    field (the known fields first, then any other), and for a boundary-adaptive sweep the
+    columns of ``integrated`` (the mask ``simulated`` is :attr:`ControllerResult.simulated`,
+    not a field)."""
+    sparse_group = group.get(INTEGRATED_GROUP)
+    refined = isinstance(sparse_group, h5py.Group) and "index" in sparse_group
+    skip = {SIMULATED} if refined else set()
+    dense = {
+        key: group[key].name
+        for key in dict.fromkeys([*FIELDS_BY_NAME, *group])
+        if key in group and key not in skip and isinstance(group[key], h5py.Dataset)
+    }
+    if not refined:
+        return LazyArrays(path, shape, dense)
+    sparse = {}
+    for key in dict.fromkeys([*FIELDS_BY_NAME, *sparse_group]):
+        column = sparse_group.get(key)
+        if key == "index" or key in dense or not isinstance(column, h5py.Dataset):
+            continue
+        record = FIELDS_BY_NAME.get(key)
+        if record is not None:
+            fill = record.fill
+        elif column.dtype.kind == "f":
+            fill = np.nan
+        else:
+            fill = -1 if column.dtype.kind == "i" else 0
+        sparse[key] = (fill, column.dtype)
+    return LazyArrays(path, shape, dense, sparse, sparse_group.name)
+
+
+def _refine_record(f, group, name) -> tuple[dict | None, list | None]:
+    """The audit summary (None until complete) and the rounds written so far of a
+    boundary-adaptive sweep's controller."""
+    try:
+        audit = json.loads(_text(group.attrs["refine_audit"]))
+    except (KeyError, json.JSONDecodeError):
+        audit = None
+    refine = f.get(f"{PROGRESS_GROUP}/{REFINE_GROUP}")
+    table = refine.get(f"{name}/rounds") if refine is not None else None
+    if table is None:
+        return audit, []
+    phases = [_text(p) for p in refine.attrs.get("phases", REFINE_PHASES)]
+    rounds = [
+        {
+            "round": int(row[0]),
+            "phase": phases[int(row[1])] if 0 <= int(row[1]) < len(phases) else str(row[1]),
+            "states": int(row[2]),
+            "seconds": float(row[3]),
+        }
+        for row in table[()]
+    ]
+    return audit, rounds
+
+
+def _read_controller(f, path, name, allow_pulling, progress, shape) -> ControllerResult:
     if name not in f or not isinstance(f[name], h5py.Group):
         raise ResultFileError(f"{str(path)!r} lists controller {name!r} but has no group for it")
     group = f[name]
@@ -449,12 +663,13 @@ def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult
             f"{str(path)!r}: controller {name!r} lacks {', '.join(missing)}; the file is "
             "damaged or not a vhip_jax result file"
         )
-    fields = {
-        key: group[key][()]
-        for key in [*FIELDS_BY_NAME, *group]
-        if key in group and isinstance(group[key], h5py.Dataset)
-    }
+    fields = _group_arrays(group, path, shape)
+    refined = fields.refined
+    audit, rounds = _refine_record(f, group, name) if refined else (None, None)
     seconds = f.get(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")
+    seconds = float(seconds[()].sum()) if seconds is not None else None
+    if rounds:
+        seconds = sum(r["seconds"] for r in rounds)
     flags = group["outcome"].attrs
     if "flag_values" in flags and "flag_meanings" in flags:
         meanings = _text(flags["flag_meanings"]).split()
@@ -473,14 +688,19 @@ def _read_controller(f, path, name, allow_pulling, progress) -> ControllerResult
         closed_form=_pairing(group, name, allow_pulling),
         fields=fields,
         chunks_done=progress.get(name),
-        seconds=float(seconds[()].sum()) if seconds is not None else None,
+        seconds=seconds,
         path=path,
         outcome_names=outcome_names,
+        refined=refined,
+        refine=audit,
+        rounds=rounds,
     )
 
 
 def read_result_file(path) -> SweepResult:
-    """Read a result file written by :func:`vhip_jax.run_sweep`."""
+    """Read a result file written by :func:`vhip_jax.run_sweep`: its grid, attributes and
+    progress now, its arrays (result fields, closed forms) when first asked for (see
+    :class:`LazyArrays`), from the file at ``path`` as it is then."""
     path = Path(path)
     if not path.exists():
         raise ResultFileError(
@@ -508,13 +728,15 @@ def read_result_file(path) -> SweepResult:
             else {}
         )
         names = [_text(n) for n in f.attrs["controllers"]]
-        controllers = {n: _read_controller(f, path, n, allow_pulling, progress) for n in names}
+        controllers = {
+            n: _read_controller(f, path, n, allow_pulling, progress, grid.shape) for n in names
+        }
         closed = f.get(CLOSED_FORM_GROUP)
         datasets = (
             {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}
             if closed is not None
             else {}
         )
-        closed_form = {k: d[()] for k, d in datasets.items()}
+        closed_form = LazyArrays(path, grid.shape, {k: d.name for k, d in datasets.items()})
         closed_forms = {k: _closed_form_record(k, d) for k, d in datasets.items()}
     return SweepResult(path, grid, attrs, controllers, closed_form, closed_forms, progress)
