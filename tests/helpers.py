@@ -5,12 +5,25 @@ otherwise); ``small_config`` parses it into a :class:`vhip_jax.SweepConfig`.
 """
 
 import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import vhip_jax
 from vhip_jax.defaults import G, Z_FINAL
 
-__all__ = ["G", "Z_FINAL", "FIG6_GRID", "ALL_CONTROLLERS", "config_text", "small_config"]
+__all__ = [
+    "G",
+    "Z_FINAL",
+    "FIG6_GRID",
+    "ALL_CONTROLLERS",
+    "config_text",
+    "small_config",
+    "kill_sweep_when",
+]
 
 #: The built-in controllers, in the order the tests name them.
 ALL_CONTROLLERS = ("orbital_energy", "clipped", "lip")
@@ -84,3 +97,19 @@ def load_experiment(name: str):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def kill_sweep_when(config_path, output, ready, timeout_s: float = 240.0) -> None:
+    """Run ``vhip-roa sweep CONFIG -o OUTPUT`` in a subprocess and ``kill -9`` it as soon as
+    ``ready()`` holds; fails if the sweep finishes first."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "vhip_jax", "sweep", str(config_path), "-o", str(output), "-q"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + timeout_s
+    while not ready() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert process.poll() is None, "the sweep finished before it could be killed"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()

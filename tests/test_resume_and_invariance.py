@@ -2,17 +2,15 @@
 
 import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import small_config
+from helpers import kill_sweep_when, small_config
 from vhip_jax.outcomes import NOT_COMPUTED
 from vhip_jax.sweep.journal import journal_dir
 from vhip_jax.sweep.output_lock import is_same_file, lock_path, output_lock
@@ -65,17 +63,7 @@ def test_sigkill_midway_then_resume_equals_uninterrupted(tmp_path, reference):
     config_path = tmp_path / "sweep.toml"
     config_path.write_text(config().text)
     out = tmp_path / "killed.h5"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "vhip_jax", "sweep", str(config_path), "-o", str(out), "-q"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    deadline = time.monotonic() + 240
-    while done_chunks(out) < 3 and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert process.poll() is None, "the sweep finished before it could be killed"
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
+    kill_sweep_when(config_path, out, lambda: done_chunks(out) >= 3)
     done_before = done_chunks(out)
     total = 2 * config().grid.num_chunks(96)
     print(f"killed after {done_before} of {total} chunks")

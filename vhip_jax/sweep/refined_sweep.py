@@ -9,6 +9,7 @@ the result is the same file as an uninterrupted run's.
 """
 
 import hashlib
+import json
 
 import numpy as np
 from tqdm import tqdm
@@ -17,9 +18,16 @@ from vhip_jax.sweep.chunk_task import RoundChunk
 from vhip_jax.sweep.refinement import Refinement
 
 
+#: Fingerprint keys that do not change which states a sweep integrates: not in the seed.
+_NOT_IN_SEED = ("chunk_size", "executor")
+
+
 def audit_seed(fingerprint: str) -> int:
-    """The audit's random seed, from the sweep's fingerprint (64 bits of its SHA-256)."""
-    return int.from_bytes(hashlib.sha256(fingerprint.encode()).digest()[:8], "little")
+    """The audit's random seed: 64 bits of the SHA-256 of the sweep's fingerprint, less the
+    chunk size and the executor, so that neither changes the states audited."""
+    resolved = {k: v for k, v in json.loads(fingerprint).items() if k not in _NOT_IN_SEED}
+    digest = hashlib.sha256(json.dumps(resolved, sort_keys=True).encode()).digest()
+    return int.from_bytes(digest[:8], "little")
 
 
 def round_chunks(round_number: int, indices: np.ndarray, chunk_size: int) -> list:
