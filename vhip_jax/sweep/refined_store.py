@@ -20,14 +20,17 @@ from vhip_jax.errors import ResultFileError
 from vhip_jax.outcomes import Outcome
 from vhip_jax.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.result_file import (
+    CLOSED_FORM_GROUP,
     INTEGRATED_GROUP,
+    LARGE_CHUNK,
     PROGRESS_GROUP,
     REFINE_GROUP,
     REFINE_PHASES,
     REQUIRED_FIELDS,
     SIMULATED,
+    write_flat_range,
 )
-from vhip_jax.sweep.store import ResultStore
+from vhip_jax.sweep.store import ResultStore, closed_form_chunk
 
 #: Fields stored only at the integrated states.
 SPARSE_FIELDS = tuple(f.name for f in RESULT_FIELDS if f.name not in REQUIRED_FIELDS)
@@ -62,6 +65,26 @@ class RefinedStore(ResultStore):
             path.parent.mkdir(parents=True, exist_ok=True)
             journal.start(self.fingerprint)
         return True
+
+    def write_closed_forms(self) -> None:
+        """Every closed form, in blocks of whole chunks of about ``LARGE_CHUNK`` states (the
+        file's HDF5 chunks are as large): a 16 M-state grid in a few seconds."""
+        grid, chunk_size = self.config.grid, self.config.chunk_size
+        per_block = max(1, LARGE_CHUNK // chunk_size)
+        self._ensure_space("writing the closed forms to", 16 * grid.size)
+        with self._io("writing the closed forms to"):
+            f = self._file
+            for first in range(0, self.num_chunks, per_block):
+                last = min(first + per_block, self.num_chunks)
+                start, _ = grid.chunk_bounds(first, chunk_size)
+                _, stop = grid.chunk_bounds(last - 1, chunk_size)
+                states = grid.states(start, stop)
+                for name, array in closed_form_chunk(
+                    states, self.config.g, self.config.z_final
+                ).items():
+                    write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
+            f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
+            f.flush()
 
     def journal_chunk(self, name: str, chunk, arrays: dict, seconds: float) -> None:
         """Keep one finished chunk of a round in the journal, with its indices."""

@@ -253,6 +253,7 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
                 fill,
                 grid.shape,
                 scales,
+                1 << 13 if config.refine is None else LARGE_CHUNK,
             )
             dataset.attrs["kind"] = form.kind
             dataset.attrs["equation"] = form.equation
