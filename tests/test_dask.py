@@ -30,3 +30,22 @@ def test_dask_local_cluster_matches_local_run(tmp_path):
     # Where the chunks ran is part of the fingerprint (a resume elsewhere is refused).
     assert a.attrs["resolved_config"] == CONFIG.fingerprint(executor="local")
     assert b.attrs["resolved_config"] == CONFIG.fingerprint(executor="dask")
+
+
+def test_refined_rounds_run_on_dask(tmp_path):
+    # A boundary-adaptive sweep sends each round's scattered states to the workers.
+    text = CONFIG.text + "[refine]\ncoarse = 4\naudit = 0.05\n"
+    config = vhip_jax.parse_config(text)
+    local, farmed = tmp_path / "local.h5", tmp_path / "dask.h5"
+    vhip_jax.run_sweep(config, local, progress=False)
+    vhip_jax.run_sweep(config, farmed, progress=False, executor=vhip_jax.DaskExecutor(workers=2))
+    a, b = vhip_jax.read_result_file(local), vhip_jax.read_result_file(farmed)
+    assert b.complete and b.refined
+    for name in ("outcome", "num_steps"):
+        np.testing.assert_array_equal(
+            a.controllers["clipped"][name], b.controllers["clipped"][name]
+        )
+    np.testing.assert_array_equal(
+        a.controllers["clipped"].simulated, b.controllers["clipped"].simulated
+    )
+    assert 0 < b.controllers["clipped"].simulated.mean() < 1
