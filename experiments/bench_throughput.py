@@ -433,14 +433,10 @@ def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> d
     run_sweep(config, path, force=True, progress=False)
     seconds = time.perf_counter() - started
     result = read_result_file(path).controllers[controller]
+    # Fields are read on first access: before the file goes.
+    num_steps, outcome = result["num_steps"], result["outcome"].reshape(-1)
     path.unlink()
-    return method_figures(
-        config.grid.size,
-        seconds,
-        np.mean(result["num_steps"]),
-        result["outcome"].reshape(-1),
-        config=config,
-    )
+    return method_figures(config.grid.size, seconds, np.mean(num_steps), outcome, config=config)
 
 
 def sweep_warmup(controller: str, args, workdir: Path) -> float:
