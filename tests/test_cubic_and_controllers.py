@@ -74,7 +74,14 @@ def test_unknown_controller_lists_known_ones():
     with pytest.raises(vhip_jax.UnknownNameError, match="orbital_energy, clipped, lip") as error:
         vhip_jax.get_controller("pid")
     assert isinstance(error.value, vhip_jax.VhipError)
-    assert set(vhip_jax.CONTROLLERS) == {"orbital_energy", "clipped", "lip", "saturated"}
+    assert set(vhip_jax.CONTROLLERS) == {
+        "orbital_energy",
+        "clipped",
+        "lip",
+        "saturated",
+        "lip_capture",
+        "orbital_energy_cop",
+    }
     for name, controller in vhip_jax.CONTROLLERS.items():
         assert vhip_jax.get_controller(name) is controller and controller.name == name
 
@@ -93,5 +100,7 @@ def test_controllers_are_keyword_only_records_paired_with_their_closed_forms():
         "clipped": ("necessary_7", "necessary_7"),  # it never pulls
         "lip": ("capture_point_offset", "capture_point_offset"),
         "saturated": ("necessary_7", "necessary_7"),  # (22) clipped to force bounds
+        "lip_capture": ("capture_band", "capture_band"),  # it never pulls
+        "orbital_energy_cop": ("orbital_energy_25_cop", None),
     }
     assert vhip_jax.CLOSED_FORMS["capture_point_offset"].kind == "line"

@@ -63,6 +63,9 @@ def test_the_file_records_each_controllers_pairing_and_every_closed_form(swept):
         assert f["orbital_energy"].attrs["closed_form"] == "orbital_energy_25"
         assert f["lip"].attrs["closed_form"] == "capture_point_offset"
         for form in vhip_jax.CLOSED_FORMS.values():
+            if form.needs_foot:  # a finite foot's reference: not in a point-foot file
+                assert form.name not in f["closed_form"]
+                continue
             assert f["closed_form"][form.name].attrs["kind"] == form.kind
             assert f["closed_form"][form.name].attrs["units"] == form.units
         outcome = f["orbital_energy"]["outcome"]

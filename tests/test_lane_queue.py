@@ -37,7 +37,7 @@ def sample_states(rng, count):
 def diffeqsolve_reference(states, name, settings=SETTINGS):
     """Outcome, t_end, final state and steps of one vmapped ``diffeqsolve`` per state."""
     controller = vhip_jax.get_controller(name)
-    _, _, decide, _ = problem_functions(controller, False, settings)
+    decide = problem_functions(controller, False, settings).decide
 
     def one(state0):
         args = trajectory_args(controller, state0, G, Z_FINAL)

@@ -10,6 +10,9 @@ import vhip_jax
 from helpers import FIG6_GRID, G, Z_FINAL, small_config
 from vhip_jax.sweep.grid import AXIS_LONG_NAMES, AXIS_NAMES, flat_range_slabs, slab_shape
 
+#: What a point-foot sweep stores: the closed forms of a finite foot are left out.
+POINT_FOOT_FORMS = [f for f in vhip_jax.CLOSED_FORMS.values() if not f.needs_foot]
+
 CONTROLLERS = ("orbital_energy", "lip")
 SOLVER = {"chunk_size": 32}
 GRID = {"x0": (-0.4, 0.4, 5), "xd0": (-1.0, 1.0, 9), "zd0": (-0.1, 0.1, 3)}
@@ -81,11 +84,11 @@ def test_layout(result_path):
             assert group.attrs["description"] == controller.description
             assert group.attrs["reference"] == name
             assert json.loads(group.attrs["options"]) == {}
-            assert group.attrs["closed_form"] == controller.closed_form_for(False)
+            assert group.attrs["closed_form"] == (controller.closed_form_for(False) or "")
             assert bool(group.attrs["may_pull"]) == controller.may_pull
         balanced = f["orbital_energy/balanced"][()]
         np.testing.assert_array_equal(balanced, (outcome[()] == 0).astype(np.uint8))
-        for form in vhip_jax.CLOSED_FORMS.values():
+        for form in POINT_FOOT_FORMS:
             dataset = f["closed_form"][form.name]
             assert dataset.shape == (5, 1, 9, 3) and dataset.dtype == np.dtype(form.dtype)
             assert dataset.attrs["kind"] == form.kind and dataset.attrs["units"] == form.units
@@ -143,7 +146,9 @@ def test_the_reader_gives_the_group_attributes(result_path):
         result.controllers["lip"]["nope"]
     with pytest.raises(vhip_jax.ResultFileError, match="'clipped' is not in"):
         result.controller("clipped")
-    assert set(result.closed_forms) == set(vhip_jax.CLOSED_FORMS) == set(result.closed_form)
+    stored = {form.name for form in POINT_FOOT_FORMS}
+    assert set(result.closed_forms) == stored == set(result.closed_form)
+    assert "capture_band" not in result.closed_form  # a finite foot's reference only
 
 
 def test_xarray_reads_named_dimensions(result_path):

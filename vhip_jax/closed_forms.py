@@ -22,6 +22,8 @@ SLOPE_ORBITAL_ENERGY_26 = -math.sqrt((5 + math.sqrt(15)) / 10)
 SLOPE_NECESSARY_27 = -1 / math.sqrt(2)
 #: (15) the LIP's capture-point line, in units of sqrt(g / z0).
 SLOPE_CAPTURE_POINT_15 = -1.0
+#: [m] a start this close to the CoP is above it (as ``[balance] foot_distance``).
+FOOT_ROUNDING = 1e-12
 
 
 def zcrit(x, z, xd, zd, g):
@@ -53,6 +55,33 @@ def capture_point_offset(x0, z0, xd0, g):
     """(15) ``x0 + sqrt(z0 / g) xd0`` [m]: zero on the LIP's balancing line (NaN for z0 < 0)."""
     with np.errstate(invalid="ignore"):
         return x0 + np.sqrt(z0 / g) * xd0
+
+
+def capture_band(x0, z0, xd0, zd0, g, foot):
+    """0-step capturability on a finite foot: ``-heel < x0 + sqrt(z0 / g) xd0 < toe`` at
+    ``zd0 = 0`` (Koolen et al., IJRR 2012). The region of ``lip_capture``, whose CoP steers
+    the capture point (``xi' = w0 (xi - r)``) and whose constant ``u = g / z0`` keeps the
+    height only from ``zd0 = 0``."""
+    xi0 = capture_point_offset(x0, z0, xd0, g)
+    return (-foot.heel < xi0) & (xi0 < foot.toe) & (zd0 == 0)
+
+
+def constant_cop_choice(x0, z0, xd0, g, heel, toe):
+    """``r* = clip(x0 + sqrt(z0 / g) xd0, -heel, toe)`` [m]: the CoP ``orbital_energy_cop``
+    holds still, the capture point where it lies in the foot."""
+    return np.clip(capture_point_offset(x0, z0, xd0, g), -heel, toe)
+
+
+def orbital_energy_cop_condition(x0, z0, xd0, zd0, g, z_final, foot):
+    """(25) about the constant CoP ``r*`` (:func:`constant_cop_choice`): (25) at
+    ``(x0 - r*, z0, xd0, zd0)``, plus the states already at rest above ``r*`` (``xd0 = 0``,
+    ``zd0 = 0``, ``z0 = zf`` with ``x0`` in the foot). The region of ``orbital_energy_cop``."""
+    r = constant_cop_choice(x0, z0, xd0, g, foot.heel, foot.toe)
+    # A start above r* to the grid's rounding (x0 at a foot edge) is above it: there (20)
+    # is undefined, as at x0 = 0 on a point foot (the simulation's foot_distance, 1e-12 m).
+    lever = np.where(np.abs(x0 - r) <= FOOT_ROUNDING, 0.0, x0 - r)
+    at_rest = (lever == 0) & (xd0 == 0) & (zd0 == 0) & (z0 == z_final)
+    return orbital_energy_condition(lever, z0, xd0, zd0, g, z_final) | at_rest
 
 
 def necessary_ratio_threshold(z0, zd0, g):
@@ -105,6 +134,9 @@ class ClosedForm:
         units: units of the stored values.
         color, linestyle: how plots draw its boundary (matplotlib names).
         legend: its legend entry on plots (default: equation and description).
+        needs_foot: ``evaluate`` takes the foot as a seventh argument
+            (:class:`vhip_jax.foot.Foot`), and the form is computed for sweeps with a
+            finite foot only.
     """
 
     name: str
@@ -117,6 +149,7 @@ class ClosedForm:
     color: str = "black"
     linestyle: str = "-"
     legend: str | None = None
+    needs_foot: bool = False
 
     @property
     def dtype(self) -> str:
@@ -160,6 +193,28 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             units="m",
             linestyle=":",
             legend=r"LIP line (15): $x_0 + \sqrt{z_0/g}\,\dot x_0 = 0$",
+        ),
+        ClosedForm(
+            name="capture_band",
+            equation="band",
+            description="the LIP's capture band on the foot, -heel < x0 + sqrt(z0 / g) xd0 < toe",
+            evaluate=lambda x0, z0, xd0, zd0, g, z_final, foot: capture_band(
+                x0, z0, xd0, zd0, g, foot
+            ),
+            color="darkgreen",
+            linestyle="-.",
+            legend=r"capture band: $-h < x_0 + \sqrt{z_0/g}\,\dot x_0 < t$",
+            needs_foot=True,
+        ),
+        ClosedForm(
+            name="orbital_energy_25_cop",
+            equation="(25) shifted",
+            description="(25) about the constant CoP r* = clip(x0 + sqrt(z0 / g) xd0, foot)",
+            evaluate=orbital_energy_cop_condition,
+            color="purple",
+            linestyle="--",
+            legend="orbital energy about r*, (25) shifted",
+            needs_foot=True,
         ),
     )
 }

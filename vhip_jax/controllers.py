@@ -105,6 +105,67 @@ def saturated_controller(limits: Limits = Limits()) -> "Controller":
     )
 
 
+def capture_point(state, params: ControlParameters):
+    """The LIP's instantaneous capture point ``xi = x + xd / w0`` [m], ``w0 = sqrt(g / z0)``."""
+    import jax.numpy as jnp
+
+    return state[0] + state[2] / jnp.sqrt(params.g / params.z_initial)
+
+
+def lip_capture_controller(gain: float = 1.0) -> "Controller":
+    """The constant-height LIP, ``u = g / z0``, with its CoP on the capture point's far side:
+    ``r = xi + gain xi`` [m] (saturated to the foot by the simulation). Unsaturated,
+    ``xi' = w0 (xi - r) = -gain w0 xi``; saturated at the toe, ``xi' = w0 (xi - toe)``, which
+    is negative iff ``xi < toe``. So it balances exactly from the capture band
+    ``-heel < xi0 < toe`` at ``zd0 = 0``: 0-step capturability (Koolen et al., IJRR 2012).
+
+    Args:
+        gain: ``k`` [-] > 0.
+    """
+    if not gain > 0:
+        raise ConfigError(f"lip_capture: gain = {gain!r}: must be > 0")
+
+    def cop(state, params):
+        return (1.0 + gain) * capture_point(state, params)
+
+    return Controller(
+        name="lip_capture",
+        description=f"constant-height LIP with its CoP on the capture point, k = {gain:g}",
+        command=lip_input,
+        balance_height=initial_height,
+        closed_form="capture_band",
+        may_pull=False,
+        foot_guard=False,
+        cop=cop,
+    )
+
+
+def orbital_energy_cop_point(params: ControlParameters):
+    """``r* = clip(x0 + sqrt(z0 / g) xd0, -heel, toe)`` [m]: the CoP ``orbital_energy_cop``
+    chooses at ``t = 0`` and holds (the capture point, where it lies in the foot)."""
+    import jax.numpy as jnp
+
+    xi0 = params.x_initial + params.xd_initial * jnp.sqrt(params.z_initial / params.g)
+    return jnp.clip(xi0, -params.heel, params.toe)
+
+
+def orbital_energy_cop_input(state, params: ControlParameters):
+    """(20) about the constant CoP ``r*`` (:func:`orbital_energy_cop_point`): the orbital
+    energy law of the state seen from ``r*``, ``(x - r*, z, xd, zd)`` [1/s^2]; ``g / z`` at
+    rest above ``r*`` (``x = r*``, ``xd = 0``), where (20) is 0 / 0."""
+    import jax.numpy as jnp
+
+    lever = state.at[0].add(-orbital_energy_cop_point(params))
+    at_rest = (lever[0] == 0) & (state[2] == 0)
+    return jnp.where(at_rest, params.g / state[1], orbital_energy_input(lever, params))
+
+
+def orbital_energy_cop_margin(state, params: ControlParameters):
+    """The singularity margin of (20) about ``r*`` [-]."""
+    lever = state.at[0].add(-orbital_energy_cop_point(params))
+    return orbital_energy_singularity_margin(lever, params)
+
+
 def final_height(params: ControlParameters):
     """Balance at the desired final height ``z_final`` [m] (the VHIP controllers)."""
     return params.z_final
@@ -145,6 +206,14 @@ class Controller:
             clipped law); the LIP passes over the foot and takes ~14x fewer steps without.
         for_limits: ``limits -> Controller``, for a law that adapts to the sweep's
             ``[limits]`` (the ``saturated`` controller), or None.
+        cop: ``r = cop(state, params)`` [m], the centre of pressure the law commands on a
+            finite foot (``[model] foot``), unclipped: the simulation holds it inside the
+            foot and records how far outside it was (``max_cop_saturation``). None: the
+            ankle, ``r = 0`` (every law of the paper).
+        constant_cop: the law's CoP is a function of the initial state only (read from
+            ``params``), held still along the trajectory; the point-foot decision rules
+            then hold in ``x - r``. False for a CoP that moves with the state: then only
+            rules true for any CoP inside the foot decide early.
     """
 
     name: str
@@ -156,6 +225,8 @@ class Controller:
     singularity_margin: Callable | None = None
     foot_guard: bool = True
     for_limits: Callable[[Limits], "Controller"] | None = None
+    cop: Callable | None = None
+    constant_cop: bool = False
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or "/" in self.name:
@@ -169,6 +240,8 @@ class Controller:
         for field in ("command", "balance_height"):
             if not callable(getattr(self, field)):
                 raise ConfigError(f"controller {self.name!r}: {field} must be a function")
+        if self.cop is not None and not callable(self.cop):
+            raise ConfigError(f"controller {self.name!r}: cop must be a function or None")
         if self.singularity_margin is not None and not callable(self.singularity_margin):
             raise ConfigError(
                 f"controller {self.name!r}: singularity_margin must be a function or None"
@@ -214,6 +287,18 @@ CONTROLLERS: dict[str, Controller] = {
             foot_guard=False,
         ),
         saturated_controller(),
+        lip_capture_controller(),
+        Controller(
+            name="orbital_energy_cop",
+            description="orbital energy controller (20) about the CoP r* = clip(capture "
+            "point, foot) held still",
+            command=orbital_energy_cop_input,
+            closed_form="orbital_energy_25_cop",
+            may_pull=True,
+            singularity_margin=orbital_energy_cop_margin,
+            cop=lambda state, params: orbital_energy_cop_point(params) + 0.0 * state[0],
+            constant_cop=True,
+        ),
     )
 }
 

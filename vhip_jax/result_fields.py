@@ -17,6 +17,8 @@ from vhip_jax.outcomes import NOT_COMPUTED, Outcome
 
 #: How a measured quantity is reduced along a trajectory.
 MIN, MAX = "min", "max"
+#: The field of the CoP commands outside the foot (measured by the solver itself).
+COP_SATURATION = "max_cop_saturation"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -127,6 +129,17 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         long_name="largest CoM height along the trajectory",
         fill=np.nan,
         measure=lambda state, u, g: state[1],
+        reduction=MAX,
+    ),
+    ResultField(
+        name=COP_SATURATION,
+        dtype="f8",
+        units="m",
+        long_name="largest distance by which the law's own CoP command lay outside the foot "
+        "(at step ends; 0 for a law without a CoP)",
+        fill=np.nan,
+        # The CoP is not in (state, u, g): the solver measures it (problem_functions).
+        measure=lambda state, u, g: 0.0 * u,
         reduction=MAX,
     ),
     ResultField(

@@ -8,7 +8,9 @@ from vhip_jax import float64  # noqa: F401  (before any array is made)
 
 import jax.numpy as jnp
 
+from vhip_jax.foot import Foot
 from vhip_jax.limits import Limits, force_broken, leg_length_broken, slipping
+from vhip_jax.model import lever_state
 from vhip_jax.outcomes import UNDECIDED, Outcome
 
 
@@ -60,6 +62,11 @@ def classify_state(
     tolerances,
     g=None,
     limits: Limits = Limits(),
+    *,
+    cop=None,
+    cop_initial=None,
+    foot: Foot = Foot(),
+    constant_cop: bool = False,
 ):
     """Outcome code of a state, or UNDECIDED, from the state and the input ``u`` there.
 
@@ -72,21 +79,50 @@ def classify_state(
         margin, margin_initial: the controller's singularity margin [-] at the state and
             at the initial state.
         defined_at_foot: whether the controller's input is finite at ``x = 0`` here (then
-            reaching the foot unconverged is passing over it, not a singularity).
+            reaching the foot unconverged is passing over it, not a singularity); at
+            ``x = r`` on a finite foot.
         allow_pulling: whether ``u < 0`` is applied rather than a failure (static).
         tolerances: :class:`BalanceTolerances`.
         g: gravitational acceleration [m/s^2] (for the force limits).
         limits: the :class:`vhip_jax.limits.Limits` (static).
+        cop, cop_initial: the CoP ``r`` [m] at the state and at the start (inside the
+            foot), None for a law without one (the ankle).
+        foot: the :class:`vhip_jax.foot.Foot` (static).
+        constant_cop: whether the law holds its CoP still (static).
+
+    With the ankle or a CoP held still, the point-foot rules hold in ``x - r``. With a CoP
+    that moves, only rules true for any CoP inside the foot decide early: a CoM ahead of
+    the toe (``x > toe``) that does not move back (``xd >= 0``) has ``x - r > 0`` for every
+    ``r`` in the foot, so with ``u >= 0`` it accelerates away and never returns above the
+    foot (DIVERGED, or PASSED_FOOT if it started behind the heel), and alike behind the
+    heel; reaching ``x = r`` unconverged is SINGULAR for a law undefined there and nothing
+    for one defined there (a moving CoP may pass under the CoM).
     """
     x, z, xd, zd = state[0], state[1], state[2], state[3]
-    # A start at the foot (x0 = 0) is not "reaching" it: it moves off the foot, or, at
-    # xd0 = 0, stays above it while the law moves the height.
-    on_starting_foot = (x == 0) & (x_initial == 0)
-    moving_away = (x * xd >= 0) & ((x != 0) | (on_starting_foot & (xd != 0)))
+    lever = x if cop is None else x - cop
+    if cop is None or constant_cop:
+        lever_initial = x_initial if cop_initial is None else x_initial - cop_initial
+        # A start at the foot (x0 = 0) is not "reaching" it: it moves off the foot, or, at
+        # xd0 = 0, stays above it while the law moves the height.
+        on_starting_foot = (lever == 0) & (lever_initial == 0)
+        moving_away = (lever * xd >= 0) & ((lever != 0) | (on_starting_foot & (xd != 0)))
+        crossed = lever * lever_initial < 0
+        reached_foot = (jnp.abs(lever) <= tolerances.foot_distance) & ~on_starting_foot
+        at_foot_outcome = jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR)
+    else:
+        ahead, behind = x > foot.toe, x < -foot.heel
+        moving_away = (ahead & (xd >= 0)) | (behind & (xd <= 0))
+        crossed = (ahead & (x_initial < -foot.heel)) | (behind & (x_initial > foot.toe))
+        lever_initial = x_initial - cop_initial
+        on_starting_foot = (lever == 0) & (lever_initial == 0)
+        reached_foot = (
+            (jnp.abs(lever) <= tolerances.foot_distance) & ~defined_at_foot & ~on_starting_foot
+        )
+        at_foot_outcome = Outcome.SINGULAR
     if allow_pulling:
-        moving_away = moving_away & (jnp.abs(x) > tolerances.escape_distance)
+        moving_away = moving_away & (jnp.abs(lever) > tolerances.escape_distance)
     converged = (
-        (jnp.abs(x) <= tolerances.position)
+        (jnp.abs(lever) <= tolerances.position)
         & (jnp.abs(z - z_target) <= tolerances.position)
         & (jnp.abs(xd) <= tolerances.velocity)
         & (jnp.abs(zd) <= tolerances.velocity)
@@ -94,7 +130,7 @@ def classify_state(
     # First match wins: order from "the numbers are broken" to "the state is decided".
     conditions = [
         (~jnp.all(jnp.isfinite(state)), Outcome.SOLVER_FAILED),
-        *limit_events(state, u, g, limits, allow_pulling),
+        *limit_events(lever_state(state, cop), u, g, limits, allow_pulling),
         (converged & jnp.isfinite(u), Outcome.BALANCED),
         (z <= 0, Outcome.FELL),
         (~jnp.isfinite(u), Outcome.SINGULAR),
@@ -102,13 +138,10 @@ def classify_state(
             (jnp.abs(margin) <= tolerances.singularity) | (margin * margin_initial < 0),
             Outcome.SINGULAR,
         ),
-        (
-            (jnp.abs(x) <= tolerances.foot_distance) & ~on_starting_foot,
-            jnp.where(defined_at_foot, Outcome.PASSED_FOOT, Outcome.SINGULAR),
-        ),
+        (reached_foot, at_foot_outcome),
         # Moving away is a fact about the state, whatever the law: it comes before PULLED
         # so that outcome counts compare across controllers.
-        (moving_away & (x * x_initial < 0), Outcome.PASSED_FOOT),
+        (moving_away & crossed, Outcome.PASSED_FOOT),
         (moving_away, Outcome.DIVERGED),
         *pull_events(u, allow_pulling),
     ]

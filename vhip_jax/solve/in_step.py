@@ -49,7 +49,7 @@ def hermite_weights(fraction: float) -> tuple[float, float, float, float]:
     return 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
 
 
-def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int) -> InStep:
+def scan_step(y0, f0, y1, f1, h, args, *, observe, sample_code, num_samples: int) -> InStep:
     """The samples inside one step (one lane; ``num_samples >= 1``, static), in time order.
 
     The samples are unrolled in Python, with the weights as constants: every operation is
@@ -62,7 +62,8 @@ def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int
         f0, f1: its derivative there [per s].
         h: step length [s].
         args: the trajectory's :class:`vhip_jax.solve.problem.TrajectoryArgs`.
-        command: ``(state, params) -> u``.
+        observe: ``(state, args) -> (u, r, lever)``: the input, the CoP and the state seen
+            from it (:func:`vhip_jax.solve.problem.problem_functions`).
         sample_code: ``(state, u, args) -> code``, the instant failures' first match.
     """
     failed = jnp.bool_(False)
@@ -77,10 +78,10 @@ def scan_step(y0, f0, y1, f1, h, args, *, command, sample_code, num_samples: int
         w00, w10, w01, w11 = hermite_weights(at)
         y = w00 * y0 + w10 * h * f0 + w01 * y1 + w11 * h * f1
         state = y[:4]
-        u = command(state, args.params)
+        u, _, lever = observe(state, args)
         counted = ~failed  # samples after the first failure are not on the path
         for field in MEASURED_FIELDS:
-            value = field.measure(state, u, args.params.g)
+            value = field.measure(lever, u, args.params.g)
             running = extrema[field.name]
             extrema[field.name] = jnp.where(
                 counted, reduce_extremum(field, running, value), running

@@ -25,6 +25,7 @@ import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
 
+from vhip_jax.foot import Foot
 from vhip_jax.outcomes import IDLE_LANE, UNDECIDED, Outcome
 from vhip_jax.result_fields import MEASURED_FIELDS
 from vhip_jax.solve.problem import (
@@ -69,18 +70,19 @@ class _Parts(NamedTuple):
     measure: object
     decide: object
     sample_code: object
-    command: object
+    observe: object
+    foot: Foot
 
 
 def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
-    functions = problem_functions(controller, allow_pulling, settings)
-    vector_field, measure, decide, sample_code = functions
+    problem = problem_functions(controller, allow_pulling, settings)
+    vector_field, measure, decide, sample_code = problem[:4]
     pid = diffrax.PIDController(
         rtol=settings.rtol, atol=settings.atol, norm=error_norm(controller.foot_guard)
     )
     solver = SOLVERS[settings.solver]()
     term = diffrax.ODETerm(vector_field)
-    return _Parts(term, solver, pid, measure, decide, sample_code, controller.command)
+    return _Parts(term, solver, pid, measure, decide, sample_code, problem.observe, settings.foot)
 
 
 def _end_derivatives(parts: _Parts, lane, t1, y1, new_solver_state):
@@ -96,8 +98,8 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
     starts: the PID controller's initial step on the bare term, the solver's first stage."""
     term, solver = parts.term, parts.solver
     state0 = start_state(state0)
-    args = trajectory_args(controller, state0, g, z_final)
-    y0 = augmented_state(state0)
+    args = trajectory_args(controller, state0, g, z_final, settings.foot)
+    y0 = augmented_state(state0, args.cop_initial)
     t0 = jnp.zeros_like(state0[0])
     t_next, (error_1, error_2, _) = parts.pid.init(
         term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
@@ -161,7 +163,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
             f1,
             lane.t_next - lane.t,
             lane.args,
-            command=parts.command,
+            observe=parts.observe,
             sample_code=parts.sample_code,
             num_samples=settings.in_step_samples,
         )
@@ -238,8 +240,8 @@ def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
     """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
     input), or ``UNDECIDED``."""
     state0 = start_state(state0)
-    args = trajectory_args(controller, state0, g, z_final)
-    u, measured = parts.measure(augmented_state(state0), args)
+    args = trajectory_args(controller, state0, g, z_final, parts.foot)
+    u, measured = parts.measure(augmented_state(state0, args.cop_initial), args)
     return {
         "outcome": parts.decide(state0, args, u),
         **measured,

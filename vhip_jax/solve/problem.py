@@ -24,8 +24,9 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from vhip_jax.controllers import Controller
-from vhip_jax.model import ControlParameters, vhip_acceleration
-from vhip_jax.result_fields import MEASURED_FIELDS
+from vhip_jax.foot import Foot, cop_saturation, saturated_cop
+from vhip_jax.model import ControlParameters, lever_state, vhip_acceleration
+from vhip_jax.result_fields import COP_SATURATION, MEASURED_FIELDS
 from vhip_jax.solve.decision import classify_state, first_match, instant_events
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
@@ -70,16 +71,27 @@ class TrajectoryArgs(NamedTuple):
     """Per-trajectory constants of the vector field and the stopping rule.
 
     Attributes:
-        params: g, z_final, z0 of the controller.
+        params: g, z_final, the initial state and the foot, for the controller.
         x_initial: initial x [m], to tell DIVERGED from PASSED_FOOT.
         margin_initial: the controller's singularity margin at the start [-].
-        defined_at_foot: whether the controller's input is finite at x = 0.
+        defined_at_foot: whether the controller's input is finite at x = 0 (at x = r, the
+            CoP, on a finite foot).
+        cop_initial: the CoP at the start [m], None for a law without a CoP (the ankle).
     """
 
     params: ControlParameters
     x_initial: jnp.ndarray
     margin_initial: jnp.ndarray
     defined_at_foot: jnp.ndarray
+    cop_initial: jnp.ndarray | None = None
+
+
+def cop_at(controller: Controller, state, params, foot: Foot):
+    """The CoP ``r`` [m] the controller holds at ``state``, saturated to the foot; None for
+    a law without one (its CoP is the ankle, and the point-foot arithmetic is unchanged)."""
+    if controller.cop is None:
+        return None
+    return saturated_cop(foot, controller.cop(state, params))
 
 
 def start_state(state0):
@@ -95,16 +107,28 @@ def start_state(state0):
     return state0.at[0].set(jnp.where(x0 == 0, jnp.copysign(jnp.zeros_like(x0), -state0[2]), x0))
 
 
-def trajectory_args(controller: Controller, state0, g, z_final) -> TrajectoryArgs:
+def control_parameters(state0, g, z_final, foot: Foot) -> ControlParameters:
+    """What the controller may read besides the state, for the start ``state0``."""
+    if foot.is_point:
+        return ControlParameters(g, z_final, state0[1], state0[0], state0[2])
+    return ControlParameters(g, z_final, state0[1], state0[0], state0[2], foot.heel, foot.toe)
+
+
+def trajectory_args(
+    controller: Controller, state0, g, z_final, foot: Foot = Foot()
+) -> TrajectoryArgs:
     """Per-trajectory constants: parameters and what the decision rule needs of the start
     (``state0`` as :func:`start_state` gives it)."""
-    params = ControlParameters(g, z_final, state0[1])
+    params = control_parameters(state0, g, z_final, foot)
+    cop = cop_at(controller, state0, params, foot)
     # Whether the law is defined at x = 0 (the LIP) or singular there (20): evaluated once,
     # at the zero of the side the state starts on (a = xd / x is +-inf there, by that sign).
-    foot = jnp.copysign(jnp.zeros_like(state0[0]), state0[0])
-    at_foot = jnp.isfinite(controller.command(state0.at[0].set(foot), params))
+    # On a finite foot: at x = r, the CoP at the start.
+    zero = jnp.copysign(jnp.zeros_like(state0[0]), state0[0])
+    at = zero if cop is None else cop + zero
+    at_foot = jnp.isfinite(controller.command(state0.at[0].set(at), params))
     margin = singularity_margin(controller, state0, params)
-    return TrajectoryArgs(params, state0[0], margin, at_foot)
+    return TrajectoryArgs(params, state0[0], margin, at_foot, cop)
 
 
 def effective_pulling(controller: Controller, allow_pulling: bool) -> bool:
@@ -114,37 +138,55 @@ def effective_pulling(controller: Controller, allow_pulling: bool) -> bool:
 
 
 def problem_functions(controller: Controller, allow_pulling: bool, settings: SolverSettings):
-    """``(vector_field, measure, decide, sample_code)`` of one controller.
+    """``(vector_field, measure, decide, sample_code, observe)`` of one controller.
 
     ``vector_field(t, y, args)``: derivative of the augmented vector ``y``;
     ``measure(y, args)``: ``(u, measured)``, the input and a dict of the values of the
     measured result fields (``vhip_jax.result_fields.MEASURED_FIELDS``) at ``y``;
     ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``;
     ``sample_code(state, u, args)``: the failures possible at any instant (limits, u < 0),
-    tested inside steps.
+    tested inside steps; ``observe(state, args)``: ``(u, r, lever)``, the input, the CoP
+    and the state seen from it.
     """
     pulling = effective_pulling(controller, allow_pulling)
+    foot = settings.foot
+
+    def observe(state, args):
+        """``(u, r, lever)``: the input, the CoP (None: the ankle) and the state seen from
+        the CoP, where the leg's length, force and friction need are measured."""
+        u = controller.command(state, args.params)
+        cop = cop_at(controller, state, args.params, foot)
+        return u, cop, lever_state(state, cop)
 
     def vector_field(t, y, args):
         state = y[:4]
-        u = controller.command(state, args.params)
-        xdd, zdd = vhip_acceleration(state, u, args.params.g)
-        # x = 0 exactly only on a start at the foot with xd0 = 0, which stays there.
+        u, cop, lever = observe(state, args)
+        xdd, zdd = vhip_acceleration(state, u, args.params.g, cop)
+        # x = 0 exactly only on a start at the foot with xd0 = 0, which stays there. With a
+        # CoP, d ln|x - r| / dt with the CoP frozen at each instant (exact for a CoP held
+        # still): it still grows without bound as the CoM nears the CoP.
         log_distance_rate = (
-            jnp.where(y[0] == 0, 0.0, y[2] / y[0])
+            jnp.where(lever[0] == 0, 0.0, y[2] / lever[0])
             if controller.foot_guard
             else jnp.zeros_like(y[4])
         )
         return jnp.stack([y[2], y[3], xdd, zdd, log_distance_rate])
 
     def measure(y, args):
-        state = y[:4]
-        u = controller.command(state, args.params)
-        return u, {f.name: f.measure(state, u, args.params.g) for f in MEASURED_FIELDS}
+        u, cop, lever = observe(y[:4], args)
+        measured = {f.name: f.measure(lever, u, args.params.g) for f in MEASURED_FIELDS}
+        if COP_SATURATION in measured:
+            measured[COP_SATURATION] = (
+                jnp.zeros_like(u)
+                if controller.cop is None
+                else cop_saturation(foot, controller.cop(y[:4], args.params))
+            )
+        return u, measured
 
     def decide(state, args, u=None):
         # ``u``: the input at ``state`` when the caller has it already.
         u = controller.command(state, args.params) if u is None else u
+        cop = cop_at(controller, state, args.params, foot)
         z_target = controller.balance_height(args.params)
         margin = singularity_margin(controller, state, args.params)
         return classify_state(
@@ -159,16 +201,32 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
             settings.tolerances,
             args.params.g,
             settings.limits,
+            cop=cop,
+            cop_initial=args.cop_initial,
+            foot=foot,
+            constant_cop=controller.constant_cop,
         )
 
     def sample_code(state, u, args):
-        return first_match(instant_events(state, u, args.params.g, settings.limits, pulling))
+        lever = lever_state(state, cop_at(controller, state, args.params, foot))
+        return first_match(instant_events(lever, u, args.params.g, settings.limits, pulling))
 
-    return vector_field, measure, decide, sample_code
+    return Problem(vector_field, measure, decide, sample_code, observe)
 
 
-def augmented_state(state):
-    """``(x, z, xd, zd, ln|x|)``: the integrated vector of ``state`` (``ln|x|`` is 0 at
-    ``x = 0``: only its rate matters to the step-size control)."""
-    distance = jnp.abs(state[:1])
+class Problem(NamedTuple):
+    """The functions of one controller's problem (see :func:`problem_functions`)."""
+
+    vector_field: object
+    measure: object
+    decide: object
+    sample_code: object
+    observe: object
+
+
+def augmented_state(state, cop=None):
+    """``(x, z, xd, zd, ln|x - r|)``: the integrated vector of ``state`` with the CoP ``r``
+    [m] (None: the ankle; ``ln|x|``); 0 at ``x = r``: only its rate matters to the step-size
+    control."""
+    distance = jnp.abs(lever_state(state, cop)[:1])
     return jnp.concatenate([state, jnp.log(jnp.where(distance == 0, 1.0, distance))])

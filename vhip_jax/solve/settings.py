@@ -2,6 +2,7 @@
 
 import dataclasses
 
+from vhip_jax.foot import Foot
 from vhip_jax.limits import Limits
 from vhip_jax.outcomes import BalanceTolerances
 
@@ -32,6 +33,8 @@ class SolverSettings:
         in_step_samples: interior points of every accepted step at which the extrema and
             the instant failures (u < 0, the limits) are evaluated on the step's cubic
             Hermite interpolant; 0: at step ends only.
+        foot: where the centre of pressure may lie (``[model] foot``; the point foot by
+            default).
     """
 
     solver: str = "tsit5"
@@ -49,6 +52,7 @@ class SolverSettings:
     # samples (min_leg_force: 8.9e-4 with 5); 5 cost +35 % (clipped) to +77 % (orbital
     # energy) per step, 7 +51 / +153 % (results/bench/in_step_2026-12-13.txt).
     in_step_samples: int = 5
+    foot: Foot = Foot()
 
 
 #: Tighter settings for single trajectories (time series, plots, energy checks).

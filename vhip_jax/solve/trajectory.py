@@ -36,7 +36,7 @@ def benign_state(controller: Controller, params, tolerances):
 
 def solve_trajectory(y0, args, controller, allow_pulling, settings, saveat):
     """One diffrax solve of the augmented vector ``y0`` from ``t = 0`` until decided."""
-    vector_field, _, decide, _ = problem_functions(controller, allow_pulling, settings)
+    vector_field, _, decide = problem_functions(controller, allow_pulling, settings)[:3]
     term = diffrax.ODETerm(vector_field)
     solver = SOLVERS[settings.solver]()
     controller_pid = diffrax.PIDController(
@@ -130,13 +130,14 @@ def simulate_trajectory(
 
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
 def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
-    vector_field, _, decide, sample_code = problem_functions(controller, allow_pulling, settings)
+    problem = problem_functions(controller, allow_pulling, settings)
+    vector_field, _, decide, sample_code, observe = problem
     state0 = start_state(state0)
-    args = trajectory_args(controller, state0, g, z_final)
+    args = trajectory_args(controller, state0, g, z_final, settings.foot)
     initial = decide(state0, args)
     started = initial == UNDECIDED
     benign = benign_state(controller, args.params, settings.tolerances)
-    y0 = augmented_state(jnp.where(started, state0, benign))
+    y0 = augmented_state(jnp.where(started, state0, benign), args.cop_initial)
     saveat = diffrax.SaveAt(t0=True, steps=True)
     sol = solve_trajectory(y0, args, controller, allow_pulling, settings, saveat)
     finite = jnp.isfinite(sol.ts)
@@ -149,19 +150,19 @@ def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
     ys = sol.ys.at[0, :4].set(state0)
     if settings.in_step_samples:
         ts, ys, outcome = _first_failure_inside_steps(
-            ts, ys, outcome, args, vector_field, controller.command, sample_code, settings
+            ts, ys, outcome, args, vector_field, observe, sample_code, settings
         )
 
     def input_and_force(y):
-        u = controller.command(y[:4], args.params)
-        return u, normalized_leg_force(y[:4], u, args.params.g)
+        u, _, lever = observe(y[:4], args)
+        return u, normalized_leg_force(lever, u, args.params.g)
 
     u, leg = jax.vmap(input_and_force)(ys)
     return ts, ys, u, leg, outcome
 
 
 def _first_failure_inside_steps(
-    ts, ys, outcome, args, vector_field, command, sample_code, settings
+    ts, ys, outcome, args, vector_field, observe, sample_code, settings
 ):
     """As the sweeps do: the earliest failure inside an accepted step (u < 0, a limit)
     decides, and the trajectory ends at that sample."""
@@ -176,7 +177,7 @@ def _first_failure_inside_steps(
             f1,
             h,
             args,
-            command=command,
+            observe=observe,
             sample_code=sample_code,
             num_samples=settings.in_step_samples,
         )

@@ -17,6 +17,7 @@ from vhip_jax.controller_plugins import ControllerReference, parse_reference, re
 from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 from vhip_jax.errors import ConfigError
+from vhip_jax.foot import Foot
 from vhip_jax.limits import Limits, check_fixed_point
 from vhip_jax.outcomes import DECISION_RULE, BalanceTolerances
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
@@ -84,13 +85,16 @@ class SweepConfig:
         (:data:`vhip_jax.outcomes.DECISION_RULE`)."""
         if executor not in EXECUTORS:
             raise ValueError(f"executor {executor!r}: one of {', '.join(EXECUTORS)}")
+        settings = dataclasses.asdict(self.settings)
+        if self.settings.foot.is_point:
+            del settings["foot"]  # a point-foot sweep keeps the fingerprint it always had
         resolved = {
             "g": self.g,
             "z_final": self.z_final,
             "controllers": [reference.identity() for reference in self.controllers],
             "allow_pulling": self.allow_pulling,
             "grid": {name: axis.tolist() for name, axis in self.grid.axes.items()},
-            "settings": dataclasses.asdict(self.settings),
+            "settings": settings,
             "chunk_size": self.chunk_size,
             "lanes_per_device": self.lanes_per_device,
             "executor": executor,
@@ -220,6 +224,21 @@ def parse_limits(table) -> Limits:
     )
 
 
+def parse_foot(table) -> Foot:
+    """``[model] foot = { heel = h, toe = t }`` [m], both >= 0 and each optional (0): where
+    the centre of pressure may lie, ``[-heel, toe]`` from the ankle. Absent: a point foot."""
+    if not isinstance(table, dict):
+        raise ConfigError(
+            f"[model] foot = {table!r}: must be {{ heel = h, toe = t }} [m] (both >= 0)"
+        )
+    _check_keys(table, "model.foot", ("heel", "toe"))
+    lengths = {}
+    for key in ("heel", "toe"):
+        value = _bound(table, f"[model] foot.{key}", key)
+        lengths[key] = 0.0 if value is None else value
+    return Foot(**lengths)
+
+
 def parse_refine(table) -> RefineSettings:
     """The ``[refine]`` section: ``coarse`` (an integer >= 1), ``audit`` (a share in
     ``[0, 1)`` or a count >= 1) and ``audit_rounds`` (an integer >= 0), each optional."""
@@ -252,9 +271,10 @@ def parse_config(text: str) -> SweepConfig:
             raise ConfigError(f"section [{section}] is missing")
 
     model = data["model"]
-    _check_keys(model, "model", ("g", "z_final"))
+    _check_keys(model, "model", ("g", "z_final", "foot"))
     g = float(_number(model, "model", "g", positive=True))
     z_final = float(_number(model, "model", "z_final", positive=True))
+    foot = parse_foot(model.get("foot", {}))
 
     ctrl = data["controllers"]
     _check_keys(ctrl, "controllers", ("names", "allow_pulling", "options"))
@@ -333,6 +353,7 @@ def parse_config(text: str) -> SweepConfig:
         tolerances=tolerances,
         limits=limits,
         in_step_samples=_in_step_samples(solver, defaults.in_step_samples),
+        foot=foot,
     )
     chunk_size = int(
         _number(solver, "solver", "chunk_size", CHUNK_SIZE, positive=True, integer=True)

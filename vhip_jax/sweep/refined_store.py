@@ -79,9 +79,10 @@ class RefinedStore(ResultStore):
                 start, _ = grid.chunk_bounds(first, chunk_size)
                 _, stop = grid.chunk_bounds(last - 1, chunk_size)
                 states = grid.states(start, stop)
-                for name, array in closed_form_chunk(
-                    states, self.config.g, self.config.z_final
-                ).items():
+                values = closed_form_chunk(
+                    states, self.config.g, self.config.z_final, self.config.settings.foot
+                )
+                for name, array in values.items():
                     write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
             f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
             f.flush()

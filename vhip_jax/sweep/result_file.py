@@ -127,7 +127,10 @@ def _controller_group(f, controller: Controller, reference, config, scales):
     group.attrs["description"] = controller.description
     group.attrs["reference"] = reference.path
     group.attrs["options"] = reference.options_json
-    group.attrs["closed_form"] = controller.closed_form_for(config.allow_pulling) or ""
+    paired = controller.closed_form_for(config.allow_pulling)
+    if paired is not None and CLOSED_FORMS[paired].needs_foot and config.settings.foot.is_point:
+        paired = None  # a reference of a finite foot: not stored for a point foot
+    group.attrs["closed_form"] = paired or ""
     group.attrs["may_pull"] = controller.may_pull
     refined = config.refine is not None
     dense = [f for f in RESULT_FIELDS if not refined or f.name in REQUIRED_FIELDS]
@@ -243,6 +246,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
                 _integrated_fields(f[controller.name], config, scales)
         closed = f.create_group(CLOSED_FORM_GROUP)
         for form in CLOSED_FORMS.values():
+            if form.needs_foot and settings.foot.is_point:
+                continue  # a point-foot file keeps the layout it always had
             fill = 0 if form.kind == REGION else np.nan
             dataset = _new_variable(
                 closed,
@@ -291,6 +296,9 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["lanes_per_device"] = config.lanes_per_device
         if config.refine is not None:
             attrs["refine"] = json.dumps(dataclasses.asdict(config.refine))
+        if not settings.foot.is_point:
+            attrs["foot_heel"] = settings.foot.heel
+            attrs["foot_toe"] = settings.foot.toe
         attrs["complete"] = False
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.errors import ResultFileBroken, ResultFileError
+from vhip_jax.foot import Foot
 from vhip_jax.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
@@ -63,13 +64,20 @@ def _size(num_bytes: int) -> str:
     return f"{num_bytes / 2**20:.1f} MiB"
 
 
-def closed_form_chunk(states: np.ndarray, g: float, z_final: float) -> dict:
-    """Every registered closed form at the given initial states (for comparison only)."""
+def stored_closed_forms(foot: Foot) -> list:
+    """The closed forms a sweep stores: every registered one, those of a finite foot only
+    with one."""
+    return [form for form in CLOSED_FORMS.values() if not form.needs_foot or not foot.is_point]
+
+
+def closed_form_chunk(states: np.ndarray, g: float, z_final: float, foot: Foot = Foot()) -> dict:
+    """Every stored closed form at the given initial states (for comparison only)."""
     x0, z0, xd0, zd0 = states.T
-    return {
-        form.name: np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final)).astype(form.dtype)
-        for form in CLOSED_FORMS.values()
-    }
+    values = {}
+    for form in stored_closed_forms(foot):
+        extra = (foot,) if form.needs_foot else ()
+        values[form.name] = np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final, *extra))
+    return {name: array.astype(CLOSED_FORMS[name].dtype) for name, array in values.items()}
 
 
 def _quiet_hdf5_teardown(unraisable):
@@ -271,7 +279,10 @@ class ResultStore:
             for chunk in np.flatnonzero(f[PROGRESS_GROUP][CLOSED_FORM_GROUP][()] == 0):
                 start, stop = grid.chunk_bounds(int(chunk), chunk_size)
                 values = closed_form_chunk(
-                    grid.states(start, stop), self.config.g, self.config.z_final
+                    grid.states(start, stop),
+                    self.config.g,
+                    self.config.z_final,
+                    self.config.settings.foot,
                 )
                 for name, array in values.items():
                     write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
