@@ -41,9 +41,10 @@ NOT_COMPUTED_NAME = "NOT_COMPUTED"
 
 OUTCOME_MEANINGS = {
     Outcome.BALANCED: (
-        "converged to the controller's fixed point: |x| and |z - z_target| within the "
-        "position tolerance, |xd| and |zd| within the velocity tolerance, with u >= 0 all "
-        "along (unless pulling is allowed); z_target is z_final, or z0 for the LIP"
+        "converged to the controller's fixed point: |x - r| (r the CoP, 0 on a point foot) "
+        "and |z - z_target| within the position tolerance, |xd| and |zd| within the "
+        "velocity tolerance, with u >= 0 all along (unless pulling is allowed); z_target is "
+        "z_final, or z0 for the LIP"
     ),
     Outcome.PULLED: (
         "the controller commanded u < 0: it needs to pull on the ground, a failure under "
@@ -52,8 +53,9 @@ OUTCOME_MEANINGS = {
     Outcome.DIVERGED: (
         "x xd >= 0 with x != 0 on the side of the foot it started on: the CoM stopped or "
         "turned away from the foot and, with u >= 0, can never come back; also a start at "
-        "the foot (x0 = 0) moving off it (xd0 != 0) under a law defined there; when pulling "
-        "is allowed, only once |x| also exceeds the escape distance"
+        "the foot (x0 = 0) moving off it (xd0 != 0) under a law defined there; in x - r for "
+        "a CoP held still; for a moving CoP, the CoM beyond the toe (heel) not moving back; "
+        "when pulling is allowed, only once |x| also exceeds the escape distance"
     ),
     Outcome.PASSED_FOOT: (
         "x xd >= 0 with x != 0 after crossing to the other side of the foot: it overshot "
