@@ -1,7 +1,10 @@
 """Where the outcomes of two result files of one grid differ: per controller, the count,
 how many lie off a given x0 column, and the transitions by outcome name.
 
-    python experiments/outcome_changes.py OLD.h5 NEW.h5 [--column-x0 0.0]
+    python experiments/outcome_changes.py OLD.h5 NEW.h5 [--column-x0 0.0] [--fields]
+
+``--fields`` also compares every other result field both files hold, bit for bit (NaN
+equal to NaN), and names the fields only one of them holds.
 
 Used to list what a change of the decision rule moved (results/bench/x0_zero_changes_*).
 """
@@ -19,6 +22,7 @@ def main() -> None:
     parser.add_argument("old")
     parser.add_argument("new")
     parser.add_argument("--column-x0", type=float, default=0.0, help="x0 [m] to single out")
+    parser.add_argument("--fields", action="store_true", help="compare every field too")
     args = parser.parse_args()
     old, new = vhip_jax.read_result_file(args.old), vhip_jax.read_result_file(args.new)
     x0 = old.grid.axes["x0"]
@@ -38,6 +42,16 @@ def main() -> None:
             f"  {name}: {len(changed)} of {a['outcome'].size} changed, {off} of them off "
             f"x0 = {args.column_x0:g}" + (f"; {listed}" if listed else "")
         )
+        if args.fields:
+            shared = [f for f in a.fields if f in b.fields and f != "outcome"]
+            differ = [f for f in shared if not np.array_equal(a[f], b[f], equal_nan=True)]
+            only = sorted(set(a.fields) ^ set(b.fields))
+            print(
+                f"    fields identical bit for bit: {len(shared) - len(differ)} of "
+                f"{len(shared)}"
+                + (f"; differ: {', '.join(differ)}" if differ else "")
+                + (f"; in one file only: {', '.join(only)}" if only else "")
+            )
 
 
 if __name__ == "__main__":
