@@ -14,6 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from vhip_jax.errors import UnknownNameError
+from vhip_jax.foot_closed_forms import best_constant_cop_condition
 
 #: (26) steepest balancing ratio of the orbital energy controller at z0 = zf, zd0 = 0, in
 #: units of sqrt(g / z0): a0 <= -sqrt((5 + sqrt(15)) / 10) ~ -0.94197.
@@ -214,6 +215,17 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             color="purple",
             linestyle="--",
             legend="orbital energy about r*, (25) shifted",
+            needs_foot=True,
+        ),
+        ClosedForm(
+            name="best_constant_cop",
+            equation="(25) union",
+            description="(25) at the best constant CoP: the union over r in the foot of (25) "
+            "shifted by r",
+            evaluate=best_constant_cop_condition,
+            color="darkorange",
+            linestyle=":",
+            legend="orbital energy, best constant CoP, (25) union",
             needs_foot=True,
         ),
     )
