@@ -100,7 +100,9 @@ def test_an_old_layout_full_sweep_still_reads(files):
         assert data.integrated == STATES
         assert data["outcome"] is data.fields["outcome"]  # kept once read
         assert np.isfinite(data["t_end"]).all()
-    assert set(result.closed_form) == set(vhip_jax.CLOSED_FORMS)
+    assert set(result.closed_form) == {
+        name for name, form in vhip_jax.CLOSED_FORMS.items() if not form.needs_foot
+    }
 
 
 @pytest.mark.parametrize("layout", [0, 1], ids=["refined", "full"])
