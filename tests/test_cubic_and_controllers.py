@@ -81,6 +81,7 @@ def test_unknown_controller_lists_known_ones():
         "saturated",
         "lip_capture",
         "orbital_energy_cop",
+        "dcm_height",
     }
     for name, controller in vhip_jax.CONTROLLERS.items():
         assert vhip_jax.get_controller(name) is controller and controller.name == name
@@ -102,5 +103,6 @@ def test_controllers_are_keyword_only_records_paired_with_their_closed_forms():
         "saturated": ("necessary_7", "necessary_7"),  # (22) clipped to force bounds
         "lip_capture": ("capture_band", "capture_band"),  # it never pulls
         "orbital_energy_cop": ("orbital_energy_25_cop", None),
+        "dcm_height": (None, None),  # no closed form
     }
     assert vhip_jax.CLOSED_FORMS["capture_point_offset"].kind == "line"

@@ -140,6 +140,47 @@ def lip_capture_controller(gain: float = 1.0) -> "Controller":
     )
 
 
+def dcm_height_controller(
+    gain: float = 1.0, height_pole: float = 2.0, rise: float = 0.25, dip: float = 0.25
+) -> "Controller":
+    """The CoP and the height together (:mod:`vhip_jax.dcm_height`): the CoP steers the DCM
+    ``xi = x + xd / w``, ``w = sqrt(g / z)``, to ``xi' = -k w xi`` while a PD law takes the
+    height to ``zf``; where the CoP saturates, the push ``u`` takes over, held between the
+    pushes toward ``(1 - dip) zf`` and ``(1 + rise) zf``. It comes to rest above the ankle
+    at ``z_final``. No closed form.
+
+    Args:
+        gain: ``k`` [-] > 0.
+        height_pole: ``p`` [-] > 0, the height's double pole at ``-p sqrt(g / zf)``.
+        rise, dip: the height band, fractions of ``zf`` [-]: ``rise >= 0``,
+            ``0 <= dip < 1``.
+    """
+    from vhip_jax.dcm_height import DcmHeightGains, dcm_height_law
+
+    if not (gain > 0 and height_pole > 0 and rise >= 0 and 0 <= dip < 1):
+        raise ConfigError(
+            f"dcm_height: gain = {gain!r}, height_pole = {height_pole!r}, rise = {rise!r}, "
+            f"dip = {dip!r}: need gain > 0, height_pole > 0, rise >= 0 and 0 <= dip < 1"
+        )
+    gains = DcmHeightGains(float(gain), float(height_pole), float(rise), float(dip))
+
+    def command(state, params):
+        return dcm_height_law(state, params, gains)[0]
+
+    def cop(state, params):
+        return dcm_height_law(state, params, gains)[1]
+
+    return Controller(
+        name="dcm_height",
+        description=f"CoP on the DCM and a PD height that pushes where the CoP saturates, "
+        f"k = {gain:g}, p = {height_pole:g}, z in [{1 - dip:g}, {1 + rise:g}] zf",
+        command=command,
+        may_pull=False,
+        foot_guard=False,
+        cop=cop,
+    )
+
+
 def orbital_energy_cop_point(params: ControlParameters):
     """``r* = clip(x0 + sqrt(z0 / g) xd0, -heel, toe)`` [m]: the CoP ``orbital_energy_cop``
     chooses at ``t = 0`` and holds (the capture point, where it lies in the foot)."""
@@ -299,6 +340,7 @@ CONTROLLERS: dict[str, Controller] = {
             cop=lambda state, params: orbital_energy_cop_point(params) + 0.0 * state[0],
             constant_cop=True,
         ),
+        dcm_height_controller(),
     )
 }
 
