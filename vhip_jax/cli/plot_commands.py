@@ -2,7 +2,11 @@
 
 from pathlib import Path
 
-from vhip_jax.cli.sweep_commands import add_option_argument, controller_from_arguments
+from vhip_jax.cli.sweep_commands import (
+    add_option_argument,
+    controller_from_arguments,
+    trajectory_model,
+)
 from vhip_jax.cli.types import (
     NEGATIVE_VALUES,
     parse_axes,
@@ -65,17 +69,17 @@ def cmd_plot_trajectory(args) -> int:
     """Simulate and draw every combination of --state and --controller."""
     from vhip_jax.plotting.style import check_output_path
     from vhip_jax.plotting.trajectory_figures import plot_trajectories
+    from vhip_jax.solve.settings import TRAJECTORY_SETTINGS
     from vhip_jax.solve.trajectory import simulate_runs
 
     check_output_path(args.output)
     states = [parse_state(text) for text in args.state]
     if any(state[1] <= 0 for state in states):
         raise UsageError("--state: z0 must be > 0 (the CoM starts above the ground)")
-    controllers = [controller_from_arguments(name, args.option) for name in args.controller]
-    runs = simulate_runs(states, controllers, args.g, args.z_final, args.allow_pulling)
-    path = plot_trajectories(
-        runs, args.output, g=args.g, z_final=args.z_final, allow_pulling=args.allow_pulling
-    )
+    g, z_final, allow_pulling, settings, config = trajectory_model(args, TRAJECTORY_SETTINGS)
+    controllers = [controller_from_arguments(name, args.option, config) for name in args.controller]
+    runs = simulate_runs(states, controllers, g, z_final, allow_pulling, settings)
+    path = plot_trajectories(runs, args.output, g=g, z_final=z_final, allow_pulling=allow_pulling)
     print(f"wrote {path}")
     return 0
 
@@ -163,6 +167,12 @@ def add_commands(subparsers) -> None:
         type=positive_float,
         default=Z_FINAL,
         help=f"desired final height [m] ({Z_FINAL})",
+    )
+    traj.add_argument(
+        "--config",
+        type=Path,
+        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances "
+        "and the plug-ins' options from this sweep config (to look at states of a sweep)",
     )
     traj.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     traj.set_defaults(run=cmd_plot_trajectory)

@@ -75,6 +75,22 @@ def cmd_info(args) -> int:
     return 0
 
 
+def trajectory_model(args, settings):
+    """``(g, z_final, allow_pulling, settings, config)`` of a single-trajectory command: its
+    own ``--g``, ``--z-final`` and ``--allow-pulling`` with ``settings``, or, with
+    ``--config``, the config's model (its foot too), ``allow_pulling``, limits and
+    tolerances, keeping ``settings``' rtol, atol and t_max."""
+    if not args.config:
+        return args.g, args.z_final, args.allow_pulling, settings, None
+    from vhip_jax.sweep.config import load_config
+
+    config = load_config(args.config)
+    settings = dataclasses.replace(
+        config.settings, rtol=settings.rtol, atol=settings.atol, t_max=settings.t_max
+    )
+    return config.g, config.z_final, args.allow_pulling or config.allow_pulling, settings, config
+
+
 def cmd_simulate(args) -> int:
     from vhip_jax.solve.settings import SolverSettings
     from vhip_jax.solve.trajectory import simulate_trajectory
@@ -82,17 +98,9 @@ def cmd_simulate(args) -> int:
 
     if args.output and args.output.suffix.lower() not in TRAJECTORY_SUFFIXES:
         raise UsageError(f"output {str(args.output)!r}: use a .h5, .hdf5 or .csv file name")
-    g, z_final, allow_pulling, config = args.g, args.z_final, args.allow_pulling, None
-    settings = SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
-    if args.config:
-        from vhip_jax.sweep.config import load_config
-
-        config = load_config(args.config)
-        g, z_final = config.g, config.z_final
-        allow_pulling = allow_pulling or config.allow_pulling
-        settings = dataclasses.replace(
-            config.settings, rtol=args.rtol, atol=args.atol, t_max=args.t_max
-        )
+    g, z_final, allow_pulling, settings, config = trajectory_model(
+        args, SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
+    )
     controller = controller_from_arguments(args.controller, args.option, config)
     state = (args.x0, args.z0, args.xd0, args.zd0)
     trajectory = simulate_trajectory(
@@ -113,6 +121,11 @@ def cmd_simulate(args) -> int:
         f"  min u = {trajectory.u.min():.4g} 1/s^2, max leg force = "
         f"{trajectory.leg_force.max():.4g} g, max z = {trajectory.state[:, 1].max():.4g} m"
     )
+    foot = settings.foot
+    if not foot.is_point:
+        print(
+            f"  {foot.describe()}: CoP r in [{trajectory.r.min():.4g}, {trajectory.r.max():.4g}] m"
+        )
     if args.output:
         metadata = {
             "controller": args.controller,
@@ -126,6 +139,8 @@ def cmd_simulate(args) -> int:
             "limits": settings.limits.describe(),
             "outcome": trajectory.outcome.name,
         }
+        if not foot.is_point:  # a point foot's file keeps the keys it always had
+            metadata.update(heel=foot.heel, toe=foot.toe)
         print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
     return 0
 
@@ -200,7 +215,7 @@ def add_commands(sub) -> None:
         help="simulate one initial state and print its outcome",
         description=(
             "Simulate one initial state under one controller, print the outcome and "
-            "optionally write the time series (t, x, z, xd, zd, u, leg force)."
+            "optionally write the time series (t, x, z, xd, zd, u, leg force, CoP r)."
         ),
     )
     sim.add_argument("--x0", type=finite_float, required=True, help="initial x [m]")
@@ -233,8 +248,8 @@ def add_commands(sub) -> None:
     sim.add_argument(
         "--config",
         type=Path,
-        help="take g, z_final, allow_pulling, [limits], the [balance] tolerances and a "
-        "plug-in's options from this sweep config (to look at one state of a sweep)",
+        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances "
+        "and a plug-in's options from this sweep config (to look at one state of a sweep)",
     )
     sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
     sim.set_defaults(run=cmd_simulate)

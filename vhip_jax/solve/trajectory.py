@@ -80,8 +80,9 @@ class Trajectory(NamedTuple):
         t: times [s], shape ``(K,)``.
         state: ``(K, 4)`` states ``(x, z, xd, zd)`` [m, m, m/s, m/s].
         u: commanded input [1/s^2].
-        leg_force: normalized leg force u |q| / g [-].
+        leg_force: normalized leg force u |q - r| / g [-] (the leg from the CoP).
         outcome: final :class:`Outcome`.
+        r: the CoP [m] (held inside the foot); 0 for a point foot or a law without a CoP.
     """
 
     t: jnp.ndarray
@@ -89,6 +90,7 @@ class Trajectory(NamedTuple):
     u: jnp.ndarray
     leg_force: jnp.ndarray
     outcome: Outcome
+    r: jnp.ndarray
 
 
 def simulate_trajectory(
@@ -123,9 +125,9 @@ def simulate_trajectory(
         allow_pulling,
         settings,
     )
-    t, ys, u, leg, outcome = (jax.device_get(v) for v in result)
+    t, ys, u, leg, r, outcome = (jax.device_get(v) for v in result)
     keep = jnp.isfinite(t)
-    return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)))
+    return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)), r[keep])
 
 
 @functools.partial(jax.jit, static_argnums=(3, 4, 5))
@@ -153,12 +155,13 @@ def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
             ts, ys, outcome, args, vector_field, observe, sample_code, settings
         )
 
-    def input_and_force(y):
-        u, _, lever = observe(y[:4], args)
-        return u, normalized_leg_force(lever, u, args.params.g)
+    def input_force_and_cop(y):
+        u, cop, lever = observe(y[:4], args)
+        r = jnp.zeros_like(u) if cop is None else cop
+        return u, normalized_leg_force(lever, u, args.params.g), r
 
-    u, leg = jax.vmap(input_and_force)(ys)
-    return ts, ys, u, leg, outcome
+    u, leg, r = jax.vmap(input_force_and_cop)(ys)
+    return ts, ys, u, leg, r, outcome
 
 
 def _first_failure_inside_steps(
@@ -208,16 +211,29 @@ class TrajectoryRun:
     trajectory: Trajectory
 
 
-def simulate_runs(states, controllers, g: float, z_final: float, allow_pulling: bool) -> list:
+def simulate_runs(
+    states,
+    controllers,
+    g: float,
+    z_final: float,
+    allow_pulling: bool,
+    settings: SolverSettings = TRAJECTORY_SETTINGS,
+) -> list:
     """Simulate every combination of ``states`` [m, m, m/s, m/s] and ``controllers``
-    (controllers or names), controller by controller; ``g`` [m/s^2], ``z_final`` [m]."""
+    (controllers or names), controller by controller; ``g`` [m/s^2], ``z_final`` [m];
+    ``settings`` as for :func:`simulate_trajectory` (a config's foot and limits, say)."""
     resolved = [as_controller(c) for c in controllers]
     return [
         TrajectoryRun(
             controller.name,
             tuple(float(v) for v in state),
             simulate_trajectory(
-                state, g, z_final, controller=controller, allow_pulling=allow_pulling
+                state,
+                g,
+                z_final,
+                controller=controller,
+                allow_pulling=allow_pulling,
+                settings=settings,
             ),
         )
         for controller in resolved

@@ -7,12 +7,13 @@ import numpy as np
 
 from vhip_jax.errors import UsageError
 
-COLUMNS = ("t", "x", "z", "xd", "zd", "u", "leg_force")
-UNITS = ("s", "m", "m", "m/s", "m/s", "1/s^2", "1")
+#: ``r``: the centre of pressure (0 for a point foot or a law without a CoP).
+COLUMNS = ("t", "x", "z", "xd", "zd", "u", "leg_force", "r")
+UNITS = ("s", "m", "m", "m/s", "m/s", "1/s^2", "1", "m")
 
 
 def trajectory_table(trajectory) -> np.ndarray:
-    """``(K, 7)`` table with the columns of ``COLUMNS``."""
+    """``(K, 8)`` table with the columns of ``COLUMNS``."""
     t = np.asarray(trajectory.t)
     return np.column_stack(
         [
@@ -20,6 +21,7 @@ def trajectory_table(trajectory) -> np.ndarray:
             np.asarray(trajectory.state),
             np.asarray(trajectory.u),
             np.asarray(trajectory.leg_force),
+            np.asarray(trajectory.r),
         ]
     )
 
