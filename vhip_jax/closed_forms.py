@@ -59,12 +59,14 @@ def capture_point_offset(x0, z0, xd0, g):
 
 
 def capture_band(x0, z0, xd0, zd0, g, foot):
-    """0-step capturability on a finite foot: ``-heel < x0 + sqrt(z0 / g) xd0 < toe`` at
+    """0-step capturability on a finite foot: ``-heel <= x0 + sqrt(z0 / g) xd0 <= toe`` at
     ``zd0 = 0`` (Koolen et al., IJRR 2012). The region of ``lip_capture``, whose CoP steers
     the capture point (``xi' = w0 (xi - r)``) and whose constant ``u = g / z0`` keeps the
     height only from ``zd0 = 0``."""
     xi0 = capture_point_offset(x0, z0, xd0, g)
-    return (-foot.heel < xi0) & (xi0 < foot.toe) & (zd0 == 0)
+    # Closed: from a capture point on an edge, the CoP holds the edge (xi' = 0) and the CoM
+    # comes to rest above it.
+    return (-foot.heel <= xi0) & (xi0 <= foot.toe) & (zd0 == 0)
 
 
 def constant_cop_choice(x0, z0, xd0, g, heel, toe):
