@@ -5,9 +5,11 @@ import json
 import h5py
 import matplotlib.image
 import numpy as np
+import pytest
 
 import vhip_jax
 from helpers import G, config_text
+from vhip_jax.analysis import paper
 from vhip_jax.cli import main
 from vhip_jax.sweep import local_executor
 
@@ -41,7 +43,24 @@ def assert_same_contents(before: dict, after: dict):
         np.testing.assert_array_equal(after[key], value, err_msg=key)
 
 
+def foot_text(text: str, half_length: float) -> str:
+    """A config's text with ``[model] foot = { heel = h, toe = h }``."""
+    foot = f"foot = {{ heel = {half_length!r}, toe = {half_length!r} }}\n"
+    return text.replace("[controllers]", foot + "[controllers]", 1)
+
+
+def band_by_hand(x0, z0, xd0, half_length):
+    """The capture band at zd0 = 0: -h < x0 + sqrt(z0 / g) xd0 < h."""
+    xi = x0 + np.sqrt(z0 / G) * xd0
+    return (-half_length <= xi) & (xi <= half_length)
+
+
 def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
+    # A 10 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges).
+    foot = tmp_path / "foot.toml"
+    grid = {**GRID, "z0": (0.6, 1.2, 4)}
+    foot.write_text(foot_text(config_text(["orbital_energy_cop", "lip_capture"], grid=grid), 0.05))
+    monkeypatch.setattr(paper, "FOOT_CONFIGS", (("foot_small", str(foot), "A small foot"),))
     fig6 = write(tmp_path, "fig6")
     fig5 = write(tmp_path, "fig5", z0=(0.8, 1.2, 3))
     limits = tmp_path / "limits.toml"
@@ -83,8 +102,38 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     assert peaks[("orbital_energy", "peak leg force u |q| / g")]["p50"] >= 1.0
     assert np.var(matplotlib.image.imread(out / "beyond_limits.png")) > 1e-3
 
+    # Beyond the paper on a finite foot: (20) about r* beside the band at each z0.
+    assert "## Beyond the paper: a finite foot" in text and "### A small foot" in text
+    (sweep,) = beyond["finite_foot"]
+    result = vhip_jax.read_result_file(out / "data" / "foot_small.h5")
+    x0, z0, xd0, _ = np.meshgrid(*result.grid.axes.values(), indexing="ij")
+    band = band_by_hand(x0, z0, xd0, 0.05)[..., 0]
+    balanced = result.controller("orbital_energy_cop")["balanced"][..., 0] == 1
+    at_rest = xd0[..., 0] == 0
+    assert [r["z0"] for r in sweep["rows"]] == pytest.approx([0.6, 0.8, 1.0, 1.2])
+    for k, row in enumerate(sweep["rows"]):
+        b, o, rest = band[:, k], balanced[:, k], at_rest[:, k]
+        assert (row["band"], row["balanced"]) == (int(b.sum()), int(o.sum())) and b.sum() > 1
+        assert (row["kept"], row["added"]) == (int((b & o).sum()), int((o & ~b).sum()))
+        assert row["lost"] == int((b & ~o).sum())
+        assert row["lost_at_rest"] == int((b & ~o & rest).sum())
+        if row["ratio"] < 0.75:  # (25) about r* holds none of the band there
+            assert row["kept"] == 0 and row["closed_form_kept"] == 0
+        else:  # ... and every moving state of it from 0.75 zf up
+            assert row["lost"] == row["lost_at_rest"] == (0 if row["z0"] == 1.0 else 1)
+        cells = [f"{row['z0']:.4g}", f"{row['ratio']:.3f}", row["band"]]
+        assert "| " + " | ".join(map(str, cells)) + " | " in text
+    summary = sweep["summary"]
+    assert summary["below"]["kept"] == 0 and summary["above"]["lost_moving"] == 0
+    assert summary["below"]["band"] == int(band[:, 0].sum())
+    assert f"balances 0 of the band's {summary['below']['band']} states" in text
+    for name in ("beyond_foot_small.png", "beyond_foot_small_lowest.png"):
+        assert np.var(matplotlib.image.imread(out / name)) > 1e-3
+        assert f"]({name})" in text
+
     # A second run reuses the complete sweeps: no chunk is computed again ...
-    sweeps = [out / "data" / name for name in ("fig6.h5", "fig5.h5", "limits.h5")]
+    names = ("fig6.h5", "fig5.h5", "limits.h5", "foot_small.h5")
+    sweeps = [out / "data" / name for name in names]
     before = {path: file_contents(path) for path in sweeps}
     modified = {path: path.stat().st_mtime_ns for path in sweeps}
     for path in sweeps:
@@ -172,3 +221,36 @@ def test_report_over_a_family(tmp_path, capsys):
     # Reusing the swept file directly.
     assert main(["report", str(out / "data" / "earth.h5"), "-o", str(tmp_path / "r2"), "-q"]) == 0
     assert main(["report", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "r3")]) == 2
+
+
+def test_report_over_a_foot_family(tmp_path):
+    """A point foot and a foot: the foot is what varies, the family gets its figure, and
+    a CoP that moves with the state gets no boundary slope (no cone)."""
+    names = ["orbital_energy", "orbital_energy_cop"]
+    sources = []
+    for label, half_length in (("point", 0.0), ("foot_20cm", 0.1)):
+        path = tmp_path / f"{label}.toml"
+        text = config_text(names, grid={**GRID, "z0": 1.0}, solver={"chunk_size": 128})
+        path.write_text(foot_text(text, half_length) if half_length else text)
+        sources.append(str(path))
+    out = tmp_path / "report"
+    assert main(["report", *sources, "-o", str(out), "-q"]) == 0
+    index = (out / "index.md").read_text()
+    assert "what varies: foot" in index
+    table = [[c.strip() for c in line.strip("|").split("|")] for line in index.splitlines()]
+    # The cross-sweep table (the pairs' table names a second controller in column 4).
+    rows = {
+        tuple(cells[:3]): cells[4:6]
+        for cells in table
+        if len(cells) == 9 and cells[2] in names and cells[3] not in names
+    }
+    for label, foot in (("foot_20cm", "[-0.1, 0.1]"),):
+        for name in names:
+            slopes = rows[(label, f"foot = {foot} m", name)]
+            if name == "orbital_energy":  # its CoP stays at the ankle: the paper's cone
+                assert abs(float(slopes[0]) - float(slopes[1])) < 1e-6
+            else:
+                assert slopes == ["-", "-"]
+    assert "](foot_family.png)" in index
+    assert np.var(matplotlib.image.imread(out / "foot_family.png")) > 1e-3
+    assert "foot_family.png" in (out / "index.html").read_text()

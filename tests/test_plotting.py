@@ -8,13 +8,15 @@ from matplotlib.collections import QuadMesh
 from matplotlib.patches import Patch
 
 import vhip_jax
-from helpers import G, small_config
+from helpers import G, config_text, small_config
 from vhip_jax.cli import main
 from vhip_jax.cli.types import parse_fix
 from vhip_jax.outcomes import LIMIT_OUTCOMES
 from vhip_jax.plotting import (
     fig5_figure,
     fig6_figure,
+    fig6_foot,
+    foot_figure,
     limits_panels,
     roa_figures,
     slice_figure,
@@ -67,7 +69,7 @@ def drawn(monkeypatch):
         figures.append(fig)
         return save(fig, output)
 
-    for module in (fig6_figure, limits_panels, fig5_figure, slice_figure):
+    for module in (fig6_figure, fig6_foot, foot_figure, limits_panels, fig5_figure, slice_figure):
         monkeypatch.setattr(module, "save_figure", keep)
     return figures
 
@@ -260,6 +262,8 @@ def test_fig6_regions_do_not_overlap_and_each_colour_is_in_the_legend(result_pat
     assert covered.sum() == int((orbital | clipped).sum())
     assert not any("removed by the limits" in label for label in labels)
     assert "limits" not in fig.axes[0].get_title()
+    assert "foot" not in fig.axes[0].get_title()  # a point foot: the paper's Fig 6
+    assert not any("capture band" in label for label in labels)
 
 
 def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path):
@@ -357,3 +361,186 @@ def test_fig5_has_a_panel_of_z0_slices(result_path, tmp_path, drawn):
             np.testing.assert_array_equal(
                 closed[i, k], xd0 > slope * x0[i] if x0[i] < 0 else xd0 < slope * x0[i]
             )
+
+
+# --------------------------------------------------------------------------------------
+# A finite foot
+
+FOOT_CONTROLLERS = ("orbital_energy", "orbital_energy_cop", "lip_capture")
+#: x0 in steps of 0.1 m off the foot edges (+-0.1, +-0.2 m): no state starts at an edge,
+#: where rounding decides; xd0 = 0 is on the grid (states at rest above the foot).
+FOOT_GRID = {"x0": (-0.45, 0.45, 10), "z0": 1.0, "xd0": (-1.5, 1.5, 11)}
+#: Heel = toe [m] of each member of the foot family (0: a point foot, no foot attributes).
+HALF_LENGTHS = (0.0, 0.1, 0.2)
+
+
+def foot_config(half_length, controllers=FOOT_CONTROLLERS, **options):
+    text = config_text(controllers, grid=FOOT_GRID, solver=SOLVER, **options)
+    if half_length:
+        foot = f"foot = {{ heel = {half_length!r}, toe = {half_length!r} }}\n"
+        text = text.replace("[controllers]", foot + "[controllers]", 1)
+    return vhip_jax.parse_config(text)
+
+
+@pytest.fixture(scope="module")
+def foot_family(tmp_path_factory):
+    """One sweep of the Fig 6 plane per foot of ``HALF_LENGTHS``, by half-length."""
+    folder = tmp_path_factory.mktemp("foot")
+    return {
+        h: vhip_jax.run_sweep(foot_config(h), folder / f"foot_{h}.h5", progress=False)
+        for h in HALF_LENGTHS
+    }
+
+
+def plane_mesh(result):
+    """``x0, xd0`` [m, m/s] over the plane of a file with one z0 and one zd0 value."""
+    return np.meshgrid(result.grid.axes["x0"], result.grid.axes["xd0"], indexing="ij")
+
+
+def band_by_hand(result, half_length):
+    """The capture band at z0 = 1 m, zd0 = 0: -h <= x0 + xd0 / sqrt(g) <= h."""
+    x0, xd0 = plane_mesh(result)
+    xi = x0 + xd0 / np.sqrt(G)
+    return (-half_length <= xi) & (xi <= half_length)
+
+
+def orbital_energy_25_by_hand(result, half_length):
+    """(25) at z0 = zf = 1 m, zd0 = 0, about the CoP r* = clip(capture point, foot), and the
+    states at rest above r* (the paper's (25) for a point foot, half_length = 0)."""
+    x0, xd0 = plane_mesh(result)
+    lever = x0 - np.clip(x0 + xd0 / np.sqrt(G), -half_length, half_length)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = xd0 / lever
+        holds = (a < 0) & (7 * G - 20 * a**2 + np.sqrt(9 * G**2 + 120 * a**2 * G) <= 0)
+    return holds | ((lever == 0) & (xd0 == 0))
+
+
+def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_foot(
+    foot_family, tmp_path, drawn
+):
+    h = 0.1
+    result = vhip_jax.read_result_file(foot_family[h])
+    out = tmp_path / "foot_fig6.png"
+    assert main(["plot", str(foot_family[h]), "--figure", "fig6", "-o", str(out)]) == 0
+    assert_drawn(out)
+    (fig,) = drawn
+    ax = fig.axes[0]
+    assert "foot [-0.1, 0.1] m" in ax.get_title() and "$z_f$ = 1 m" in ax.get_title()
+    labels = legend_labels(fig)
+    band = band_by_hand(result, h)
+    shifted = orbital_energy_25_by_hand(result, h)
+    point = orbital_energy_25_by_hand(result, 0.0)
+    assert 0 < band.sum() < shifted.sum() and point.sum() > 0
+    (band_label,) = [t for t in labels if t.startswith("capture band:")]
+    assert f"$h$ = 0.1 m, $t$ = 0.1 m ({int(band.sum())} states)" in band_label
+    assert f"orbital energy about r*, (25) shifted ({int(shifted.sum())} states)" in labels
+    assert f"orbital energy, closed form (25) ({int(point.sum())} states)" in labels
+    # The best constant CoP is (25) about r* on this plane (z0 = zf, zd0 = 0).
+    assert f"orbital energy, best constant CoP, (25) union ({int(shifted.sum())} states)" in labels
+    # The closed forms no drawn controller is compared with are left out.
+    assert not any(t.startswith(("clipped, closed form", "LIP line (15)")) for t in labels)
+    # The band's edges: the capture point at the heel and at the toe.
+    edges = [
+        line
+        for line in ax.get_lines()
+        if line.get_linestyle() == "-." and len(line.get_xdata()) == len(result.grid.axes["x0"])
+    ]
+    capture_points = [line.get_xdata() + line.get_ydata() / np.sqrt(G) for line in edges]
+    assert len(capture_points) == 2
+    for edge, values in zip((-h, h), capture_points):
+        np.testing.assert_allclose(values, edge, atol=1e-12)
+    (foot,) = [line for line in ax.get_lines() if line.get_linewidth() == 5]
+    assert list(foot.get_xdata()) == [-h, h] and list(foot.get_ydata()) == [0, 0]
+    assert "the foot [-0.1, 0.1] m: the CoP's range, at rest above it" in labels
+    # Every simulated region is drawn, each cell once, and each class is counted.
+    balanced = {n: plane(result.controller(n)["balanced"]).astype(bool) for n in FOOT_CONTROLLERS}
+    covered = np.sum([filled for _, filled in filled_cells(fig)], axis=0)
+    assert covered.max() == 1
+    assert covered.sum() == int(np.logical_or.reduce(list(balanced.values())).sum())
+    everything = (
+        balanced["orbital_energy"] & balanced["orbital_energy_cop"] & balanced["lip_capture"]
+    )
+    label = "simulated: balanced by orbital_energy, orbital_energy_cop and lip_capture"
+    assert f"{label} ({int(everything.sum())} states)" in labels
+    # Each controller against its closed form, by hand.
+    for name, reference, form in (
+        ("orbital_energy", point, "orbital_energy_25"),
+        ("orbital_energy_cop", shifted, "orbital_energy_25_cop"),
+        ("lip_capture", band, "capture_band"),
+    ):
+        count = int((balanced[name] != reference).sum())
+        assert f"{name} vs {form} disagree: {count} state" in " | ".join(labels)
+
+
+def test_fig6_with_a_foot_under_limits_names_the_foot(tmp_path, drawn):
+    config = foot_config(0.1, ["orbital_energy_cop"], limits="friction = 0.2")
+    path = vhip_jax.run_sweep(config, tmp_path / "limited_foot.h5", progress=False)
+    roa_figures.plot_result(vhip_jax.read_result_file(path), "fig6", tmp_path / "f.png")
+    (fig,) = drawn
+    assert "mu = 0.2" in fig.get_suptitle() and "foot [-0.1, 0.1] m" in fig.get_suptitle()
+
+
+def test_foot_family_figure_draws_shares_against_foot_length(foot_family, tmp_path, drawn):
+    out = tmp_path / "foot.png"
+    paths = [str(foot_family[h]) for h in (0.2, 0.0, 0.1)]  # sorted by the figure
+    assert main(["plot", *paths, "--figure", "foot", "-o", str(out)]) == 0
+    assert_drawn(out)
+    (fig,) = drawn
+    share, differences, plane_ax = fig.axes
+    results = {h: vhip_jax.read_result_file(foot_family[h]) for h in HALF_LENGTHS}
+    lengths = [200 * h for h in HALF_LENGTHS]  # heel + toe [cm]
+    states = results[0.0].grid.size  # the plane: one z0 and one zd0 value
+
+    def curve(ax, label):
+        (line,) = [line for line in ax.get_lines() if line.get_label() == label]
+        np.testing.assert_allclose(line.get_xdata(), lengths)
+        return np.asarray(line.get_ydata())
+
+    band = {h: band_by_hand(results[h], h) for h in HALF_LENGTHS}
+    assert band[0.0].sum() == 0  # a point foot: foot length 0, no band
+    np.testing.assert_allclose(
+        curve(share, "capture band (closed form)"),
+        [100 * band[h].sum() / states for h in HALF_LENGTHS],
+    )
+    for name in FOOT_CONTROLLERS:
+        balanced = {h: plane(results[h].controller(name)["balanced"]) == 1 for h in HALF_LENGTHS}
+        np.testing.assert_allclose(
+            curve(share, name), [100 * balanced[h].sum() / states for h in HALF_LENGTHS]
+        )
+        if name == "lip_capture":  # the band's own law: not beside itself
+            assert not [t for t in legend_labels(fig) if t.startswith("lip_capture:")]
+            continue
+        added = [100 * (balanced[h] & ~band[h]).sum() / states for h in HALF_LENGTHS]
+        lost = [100 * (band[h] & ~balanced[h]).sum() / states for h in HALF_LENGTHS]
+        np.testing.assert_allclose(curve(differences, f"{name}: balanced outside the band"), added)
+        np.testing.assert_allclose(curve(differences, f"{name}: band states not balanced"), lost)
+    # The plane of the largest foot: orbital_energy_cop's sets beside the band.
+    largest = results[0.2]
+    balanced = plane(largest.controller("orbital_energy_cop")["balanced"]) == 1
+    labels = [t.get_text() for t in plane_ax.get_legend().get_texts()]
+    kept, outside = int((band[0.2] & balanced).sum()), int((balanced & ~band[0.2]).sum())
+    assert f"band states orbital_energy_cop balances ({kept} states)" in labels
+    assert f"added: orbital_energy_cop balances outside the band ({outside} states)" in labels
+    lost = int((band[0.2] & ~balanced).sum())
+    assert f"lost: band states orbital_energy_cop does not balance ({lost} state" in " ".join(
+        labels
+    )
+    assert "foot [-0.2, 0.2] m" in plane_ax.get_title()
+    assert kept > 0 and outside > 0
+
+
+def test_foot_family_figure_refuses_what_is_not_one_family(foot_family, tmp_path, capsys):
+    out = str(tmp_path / "foot.png")
+    one, other = str(foot_family[0.1]), str(foot_family[0.2])
+    moon = vhip_jax.run_sweep(
+        foot_config(0.1, ["lip_capture"], g=1.62), tmp_path / "moon.h5", progress=False
+    )
+    for argv, message in (
+        ([one], "two or more result files"),
+        ([one, one], "every file has the same foot [-0.1, 0.1] m"),
+        ([other, str(moon)], "differ in the foot only; these also differ in: g"),
+        ([one, other, "--controller", "clipped"], "controller 'clipped' is not in"),
+        ([one, other, "--fix", "z0=1"], "--fix does not apply to --figure foot"),
+    ):
+        assert main(["plot", *argv, "--figure", "foot", "-o", out]) == 2
+        assert message in capsys.readouterr().err

@@ -1,9 +1,11 @@
-"""Beyond the paper: how extreme the balancing actions are, and what limits leave of the regions.
+"""Beyond the paper: how extreme the balancing actions are, what limits leave of the regions,
+and what (20) about a constant CoP does beside the LIP's capture band on a finite foot.
 
 The paper ends: "More work is needed to study the constraints that kinematics and actuation
 limits impose on the ability to achieve balance using CoM height control". Every number here
 comes from simulated sweeps: the peaks along the trajectories of the balanced states (the
-in-step extrema), and the balanced states of a sweep under ``[limits]``.
+in-step extrema), the balanced states of a sweep under ``[limits]``, and those of sweeps on
+a finite foot (beside the capture band and the closed forms, counted with them).
 """
 
 import math
@@ -11,8 +13,14 @@ import math
 import numpy as np
 
 from vhip_jax.analysis.comparison import kept_fraction
+from vhip_jax.analysis.foot_regions import (
+    BAND_CONTROLLER,
+    BAND_HEIGHT_RATIO,
+    band_comparison,
+    capture_band_mask,
+    plane_at,
+)
 from vhip_jax.closed_forms import REGION
-
 from vhip_jax.outcomes import LIMIT_OUTCOMES
 
 #: The peaks reported, as (result field, label, unit).
@@ -143,3 +151,178 @@ def beyond_markdown(actions: list[dict], regions: list[dict], limits: str) -> st
         "",
     ]
     return "\n".join(lines)
+
+
+#: The closed form of the best constant CoP (the union over r in the foot of (25) shifted).
+UNION = "best_constant_cop"
+
+
+def finite_foot_rows(result, controller: str = "orbital_energy_cop") -> list[dict]:
+    """Per ``z0`` value of the grid, on its ``(x0, xd0)`` plane at ``zd0`` nearest 0:
+    ``controller``'s balanced set beside the capture band
+    (:func:`vhip_jax.analysis.foot_regions.band_comparison`), the band controller's
+    balanced count, and the closed form of ``controller`` and the best constant CoP's
+    (``UNION``) with the band states each holds, where the file has them (else None)."""
+    pairing = result.paired_closed_form(controller)
+    forms = {"closed_form": pairing[1] if pairing and pairing[0].kind == REGION else None}
+    forms["union"] = result.closed_form[UNION] if UNION in result.closed_form else None
+    band = capture_band_mask(result)
+    moving = np.ones(result.grid.shape, bool)
+    moving[:, :, result.grid.axes["xd0"] == 0, :] = False
+    rows = []
+    for z0 in result.grid.axes["z0"]:
+        cut = plane_at(result, z0=float(z0))
+        row = {"z0": float(z0), "ratio": float(z0) / result.z_final}
+        row.update(band_comparison(result, controller, cut))
+        row["band_controller_balanced"] = (
+            int(cut.take(result.controller(BAND_CONTROLLER)["balanced"]).sum())
+            if BAND_CONTROLLER in result.controllers
+            else None
+        )
+        in_band, moving_band = cut.take(band), cut.take(band & moving)
+        for key, values in forms.items():
+            region = None if values is None else cut.take(values).astype(bool)
+            row[key] = None if region is None else int(region.sum())
+            row[f"{key}_kept"] = None if region is None else int((in_band & region).sum())
+            row[f"{key}_lost_moving"] = (
+                None if region is None else int((moving_band & ~region).sum())
+            )
+        rows.append(row)
+    return rows
+
+
+def finite_foot_summary(result, rows, controller: str = "orbital_energy_cop") -> dict:
+    """What ``rows`` (:func:`finite_foot_rows`) say below and from ``BAND_HEIGHT_RATIO``:
+    below it, the band states ``controller`` and its closed form hold (none expected) and
+    those the best constant CoP holds; from it up, the band's moving states each loses
+    (none expected) and the states at rest ``controller`` loses."""
+    below = [r for r in rows if r["ratio"] < BAND_HEIGHT_RATIO]
+    above = [r for r in rows if r["ratio"] >= BAND_HEIGHT_RATIO]
+
+    def span(values):
+        return [min(values), max(values)] if values else None
+
+    def total(part, key):
+        values = [r[key] for r in part]
+        return None if any(v is None for v in values) else sum(values)
+
+    limit_codes = [int(o) for o in LIMIT_OUTCOMES]
+    return {
+        "controller": controller,
+        "foot": result.foot.describe(),
+        "z_final": result.z_final,
+        "limits": result.attrs.get("limits_description", "none"),
+        "plane": {
+            name: [float(result.grid.axes[name][0]), float(result.grid.axes[name][-1]), n]
+            for name, n in (("x0", result.grid.shape[0]), ("xd0", result.grid.shape[2]))
+        },
+        "threshold_ratio": BAND_HEIGHT_RATIO,
+        "below": {
+            "ratios": span([r["ratio"] for r in below]),
+            "band": total(below, "band"),
+            "kept": total(below, "kept"),
+            "closed_form_kept": total(below, "closed_form_kept"),
+            "union_kept": total(below, "union_kept"),
+            "added": span([r["added"] for r in below]),
+        },
+        "above": {
+            "ratios": span([r["ratio"] for r in above]),
+            "band": total(above, "band"),
+            "lost_moving": sum(r["lost"] - r["lost_at_rest"] for r in above),
+            "closed_form_lost_moving": total(above, "closed_form_lost_moving"),
+            "union_lost_moving": total(above, "union_lost_moving"),
+            "lost_at_rest": total(above, "lost_at_rest"),
+            "added": span([r["added"] for r in above]),
+        },
+        "limit_outcomes": {
+            name: int(np.isin(data["outcome"], limit_codes).sum())
+            for name, data in result.controllers.items()
+        },
+    }
+
+
+def finite_foot_markdown(sweeps: list[dict]) -> str:
+    """The "Beyond the paper: a finite foot" section of ``claims.md``; ``sweeps``: per
+    sweep its ``title``, ``config``, ``summary`` (:func:`finite_foot_summary`) and
+    ``rows`` (:func:`finite_foot_rows`)."""
+    lines = [
+        "## Beyond the paper: a finite foot",
+        "",
+        "(20) about the constant CoP r* = clip(capture point, foot) (`orbital_energy_cop`,",
+        "simulated) beside the LIP's capture band -heel <= x0 + sqrt(z0 / g) xd0 <= toe (the",
+        "exact region of `lip_capture`, whose CoP steers the capture point at constant height),",
+        "on the Fig 6 plane (zd0 = 0) at each CoM height z0. A state of the band has its capture",
+        "point in the foot, so about r* it has a = xd0 / (x0 - r*) = -sqrt(g / z0) exactly, and",
+        "(25) holds there iff z0 >= 0.75 zf: (20) about r* should keep none of the band below",
+        "that height and every moving state of it from there up. *Kept*: band states it balances;",
+        "*added*: states it balances outside the band; *lost*: band states it does not balance",
+        "(in brackets those at rest, xd0 = 0, above r* = x0, where (20) about r* is singular:",
+        "balanced at t = 0 only at z0 = zf). *Union*: the best constant CoP, the union over r",
+        "in the foot of (25) shifted by r (closed form `best_constant_cop`).",
+    ]
+    for sweep in sweeps:
+        s, below, above = sweep["summary"], sweep["summary"]["below"], sweep["summary"]["above"]
+        x0, xd0 = s["plane"]["x0"], s["plane"]["xd0"]
+        lines += [
+            "",
+            f"### {sweep['title']}",
+            "",
+            f"`{sweep['config']}`: {s['foot']}, zf = {s['z_final']:g} m, limits: {s['limits']}; "
+            f"plane x0 in [{x0[0]:g}, {x0[1]:g}] m ({x0[2]} values), xd0 in "
+            f"[{xd0[0]:g}, {xd0[1]:g}] m/s ({xd0[2]} values).",
+            "",
+        ]
+        if below["ratios"] is not None:
+            text = (
+                f"- Below {s['threshold_ratio']:g} zf (z0/zf {_span(below['ratios'], '.3g')}): "
+                f"{s['controller']} balances {below['kept']} of the band's {below['band']} "
+                f"states ((25) shifted: {_count(below['closed_form_kept'])}) and "
+                f"{_span(below['added'], 'd')} states outside it per plane."
+            )
+            if below["union_kept"] is not None:
+                text += (
+                    f" The union (closed form) holds {below['union_kept']} of the band's "
+                    "states: there (20) about a constant CoP other than the capture point "
+                    "balances them."
+                )
+            lines.append(text)
+        if above["ratios"] is not None:
+            lines.append(
+                f"- From {s['threshold_ratio']:g} zf up (z0/zf {_span(above['ratios'], '.3g')}): "
+                f"of the band's {above['band']} states it loses {above['lost_moving']} that "
+                f"move ((25) shifted: {_count(above['closed_form_lost_moving'])}, the union: "
+                f"{_count(above['union_lost_moving'])}) and {_count(above['lost_at_rest'])} at "
+                f"rest, and adds {_span(above['added'], 'd')} states per plane."
+            )
+        if s["limits"] != "none":
+            outcomes = ", ".join(f"{n} {c}" for n, c in s["limit_outcomes"].items())
+            lines.append(f"- States with a limit outcome, whole grid: {outcomes}.")
+        lines += [
+            "",
+            "| z0 [m] | z0/zf | band | lip_capture balanced | (25) shifted | union "
+            "| balanced | kept | added | lost (at rest) |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in sweep["rows"]:
+            cells = [f"{r['z0']:.4g}", f"{r['ratio']:.3f}", r["band"]]
+            cells += [_count(r[k]) for k in ("band_controller_balanced", "closed_form", "union")]
+            cells += [r["balanced"], r["kept"], r["added"], f"{r['lost']} ({r['lost_at_rest']})"]
+            lines.append("| " + " | ".join(map(str, cells)) + " |")
+    lines += [
+        "",
+        "*(25) shifted*: the closed form of `orbital_energy_cop` (`orbital_energy_25_cop`);",
+        "*balanced*, *kept*, *added*, *lost*: `orbital_energy_cop`, simulated; counts of the",
+        "plane's grid states.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _count(value) -> str:
+    return "-" if value is None else str(value)
+
+
+def _span(values, spec: str) -> str:
+    """``"0.6 .. 0.72"``, or one value."""
+    low, high = (format(v, spec) for v in values)
+    return low if low == high else f"{low} .. {high}"

@@ -14,8 +14,16 @@ from vhip_jax.analysis.claims import (
     figure_case_claims,
     slope_claims,
 )
-from vhip_jax.analysis.beyond_paper import beyond_markdown, extreme_actions, limited_regions
+from vhip_jax.analysis.beyond_paper import (
+    beyond_markdown,
+    extreme_actions,
+    finite_foot_markdown,
+    finite_foot_rows,
+    finite_foot_summary,
+    limited_regions,
+)
 from vhip_jax.analysis.comparison import compare_result, comparison_markdown
+from vhip_jax.analysis.foot_regions import BAND_HEIGHT_RATIO
 from vhip_jax.defaults import G, Z_FINAL
 from vhip_jax.errors import UsageError
 from vhip_jax.plotting.roa_figures import plot_result
@@ -27,6 +35,12 @@ from vhip_jax.sweep.run import run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
 FIG4_STATES = ((-0.3, 1.0, 0.8, 0.0),)
+#: The finite-foot sweeps of "Beyond the paper" as (name, config, title): each a Fig 6 plane
+#: at every CoM height of its z0 axis (~40 k states, a few seconds each).
+FOOT_CONFIGS = (
+    ("foot_10cm", "configs/foot/z0_range_10cm.toml", "A 10 cm foot (heel = toe = 5 cm)"),
+    ("foot_hrp4", "configs/foot/hrp4.toml", "HRP-4's sole (heel = toe = 11.2 cm), friction 0.7"),
+)
 
 
 def _say(message: str, quiet: bool):
@@ -46,7 +60,9 @@ def reproduce_paper(
     """Write the paper's figures and claims under ``output_dir``; returns ``claims.md``.
 
     Beyond the paper, the claims end with the peaks of the balancing actions in the Fig 5
-    sweep and the regions left under the limits of ``limits_config`` (same grid).
+    sweep, the regions left under the limits of ``limits_config`` (same grid) and, on the
+    finite feet of ``FOOT_CONFIGS``, what (20) about a constant CoP keeps of the LIP's
+    capture band and adds to it at each CoM height.
     """
     output_dir = Path(output_dir)
     data_dir = output_dir / "data"
@@ -61,11 +77,38 @@ def reproduce_paper(
         _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
         path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
         results[name] = path
+    feet = {}
+    for name, config_path, title in FOOT_CONFIGS:
+        if not Path(config_path).exists():
+            raise UsageError(f"{config_path} not found: run from the repository root")
+        _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
+        path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
+        feet[name] = (config_path, title, path)
     _say("[paper] figures", quiet)
     plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
     plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
     limited = read_result_file(results["limits"])
     plot_result(limited, "fig6", output_dir / "beyond_limits.png")
+    foot_sweeps = []
+    for name, (config_path, title, path) in feet.items():
+        result = read_result_file(path)
+        figures = {f"beyond_{name}.png": result.z_final}
+        lowest = float(result.grid.axes["z0"][0])
+        if lowest < BAND_HEIGHT_RATIO * result.z_final:  # where (20) about r* loses the band
+            figures[f"beyond_{name}_lowest.png"] = lowest
+        for figure, z0 in figures.items():
+            plot_result(result, "fig6", output_dir / figure, fixed={"z0": z0})
+        rows = finite_foot_rows(result)
+        foot_sweeps.append(
+            {
+                "name": name,
+                "title": title,
+                "config": str(config_path),
+                "figures": figures,
+                "summary": finite_foot_summary(result, rows),
+                "rows": rows,
+            }
+        )
     fig3 = simulate_runs(FIG3_STATES, ["orbital_energy"], G, Z_FINAL, allow_pulling=True)
     plot_trajectories(fig3, output_dir / "fig3.png", allow_pulling=True)
     fig4 = simulate_runs(FIG4_STATES, ["clipped"], G, Z_FINAL, allow_pulling=False)
@@ -81,6 +124,7 @@ def reproduce_paper(
         "limits": limited.attrs.get("limits_description", "none"),
         "extreme_actions": extreme_actions(fig5),
         "limited_regions": limited_regions(limited, fig5),
+        "finite_foot": foot_sweeps,
     }
     text = claims_markdown(claims)
     text += "\n## Simulated maps against the closed forms\n"
@@ -90,6 +134,10 @@ def reproduce_paper(
         beyond["extreme_actions"], beyond["limited_regions"], beyond["limits"]
     )
     text += "\n![Regions under the realistic limits](beyond_limits.png)\n"
+    text += "\n" + finite_foot_markdown(foot_sweeps)
+    for sweep in foot_sweeps:
+        for figure, z0 in sweep["figures"].items():
+            text += f"\n![{sweep['title']}, z0 = {z0:g} m]({figure})\n"
     text += (
         "\n## Figures\n\n![Fig 3](fig3.png)\n![Fig 4](fig4.png)\n![Fig 5](fig5.png)\n"
         "![Fig 6](fig6.png)\n"

@@ -94,6 +94,9 @@ def differences(result, reference) -> list[str]:
     limits = result.attrs.get("limits_description", "none")
     if limits != reference.attrs.get("limits_description", "none"):
         found.append(f"limits: {limits}")
+    if result.foot != reference.foot:
+        heel, toe = result.foot
+        found.append("foot = point" if result.foot.is_point else f"foot = [{-heel:g}, {toe:g}] m")
     return found
 
 
@@ -107,6 +110,8 @@ def simulated_slope(member: Member, name: str):
     pairing = result.paired_closed_form(name)
     if result.attrs.get("limits_description", "none") != "none":
         return None, None  # the balanced set of a ray can have two ends
+    if not result.foot.is_point and (pairing is None or pairing[0].ratio_threshold is None):
+        return None, None  # a CoP that moves with the state: no cone, no single slope
     if pairing is not None and pairing[0].kind != REGION:
         return None, None
     try:
@@ -182,8 +187,13 @@ def pair_rows(members) -> list[dict]:
 
 
 def _is_limit_family(members) -> bool:
+    return _differ_only_in(members, "limits")
+
+
+def _differ_only_in(members, what: str) -> bool:
+    """Whether every member but the reference differs from it, and in ``what`` only."""
     return all(
-        m.differences and all(d.startswith("limits") for d in m.differences) for m in members[1:]
+        m.differences and all(d.startswith(what) for d in m.differences) for m in members[1:]
     )
 
 
@@ -230,6 +240,19 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
                 "(z0 nearest z_final, zd0 nearest 0)"
             )
         figures.append({"file": path.name, "caption": caption, "kind": "overlay"})
+    if len(members) > 1 and _differ_only_in(members, "foot"):
+        from vhip_jax.plotting.foot_figure import plot_foot_family
+
+        path = plot_foot_family([m.result for m in members], output_dir / "foot_family.png")
+        figures.append(
+            {
+                "file": path.name,
+                "caption": "the foot family: balanced share of the plane against foot length "
+                "(heel + toe) per controller, and what height variation adds to the LIP's "
+                "capture band and takes from it",
+                "kind": "overlay",
+            }
+        )
     for member in members[1:]:
         if member.result.grid.shape != reference.grid.shape:
             continue

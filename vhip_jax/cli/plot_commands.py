@@ -23,9 +23,12 @@ FIGURE_HELP = (
     "xd0, z0) of one controller (the orbital energy one by default, as in the paper); "
     "slice: outcome codes of one controller on any 2D slice; limits: several files of one "
     "limit family (configs/limits/), their nested balanced regions and the share of the "
-    "closed-form region each keeps"
+    "closed-form region each keeps; foot: several files of one foot family (configs/foot/), "
+    "the balanced share of the plane against foot length (heel + toe) and what height "
+    "variation adds to the LIP's capture band (a file with a foot gets the band, (25) shifted "
+    "and the foot in its fig6)"
 )
-FIGURES = ("fig6", "fig5", "slice", "limits")
+FIGURES = ("fig6", "fig5", "slice", "limits", "foot")
 
 
 def cmd_plot(args) -> int:
@@ -47,6 +50,15 @@ def cmd_plot(args) -> int:
             raise UsageError("--fix does not apply to --figure limits")
         results = [read_result_file(path) for path in args.result]
         path = plot_limits(results, output, controller=args.controller or "orbital_energy")
+        print(f"wrote {path}")
+        return 0
+    if args.figure == "foot":
+        from vhip_jax.plotting.foot_figure import plot_foot_family
+
+        if fixed:
+            raise UsageError("--fix does not apply to --figure foot")
+        results = [read_result_file(path) for path in args.result]
+        path = plot_foot_family(results, output, controllers=args.controller)
         print(f"wrote {path}")
         return 0
     if len(args.result) != 1:
@@ -101,14 +113,15 @@ def add_commands(subparsers) -> None:
         "result",
         type=Path,
         nargs="+",
-        help="result .h5 file from 'vhip-roa sweep' (several for --figure limits)",
+        help="result .h5 file from 'vhip-roa sweep' (several for --figure limits and foot)",
     )
     plot.add_argument("--figure", required=True, choices=FIGURES, help=FIGURE_HELP)
     plot.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     plot.add_argument(
         "--controller",
-        help="fig6: draw only this controller (default: all in the file); fig5, slice and "
-        "limits: the controller to draw (default: orbital_energy if present, else the first)",
+        help="fig6 and foot: draw only this controller (default: all in the file, or in "
+        "every file); fig5, slice and limits: the controller to draw (default: "
+        "orbital_energy if present, else the first)",
     )
     plot.add_argument(
         "--fix",

@@ -1,12 +1,14 @@
 """One controller's simulated map beside the closed form it is compared with, on a plane
 (``(x0, xd0)`` arrays of shape ``(len(x), len(y))``): its balanced states as dots where that
-form is a line (the LIP), ``x`` markers where it and a region disagree."""
+form is a line (the LIP), ``x`` markers where it and a region disagree; and the two for every
+controller of a Fig 6 plane (:func:`draw_simulated_regions`, :func:`draw_disagreements`)."""
 
 import numpy as np
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE, REGION
-from vhip_jax.plotting.plane_drawing import line_color
+from vhip_jax.plotting.plane_drawing import line_color, region_color
+from vhip_jax.plotting.region_classes import draw_region_classes
 from vhip_jax.plotting.style import states_text
 
 
@@ -69,3 +71,41 @@ def draw_controller_disagreement(ax, x, y, cut, result, name, color, removed=Non
             label=f"{name} vs {form.name} {what}: {states_text(count)}",
         )
     ]
+
+
+def disagreement_colors(result, names) -> dict:
+    """Colour of each controller's disagreement markers: its closed form's colour, or its
+    own line colour where another drawn controller is compared with the same form."""
+    forms = {}
+    for name in names:
+        pairing = result.paired_closed_form(name)
+        if pairing is not None and pairing[0].kind == REGION:
+            forms[name] = pairing[0]
+    shared = {f.name for f in forms.values() if sum(g.name == f.name for g in forms.values()) > 1}
+    return {n: line_color(result, n) if f.name in shared else f.color for n, f in forms.items()}
+
+
+def draw_simulated_regions(ax, x, y, cut, result, names) -> list:
+    """Every controller of ``names`` on plane ``cut``: those compared with a region as
+    classes of cells that do not overlap (:func:`draw_region_classes`), those compared
+    with a line as dots; their legend handles."""
+    drawn_as_lines = [n for n in names if compared_with_line(result, n)]
+    regions = {
+        n: cut.take(result.controller(n)["balanced"]).astype(bool)
+        for n in names
+        if n not in drawn_as_lines
+    }
+    handles = draw_region_classes(ax, x, y, regions, {n: region_color(result, n) for n in regions})
+    for name in drawn_as_lines:
+        handles += draw_on_line(ax, x, y, cut, result, name)
+    return handles
+
+
+def draw_disagreements(ax, x, y, cut, result, names) -> list:
+    """``x`` markers where each controller of ``names`` and its closed-form region disagree
+    on plane ``cut`` (colours: :func:`disagreement_colors`); their legend handles."""
+    colors = disagreement_colors(result, names)
+    handles = []
+    for name in names:
+        handles += draw_controller_disagreement(ax, x, y, cut, result, name, colors.get(name))
+    return handles

@@ -48,9 +48,11 @@ def line_color(result, name: str) -> str:
     return cycled(LINE_COLORS, list(result.controllers).index(name))
 
 
-def model_text(result) -> str:
-    """``"g = 9.8 m/s², zf = 1 m"`` from the result's attributes."""
-    return f"$g$ = {result.g:g} m/s$^2$, $z_f$ = {result.z_final:g} m"
+def model_text(result, *, foot: bool = True) -> str:
+    """``"g = 9.8 m/s², zf = 1 m"`` from the result's attributes, and (unless ``foot`` is
+    false) the foot where it is finite (``", foot [-0.05, 0.1] m"``)."""
+    text = f"$g$ = {result.g:g} m/s$^2$, $z_f$ = {result.z_final:g} m"
+    return text if result.foot.is_point or not foot else f"{text}, {result.foot.describe()}"
 
 
 def completeness_note(result) -> str:
@@ -118,3 +120,14 @@ def closed_form_handle(form, label=None) -> Line2D:
     return Line2D(
         [], [], color=form.color, linestyle=form.linestyle, linewidth=1.6, label=label or form.label
     )
+
+
+def finish_plane(fig, ax, x, y, cut, result, handles, *, ncols: int, fontsize: float):
+    """A Fig 6 plane's axes (:func:`dress_plane`), its title (the slice, the model and
+    whether the sweep finished) and its legend of ``handles`` below it, in ``ncols``."""
+    dress_plane(ax, x, y)
+    ax.set_title(
+        f"States from which balance is achieved: {cut.describe()}\n{model_text(result)}"
+        + completeness_note(result)
+    )
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=fontsize)

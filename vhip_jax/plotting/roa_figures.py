@@ -3,7 +3,8 @@
 - ``fig6``: the ``(x0, xd0)`` plane at ``zd0 = 0``, ``z0 = zf`` (the paper's Fig 6,
   :func:`vhip_jax.plotting.fig6_figure.plot_fig6`); a file swept under ``[limits]`` gets one
   panel per controller, the states the limits remove from its closed form a class of their
-  own (:mod:`vhip_jax.plotting.limits_panels`).
+  own (:mod:`vhip_jax.plotting.limits_panels`); a file with a finite foot, the capture band
+  by its edges, the foot, and the closed forms that need it (:mod:`vhip_jax.plotting.fig6_foot`).
 - ``fig5``: the 3D slice at ``zd0 = 0`` with axes ``x0, xd0, z0`` (Fig 5), and the same
   data on a few ``z0`` slices beside it (:mod:`vhip_jax.plotting.fig5_figure`).
 - ``slice``: any 2D slice of a 4D result, outcome codes as categories

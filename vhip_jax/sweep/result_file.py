@@ -45,6 +45,7 @@ import numpy as np
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
 from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.errors import ResultFileError
+from vhip_jax.foot import Foot
 from vhip_jax.outcomes import Outcome
 from vhip_jax.result_fields import FIELDS_BY_NAME, RESULT_FIELDS
 from vhip_jax.sweep.grid import (
@@ -533,6 +534,14 @@ class SweepResult:
     @property
     def complete(self) -> bool:
         return bool(self.attrs.get("complete", False))
+
+    @property
+    def foot(self) -> Foot:
+        """The sweep's foot (root attributes ``foot_heel``, ``foot_toe`` [m]); a point foot
+        where the file has neither, as a point-foot sweep writes it."""
+        return Foot(
+            heel=float(self.attrs.get("foot_heel", 0.0)), toe=float(self.attrs.get("foot_toe", 0.0))
+        )
 
     @property
     def g(self) -> float:
