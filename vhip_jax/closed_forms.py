@@ -64,9 +64,10 @@ def capture_band(x0, z0, xd0, zd0, g, foot):
     the capture point (``xi' = w0 (xi - r)``) and whose constant ``u = g / z0`` keeps the
     height only from ``zd0 = 0``."""
     xi0 = capture_point_offset(x0, z0, xd0, g)
-    # Closed: from a capture point on an edge, the CoP holds the edge (xi' = 0) and the CoM
-    # comes to rest above it.
-    return (-foot.heel <= xi0) & (xi0 <= foot.toe) & (zd0 == 0)
+    # Closed, to the grid's rounding: from a capture point on an edge, the CoP holds the
+    # edge (xi' = 0) and the CoM comes to rest above it.
+    heel, toe = foot.heel + FOOT_ROUNDING, foot.toe + FOOT_ROUNDING
+    return (-heel <= xi0) & (xi0 <= toe) & (zd0 == 0)
 
 
 def constant_cop_choice(x0, z0, xd0, g, heel, toe):
@@ -83,7 +84,8 @@ def orbital_energy_cop_condition(x0, z0, xd0, zd0, g, z_final, foot):
     # A start above r* to the grid's rounding (x0 at a foot edge) is above it: there (20)
     # is undefined, as at x0 = 0 on a point foot (the simulation's foot_distance, 1e-12 m).
     lever = np.where(np.abs(x0 - r) <= FOOT_ROUNDING, 0.0, x0 - r)
-    at_rest = (lever == 0) & (xd0 == 0) & (zd0 == 0) & (z0 == z_final)
+    # At rest exactly above r*: the law holds it there (off by a rounding it is singular).
+    at_rest = (x0 - r == 0) & (xd0 == 0) & (zd0 == 0) & (z0 == z_final)
     return orbital_energy_condition(lever, z0, xd0, zd0, g, z_final) | at_rest
 
 
@@ -200,13 +202,13 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
         ClosedForm(
             name="capture_band",
             equation="band",
-            description="the LIP's capture band on the foot, -heel < x0 + sqrt(z0 / g) xd0 < toe",
+            description="the LIP's capture band on the foot, -heel <= x0 + sqrt(z0 / g) xd0 <= toe",
             evaluate=lambda x0, z0, xd0, zd0, g, z_final, foot: capture_band(
                 x0, z0, xd0, zd0, g, foot
             ),
             color="darkgreen",
             linestyle="-.",
-            legend=r"capture band: $-h < x_0 + \sqrt{z_0/g}\,\dot x_0 < t$",
+            legend=r"capture band: $-h \leq x_0 + \sqrt{z_0/g}\,\dot x_0 \leq t$",
             needs_foot=True,
         ),
         ClosedForm(
