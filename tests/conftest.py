@@ -13,3 +13,26 @@ os.environ.setdefault("VHIP_JAX_COMPILE_CACHE", "off")
 @pytest.fixture
 def rng():
     return np.random.default_rng(20161115)
+
+
+def _memory_maps() -> int:
+    try:
+        with open(f"/proc/{os.getpid()}/maps") as maps:
+            return sum(1 for _ in maps)
+    except OSError:
+        return 0
+
+
+@pytest.fixture(autouse=True)
+def _few_compiled_programs():
+    """Drop JAX's compiled programs when the session maps many memory regions: each
+    compiled program maps hundreds, and past Linux's vm.max_map_count (65,530) the next
+    compile crashes the process."""
+    yield
+    if _memory_maps() > 30_000:
+        import gc
+
+        import jax
+
+        jax.clear_caches()
+        gc.collect()

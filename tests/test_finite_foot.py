@@ -60,8 +60,9 @@ def in_bands(result, reference: str, foot: Foot, g: float, z_final: float) -> np
 GRID = {"x0": (-0.4, 0.4, 21), "z0": (0.9, 1.0, 2), "xd0": (-1.5, 1.5, 31), "zd0": (-0.2, 0.0, 2)}
 
 
-@pytest.mark.parametrize("heel, toe", [(0.05, 0.1), (0.1, 0.1)])
-@pytest.mark.parametrize("g, z_final", [(9.8, 1.0), (3.7, 0.9)])
+# Two feet and two (g, z_final) pairs, each foot with its own pair (a foot is a compiled
+# setting: every pair of foot and pair would double the compiles).
+@pytest.mark.parametrize("heel, toe, g, z_final", [(0.05, 0.1, 9.8, 1.0), (0.1, 0.1, 3.7, 0.9)])
 def test_sweeps_agree_with_their_exact_references(tmp_path, heel, toe, g, z_final):
     grid = {**GRID, "z0": (0.9 * z_final, z_final, 2)}
     path = tmp_path / "foot.h5"

@@ -46,7 +46,13 @@ def _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_dev
     return jax.pmap(one, in_axes=(0, 0, None, None), devices=jax.local_devices()[:num_devices])
 
 
-@functools.lru_cache(maxsize=None)
+#: Compiled lane programs kept in memory. Each maps about 750 memory regions, and Linux
+#: allows a process 65,530 (vm.max_map_count): past about 80 programs the next compile
+#: crashed the process (a test session did). Evicted programs stay in the executable cache.
+PROGRAMS_KEPT = 16
+
+
+@functools.lru_cache(maxsize=PROGRAMS_KEPT)
 def _queue_program(controller, allow_pulling, settings, lanes_per_device, num_devices):
     """The compiled :func:`_queue_runner` for its one argument shape: loaded from the
     executable cache where it was kept (no tracing, no compile), else compiled."""
