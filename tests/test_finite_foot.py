@@ -86,6 +86,15 @@ def test_sweeps_agree_with_their_exact_references(tmp_path, heel, toe, g, z_fina
         assert balanced.sum() >= 20  # both nappes hold balanced states
         x0 = result.grid.axes["x0"][np.nonzero(balanced)[0]]
         assert (x0 < 0).any() and (x0 > 0).any()
+    # The union over constant CoPs bounds (20) about any CoP held still, the ankle and r*
+    # among them, on every slice (z0 != zf and zd0 != 0 included).
+    union = result.closed_form["best_constant_cop"].astype(bool)
+    bands = in_bands(result, "best_constant_cop", foot, g, z_final)
+    for law in ("orbital_energy", "orbital_energy_cop"):
+        balanced = result.controller(law)["outcome"] == Outcome.BALANCED
+        outside = balanced & ~union & ~bands
+        assert not outside.any(), f"{law}: {outside.sum()} balanced states outside the union"
+    assert (union & ~result.closed_form["orbital_energy_25_cop"].astype(bool)).any()
 
 
 def trajectory(state, controller, foot=Foot(0.05, 0.1)):
