@@ -735,7 +735,7 @@ def main(argv=None) -> dict:
 
         if not any(args.refine_grid4d):
             args.refine_grid4d = None
-        records = refine_benchmark.run(args, (compile_baseline, run_baseline))
+        records = refine_benchmark.run(args, (compile_baseline, timed_numba))
         report = to_json({"header": header, "refine": records})
         if args.json is not None:
             args.json.parent.mkdir(parents=True, exist_ok=True)

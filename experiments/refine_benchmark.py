@@ -97,30 +97,18 @@ def differences(mine: np.ndarray, reference: np.ndarray) -> dict:
     }
 
 
-def timed_numba(axes: dict, settings, run_baseline) -> tuple[float, dict]:
-    """The numba baseline on every state of the grid, both laws: seconds and outcomes."""
+def timed_numba(axes: dict, settings, timed_law) -> tuple[float, dict]:
+    """The numba baseline on every state of the grid, both laws (``timed_law``: the
+    throughput benchmark's ``timed_numba``): seconds and outcomes."""
     grid = parse_config(config_text(axes, None)).grid
     states = grid.states(0, grid.size)
-    seconds, outcomes = 0.0, {}
-    for law in LAWS:
-        started = time.perf_counter()
-        outcomes[law], _ = run_baseline(
-            states,
-            law,
-            G,
-            Z_FINAL,
-            rtol=settings.rtol,
-            atol=settings.atol,
-            t_max=settings.t_max,
-            max_steps=settings.max_steps,
-        )
-        seconds += time.perf_counter() - started
-    return seconds, outcomes
+    runs = {law: timed_law(states, law, settings) for law in LAWS}
+    return sum(r["run_s"] for r in runs.values()), {law: r["outcome"] for law, r in runs.items()}
 
 
 def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, baseline, workdir) -> dict:
     """One grid: adaptive, full (optional) and numba, with their comparison."""
-    compile_baseline, run_baseline = baseline
+    compile_baseline, timed_law = baseline
     settings = parse_config(config_text(axes, None)).settings
     # Warm: the tiny sweeps pay the compile (first run) and then give the fixed costs.
     for kind in (refine, None):
@@ -145,7 +133,7 @@ def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, baseline, wo
         record["full_file_mib"] = full["file_mib"]
         reference_name = "full"
     compile_baseline()
-    numba_s, numba = timed_numba(axes, settings, run_baseline)
+    numba_s, numba = timed_numba(axes, settings, timed_law)
     record["numba_s"] = numba_s
     record["adaptive_over_numba"] = numba_s / record["adaptive_s"]
     if run_full:
@@ -185,7 +173,8 @@ def print_record(r: dict) -> None:
 
 
 def run(args, baseline) -> list:
-    """Every grid of ``args`` (``--refine-sizes``, ``--refine-grid4d``): the records."""
+    """Every grid of ``args`` (``--refine-sizes``, ``--refine-grid4d``): the records.
+    ``baseline``: ``(compile_baseline, timed_numba)`` of the throughput benchmark."""
     refine = {"coarse": args.refine_coarse, "audit": args.refine_audit, "audit_rounds": 3}
     grids = [(f"fig6_{n}", fig6_axes(n)) for n in args.refine_sizes]
     if args.refine_grid4d:

@@ -58,12 +58,8 @@ class RefinedStore(ResultStore):
             if stored is not None and stored != self.fingerprint:
                 raise ResultFileError(self._refusal(stored))
         elif path.exists() and not force:
-            raise ResultFileError(
-                f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
-            )
-        with self._io("starting the journal of", journal.path):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            journal.start(self.fingerprint)
+            raise self._exists()
+        self._start_journal()
         return True
 
     def write_closed_forms(self) -> None:

@@ -12,9 +12,9 @@ import hashlib
 import json
 
 import numpy as np
-from tqdm import tqdm
 
 from vhip_jax.sweep.chunk_task import RoundChunk
+from vhip_jax.sweep.progress import state_bar
 from vhip_jax.sweep.refinement import Refinement
 
 
@@ -105,15 +105,7 @@ class _RoundBar:
     def __init__(self, total_states: int, progress: bool):
         self.total_states = total_states
         self.integrated = 0
-        self.bar = tqdm(
-            total=0,
-            unit="state",
-            unit_scale=True,
-            disable=not progress,
-            desc="refine",
-            dynamic_ncols=True,
-            smoothing=0.1,
-        )
+        self.bar = state_bar(0, progress, "refine")
 
     def __enter__(self):
         return self

@@ -11,12 +11,12 @@ on a Dask cluster (``executor``).
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from vhip_jax.errors import ResultFileError, UsageError
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
 from vhip_jax.sweep.output_lock import output_lock
+from vhip_jax.sweep.progress import state_bar
 from vhip_jax.sweep.refined_store import RefinedStore
 from vhip_jax.sweep.refined_sweep import run_refined
 from vhip_jax.sweep.store import ResultStore, is_complete, stored_fingerprint
@@ -42,15 +42,7 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
         if results is None:
             results = executor.run(config.text, tasks)
         total = sum(np.subtract(*grid.chunk_bounds(k, chunk_size)[::-1]) for _, k in tasks)
-        with tqdm(
-            total=int(total),
-            unit="state",
-            unit_scale=True,
-            disable=not progress,
-            desc="sweep",
-            dynamic_ncols=True,
-            smoothing=0.1,
-        ) as bar:
+        with state_bar(int(total), progress, "sweep") as bar:
             for name, chunk, arrays, seconds in results:
                 store.record(name, chunk, arrays, seconds)
                 bar.set_description(name)

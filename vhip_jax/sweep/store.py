@@ -193,13 +193,20 @@ class ResultStore:
                     self._journal_finished_chunks()
             return False
         if path.exists() and not force and not resume:
-            raise ResultFileError(
-                f"{str(path)!r} exists: use --force to overwrite it, or --resume to continue it"
-            )
-        with self._io("starting the journal of", journal.path):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            journal.start(self.fingerprint)
+            raise self._exists()
+        self._start_journal()
         return True
+
+    def _exists(self) -> ResultFileError:
+        return ResultFileError(
+            f"{str(self.path)!r} exists: use --force to overwrite it, or --resume to continue it"
+        )
+
+    def _start_journal(self) -> None:
+        """A fresh journal for a sweep computed from the start."""
+        with self._io("starting the journal of", self.journal.path):
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.journal.start(self.fingerprint)
 
     def _refusal(self, stored: str) -> str:
         """Why a resume is refused: each setting that differs, old and new value."""
