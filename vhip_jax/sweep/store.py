@@ -106,6 +106,7 @@ class ResultStore:
         self.journal = Journal(self.path)
         self.num_chunks = config.grid.num_chunks(config.chunk_size)
         self._file = None
+        self._datasets = {}  # open dataset handles by path, while the file is open
         self._last_flush = -float("inf")  # the first chunk is flushed at once
 
     # ----------------------------------------------------------------------------------
@@ -137,6 +138,7 @@ class ResultStore:
         """Close the HDF5 file after a failure without letting its close fail again;
         returns whether a file was open (then the HDF5 library may be left broken)."""
         handle, self._file = self._file, None
+        self._datasets = {}
         if handle is None:
             return False
         sys.unraisablehook = _quiet_hdf5_teardown
@@ -265,6 +267,7 @@ class ResultStore:
         finally:
             if self._file is not None:
                 with self._io("closing"):
+                    self._datasets = {}
                     self._file.close()
                 self._file = None
 
@@ -305,13 +308,22 @@ class ResultStore:
         with self._io("writing"):
             self._write_chunk(name, chunk, arrays, seconds)
 
+    def _dataset(self, path: str):
+        """The open dataset at ``path``. Kept open while the file is: closing a dataset
+        compresses and writes its partly filled HDF5 chunks, which the next write to them
+        read and decompressed again (that cycle took a third of a 1e6-state sweep's time)."""
+        dataset = self._datasets.get(path)
+        if dataset is None:
+            dataset = self._datasets[path] = self._file[path]
+        return dataset
+
     def _write_chunk(self, name, chunk, arrays, seconds):
         f = self._file
         start, _ = self.config.grid.chunk_bounds(chunk, self.config.chunk_size)
         for field, values in arrays.items():
-            write_flat_range(f[name][field], start, values)
-        f[PROGRESS_GROUP][SECONDS_GROUP][name][chunk] = seconds
-        f[PROGRESS_GROUP][name][chunk] = 1
+            write_flat_range(self._dataset(f"{name}/{field}"), start, values)
+        self._dataset(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")[chunk] = seconds
+        self._dataset(f"{PROGRESS_GROUP}/{name}")[chunk] = 1
         # Readers see what is flushed. A flush in SWMR mode costs about 25 ms, so it comes
         # at most every FLUSH_INTERVAL_S (once per chunk it took a fifth of a 1e6-state
         # sweep); the journal, not the HDF5 file, is what a resume trusts.
@@ -324,6 +336,7 @@ class ResultStore:
         """Mark the file complete if every chunk is written; returns whether it is."""
         with self._io("finishing"):
             f = self._file
+            self._datasets = {}
             names = (*self.names, CLOSED_FORM_GROUP)
             complete = all(f[PROGRESS_GROUP][n][()].all() for n in names)
             # Out of SWMR mode for the attribute: the file is closed and opened again.
