@@ -38,19 +38,45 @@ class DeviceWork:
         return {**solved, "final_state": np.zeros((1, 4))}
 
 
+def _fake_devices(monkeypatch, clock, compiled, per_dispatch):
+    """Dispatches that compile once per controller, then keep the device busy for DEVICE
+    seconds per chunk."""
+
+    def fake_start_chunks(config_text, controller, chunks, num_devices):
+        started = clock.now
+        if controller not in compiled:  # the dispatch compiles, the devices keep working
+            compiled.add(controller)
+            clock.now += COMPILE
+        works = [DeviceWork(clock) for _ in chunks]
+        return [
+            PendingChunk(work, clock.now - started if i == 0 else 0.0)
+            for i, work in enumerate(works)
+        ]
+
+    monkeypatch.setattr(local_executor, "start_chunks", fake_start_chunks)
+    monkeypatch.setattr(local_executor, "chunks_per_dispatch", lambda *a: per_dispatch)
+
+
+def test_chunks_dispatched_together_share_their_time_and_the_shares_add_up(monkeypatch):
+    clock = Clock()
+    monkeypatch.setattr(time, "perf_counter", clock)
+    _fake_devices(monkeypatch, clock, set(), per_dispatch=2)
+    tasks = [("a", 0), ("a", 1), ("a", 2), ("b", 0)]
+    results = list(vhip_jax.LocalExecutor().run("", tasks))
+    assert [(controller, chunk) for controller, chunk, _, _ in results] == tasks
+    seconds = {(controller, chunk): s for controller, chunk, _, s in results}
+    # a's first two chunks went together and split their compile and work evenly.
+    assert seconds[("a", 0)] == pytest.approx(seconds[("a", 1)])
+    assert seconds[("a", 0)] + seconds[("a", 1)] == pytest.approx(COMPILE + 2 * DEVICE)
+    assert sum(seconds.values()) == pytest.approx(clock.now)
+
+
 def test_each_chunk_is_charged_its_own_compile_and_the_shares_add_up(monkeypatch):
     clock = Clock()
     monkeypatch.setattr(time, "perf_counter", clock)
     compiled = set()
 
-    def fake_start_chunk(config_text, controller, chunk, num_devices):
-        started = clock.now
-        if controller not in compiled:  # the dispatch compiles, the devices keep working
-            compiled.add(controller)
-            clock.now += COMPILE
-        return PendingChunk(DeviceWork(clock), clock.now - started)
-
-    monkeypatch.setattr(local_executor, "start_chunk", fake_start_chunk)
+    _fake_devices(monkeypatch, clock, compiled, per_dispatch=1)
     tasks = [("a", 0), ("a", 1), ("b", 0), ("b", 1)]
     results = list(vhip_jax.LocalExecutor().run("", tasks))
     assert [(controller, chunk) for controller, chunk, _, _ in results] == tasks

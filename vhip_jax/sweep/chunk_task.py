@@ -74,6 +74,70 @@ class PendingChunk:
         return arrays, self.dispatch_seconds + max(waited - hidden, 0.0)
 
 
+class _ChunkRows:
+    """The rows of one chunk in the results of several dispatched together."""
+
+    def __init__(self, batch, rows: slice):
+        self._batch, self._rows = batch, rows
+
+    def result(self) -> dict:
+        return {name: values[self._rows] for name, values in self._batch.result().items()}
+
+
+class _SharedResult:
+    """One dispatch's results, waited for once, for the chunks that share it."""
+
+    def __init__(self, pending):
+        self._pending, self._result = pending, None
+
+    def result(self) -> dict:
+        if self._result is None:
+            self._result = self._pending.result()
+        return self._result
+
+
+def start_chunks(
+    config_text: str, controller_name: str, chunks, num_devices: int | None = None
+) -> list[PendingChunk]:
+    """Start simulating several chunks of one controller in one dispatch (so that the
+    devices' queues are full; a queue half full costs its drain twice) and return at once,
+    a :class:`PendingChunk` per chunk. The first one is charged the dispatch."""
+    from vhip_jax.solve.dispatch import dispatch_states
+
+    config, controllers = _config(config_text)
+    started = time.perf_counter()
+    states = [chunk_states(config, chunk) for chunk in chunks]
+    pending = _SharedResult(
+        dispatch_states(
+            np.concatenate(states),
+            config.g,
+            config.z_final,
+            controller=controllers[controller_name],
+            allow_pulling=config.allow_pulling,
+            settings=config.settings,
+            lanes_per_device=config.lanes_per_device,
+            num_devices=num_devices,
+        )
+    )
+    dispatch_seconds = time.perf_counter() - started
+    bounds = np.cumsum([0, *(len(s) for s in states)])
+    return [
+        PendingChunk(_ChunkRows(pending, slice(a, b)), dispatch_seconds if i == 0 else 0.0)
+        for i, (a, b) in enumerate(zip(bounds[:-1], bounds[1:]))
+    ]
+
+
+def chunks_per_dispatch(config_text: str, num_devices: int | None = None) -> int:
+    """Chunks of this sweep that fill the devices' queues of one dispatch (at least 1)."""
+    import jax
+
+    from vhip_jax.solve.dispatch import QUEUE_DEPTH
+
+    config, _ = _config(config_text)
+    devices = num_devices or jax.local_device_count()
+    return max(1, QUEUE_DEPTH * config.lanes_per_device * devices // config.chunk_size)
+
+
 def start_chunk(
     config_text: str, controller_name: str, chunk, num_devices: int | None = None
 ) -> PendingChunk:

@@ -1,13 +1,27 @@
 """Running chunk tasks in this process, on every local JAX device."""
 
+import itertools
 import time
 
-from vhip_jax.sweep.chunk_task import start_chunk
+from vhip_jax.sweep.chunk_task import chunks_per_dispatch, start_chunks
+
+
+def _batches(tasks: list, size: int) -> list:
+    """Consecutive tasks of one controller, ``size`` at most per batch."""
+    batches = []
+    for _, group in itertools.groupby(tasks, key=lambda task: task[0]):
+        group = list(group)
+        batches += [group[i : i + size] for i in range(0, len(group), size)]
+    return batches
 
 
 class LocalExecutor:
-    """Runs chunk tasks in this process, on all local JAX devices, one chunk ahead: the
-    next chunk is already on the devices while the caller writes the last one's results.
+    """Runs chunk tasks in this process, on all local JAX devices, one dispatch ahead:
+    the next chunks are already on the devices while the caller writes the last ones.
+
+    Chunks of one controller go to the devices together, as many as fill one dispatch's
+    queues (``chunks_per_dispatch``): a queue half full pays the drain at its end (the
+    lanes idling while the last trajectories finish) for half the states.
 
     Args:
         num_devices: local devices to use (default: all).
@@ -21,26 +35,43 @@ class LocalExecutor:
 
     def run(self, config_text: str, tasks):
         """An iterator of ``(controller, chunk, arrays, seconds)`` for each
-        ``(controller, chunk)``; the first chunk is started before this returns."""
+        ``(controller, chunk)``; the first chunks are started before this returns."""
         tasks = list(tasks)
-        first = start_chunk(config_text, *tasks[0], self.num_devices) if tasks else None
-        return self._results(config_text, tasks, first)
+        batches = (
+            _batches(tasks, chunks_per_dispatch(config_text, self.num_devices)) if tasks else []
+        )
+        first = self._start(config_text, batches[0]) if batches else None
+        return self._results(config_text, batches, first)
 
-    def _results(self, config_text, tasks, first):
+    def _start(self, config_text, batch):
+        chunks = [chunk for _, chunk in batch]
+        return start_chunks(config_text, batch[0][0], chunks, self.num_devices)
+
+    def _results(self, config_text, batches, first):
         previous, resumed = None, None
-        for i, task in enumerate([*tasks, None]):
+        for i, batch in enumerate([*batches, None]):
             if i == 0:
                 pending = first
-            elif task is None:
+            elif batch is None:
                 pending = None
             else:
-                pending = start_chunk(config_text, *task, self.num_devices)
+                pending = self._start(config_text, batch)
             if previous is not None:
-                # Shares of the wall time: from when the caller was done with the chunk
-                # before, less the next chunk's dispatch (its compile included).
-                arrays, seconds = previous[1].finish(
-                    since=resumed, hidden=pending.dispatch_seconds if pending else 0.0
-                )
-                yield *previous[0], arrays, seconds
+                yield from self._finished(*previous, resumed, pending)
                 resumed = time.perf_counter()
-            previous = None if task is None else (task, pending)
+            previous = None if batch is None else (batch, pending)
+
+    @staticmethod
+    def _finished(batch, pendings, resumed, pending_next):
+        """The batch's results, each chunk charged its share of the batch's wall time by
+        its number of states: from when the caller was done with the batch before, less
+        the next dispatch (its compile included)."""
+        hidden = sum(p.dispatch_seconds for p in pending_next) if pending_next else 0.0
+        finished = []
+        for k, pending in enumerate(pendings):
+            since = resumed if k == 0 else time.perf_counter()
+            finished.append(pending.finish(since=since, hidden=hidden if k == 0 else 0.0))
+        total = sum(seconds for _, seconds in finished)
+        sizes = [len(arrays["outcome"]) for arrays, _ in finished]
+        for (controller, chunk), (arrays, _), size in zip(batch, finished, sizes):
+            yield controller, chunk, arrays, total * size / max(sum(sizes), 1)

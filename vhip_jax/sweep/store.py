@@ -43,7 +43,7 @@ SPACE_MARGIN = 1 << 20
 #: A finished chunk is flushed to the result file (where readers of a running sweep see
 #: it) at once when the last flush is at least this old [s], else with a later chunk or
 #: when the file closes.
-FLUSH_INTERVAL_S = 0.5
+FLUSH_INTERVAL_S = 2.0
 
 
 def failure_reason(error: BaseException) -> str:
