@@ -143,3 +143,41 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
             assert any(executables.iterdir())  # the cold run stored its fresh executable
     np.testing.assert_array_equal(outcomes[0], outcomes[1])
     np.testing.assert_array_equal(outcomes[0], outcomes[2])
+
+
+_UPDATE_SCRIPT = """
+import sys
+import jax, jax.numpy as jnp
+jax.config.update("jax_compilation_cache_dir", sys.argv[1])
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
+from vhip_jax.solve import executable_cache
+executable_cache.jax_cache_setting = lambda: sys.argv[1]
+program = jax.jit(lambda x: jnp.sin(x) * 3.0 + jnp.cos(x) ** 2)
+compiled = executable_cache.load_or_compile(
+    program, (jax.ShapeDtypeStruct((16,), jnp.float64),), sys.argv[2]
+)
+print(executable_cache._jax_cache_hits, float(compiled(jnp.ones(16))[0]))
+"""
+
+
+def test_an_update_that_leaves_the_program_unchanged_is_stored_again(tmp_path):
+    """Under a new key (the package changed) JAX's own cache misses too, so the fresh
+    executable is kept and later runs load it (before, JAX served it, it was not kept,
+    and every later run traced the program again)."""
+    jax_cache = tmp_path / "xla"
+
+    def run(key):
+        out = subprocess.run(
+            [sys.executable, "-c", _UPDATE_SCRIPT, str(jax_cache), key],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return out.stdout.split()
+
+    before, after = run("before-update.pkl"), run("after-update.pkl")
+    assert before[0] == after[0] == "0"  # no JAX cache hit: compiled afresh both times
+    assert before[1] == after[1]
+    executables = tmp_path / "xla-executables"
+    assert (executables / "before-update.pkl").exists()
+    assert (executables / "after-update.pkl").exists()

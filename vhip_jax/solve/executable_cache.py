@@ -15,9 +15,10 @@ Only controllers whose every function is a plain function defined in this packag
 import anything, so its programs go through JAX's own cache only. A cache file that cannot
 be read is compiled anew and replaced; one that cannot be written only costs the compile.
 Only freshly compiled executables are kept: one that JAX served from its own persistent
-cache serializes incompletely on the CPU (loaded again, it failed to run), so after such a
-hit the program is traced again on every run until JAX's entry is gone (as without this
-cache).
+cache serializes incompletely on the CPU (loaded again, it failed to run). So that an
+update leaving a program unchanged does not make every later run trace it again, this
+cache's key is also put into JAX's (:data:`KEY_SALT_OPTION`): where this cache misses,
+JAX's misses too.
 The folder is created private (mode 0700): its files are unpickled, so they must be the
 user's own.
 """
@@ -178,6 +179,17 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
 
 
+#: An XLA option that changes nothing in a lane program (which has no collectives: a
+#: timeout of its collectives, set past any run) but is part of JAX's persistent-cache key
+#: (dump options are not): it carries this cache's key into JAX's.
+KEY_SALT_OPTION = "xla_cpu_collective_timeout_seconds"
+
+
+def _salt(key: str) -> int:
+    """A collective timeout of 10^9 s (31 years) or more [s], from ``key`` (an int32)."""
+    return 10**9 + int(hashlib.sha256(key.encode()).hexdigest(), 16) % 10**9
+
+
 def load_or_compile(function, arguments, key: str | None):
     """The compiled ``function`` for ``arguments``: loaded from the cache where ``key`` is
     there, else compiled (and stored when ``key`` is given)."""
@@ -190,9 +202,12 @@ def load_or_compile(function, arguments, key: str | None):
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
     hits = _jax_cache_hits
-    compiled = function.lower(*arguments).compile()
+    options = None if key is None else {KEY_SALT_OPTION: _salt(key)}
+    compiled = function.lower(*arguments).compile(compiler_options=options)
     # An executable JAX loaded from its own cache serializes incompletely on the CPU (run
     # after loading, it failed with "Function ... not found"): only fresh ones are kept.
+    # The salt makes JAX's key differ whenever ours does, so after an update that leaves
+    # the program unchanged JAX misses too, and the fresh executable is kept.
     if path is not None and _jax_cache_hits == hits:
         _store(compiled, path)
     return compiled
