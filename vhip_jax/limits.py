@@ -88,11 +88,6 @@ def leg_length(state):
     return jnp.hypot(state[0], state[1])
 
 
-def leg_length_rate(state):
-    """``d|q|/dt = (x xd + z zd) / |q|`` [m/s] with the foot (or a CoP) held still."""
-    return (state[0] * state[2] + state[1] * state[3]) / leg_length(state)
-
-
 def force_broken(limits: Limits, state, u, g):
     """Whether a leg-force or vertical-force bound is broken at ``state`` under ``u``."""
     if not limits.on_force:

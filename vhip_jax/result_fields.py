@@ -11,14 +11,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from vhip_jax.limits import friction_ratio, leg_length, leg_length_rate
+from vhip_jax.limits import friction_ratio, leg_length
 from vhip_jax.model import normalized_leg_force
 from vhip_jax.outcomes import NOT_COMPUTED, Outcome
 
-#: Version of how the measured fields are reduced inside steps, recorded in sweep
-#: fingerprints: a resume never mixes the extrema of two versions. 2: the height and the
-#: leg's length from their cubic through each step's ends, not from the in-step samples.
-EXTREMA_RULE = 2
 #: How a measured quantity is reduced along a trajectory.
 MIN, MAX = "min", "max"
 #: The field of the CoP commands outside the foot (measured by the solver itself).
@@ -39,11 +35,6 @@ class ResultField:
             accepted step end and reduced with ``reduction``; None for a field the solver
             loop or ``derive`` provides.
         reduction: ``MIN`` or ``MAX`` (with ``measure``).
-        rate: for a field of the state alone, ``state -> d/dt`` of it along the path
-            [units/s] (the state seen from a CoP held still): inside a step its extremum
-            is then that of its cubic Hermite through the step's ends, at no command
-            evaluation, instead of the in-step samples' (:mod:`vhip_jax.solve.in_step`).
-        in_steps: False for a field measured at step ends only.
         derive: ``fields -> values`` from the other fields of a chunk (NumPy), or None.
     """
 
@@ -54,8 +45,6 @@ class ResultField:
     fill: float
     measure: Callable | None = None
     reduction: str | None = None
-    rate: Callable | None = None
-    in_steps: bool = True
     derive: Callable | None = None
 
     def __post_init__(self):
@@ -114,7 +103,6 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=lambda state, u, g: leg_length(state),
         reduction=MIN,
-        rate=leg_length_rate,
     ),
     ResultField(
         name="max_leg_length",
@@ -124,7 +112,6 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=lambda state, u, g: leg_length(state),
         reduction=MAX,
-        rate=leg_length_rate,
     ),
     ResultField(
         name="max_friction_ratio",
@@ -143,7 +130,6 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=lambda state, u, g: state[1],
         reduction=MAX,
-        rate=lambda state: state[3],
     ),
     ResultField(
         name=COP_SATURATION,
@@ -155,7 +141,6 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         # The CoP is not in (state, u, g): the solver measures it (problem_functions).
         measure=lambda state, u, g: 0.0 * u,
         reduction=MAX,
-        in_steps=False,
     ),
     ResultField(
         name="t_end",

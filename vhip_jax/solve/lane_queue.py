@@ -37,7 +37,7 @@ from vhip_jax.solve.problem import (
     start_state,
     trajectory_args,
 )
-from vhip_jax.solve.in_step import cubic_fields, reduce_extremum, scan_step
+from vhip_jax.solve.in_step import reduce_extremum, scan_step
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
@@ -72,7 +72,6 @@ class _Parts(NamedTuple):
     sample_code: object
     observe: object
     foot: Foot
-    from_cubic: frozenset  # fields whose in-step extremum comes from their cubic
 
 
 def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
@@ -83,17 +82,7 @@ def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
     )
     solver = SOLVERS[settings.solver]()
     term = diffrax.ODETerm(vector_field)
-    return _Parts(
-        term,
-        solver,
-        pid,
-        measure,
-        decide,
-        sample_code,
-        problem.observe,
-        settings.foot,
-        cubic_fields(controller),
-    )
+    return _Parts(term, solver, pid, measure, decide, sample_code, problem.observe, settings.foot)
 
 
 def _end_derivatives(parts: _Parts, lane, t1, y1, new_solver_state):
@@ -177,7 +166,6 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
             observe=parts.observe,
             sample_code=parts.sample_code,
             num_samples=settings.in_step_samples,
-            from_cubic=parts.from_cubic,
         )
         inside_failed = keep & (inside.code != UNDECIDED)
         extrema = {

@@ -20,7 +20,6 @@ from vhip_jax.errors import ConfigError
 from vhip_jax.foot import Foot
 from vhip_jax.limits import Limits, check_fixed_point
 from vhip_jax.outcomes import DECISION_RULE, BalanceTolerances
-from vhip_jax.result_fields import EXTREMA_RULE
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
 from vhip_jax.sweep.grid import AXIS_NAMES, Grid
 from vhip_jax.sweep.refinement import RefineSettings
@@ -100,7 +99,6 @@ class SweepConfig:
             "lanes_per_device": self.lanes_per_device,
             "executor": executor,
             "decision_rule": DECISION_RULE,
-            "extrema_rule": EXTREMA_RULE,
         }
         if self.refine is not None:  # absent from a full sweep's, which stays as it was
             resolved["refine"] = dataclasses.asdict(self.refine)

@@ -23,7 +23,6 @@ _TOP_LEVEL = {
     "lanes_per_device": "[solver] lanes_per_device",
     "executor": "executor (local or Dask)",
     "decision_rule": "the decision rule's version (outcomes of this version of vhip_jax)",
-    "extrema_rule": "the in-step extrema's version (measured fields of this version of vhip_jax)",
 }
 #: ``SolverSettings`` field -> config key.
 _SETTINGS = {
