@@ -142,7 +142,7 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     def no_chunk(*task):
         raise AssertionError(f"a complete sweep was computed again: chunk {task[1:3]}")
 
-    monkeypatch.setattr(local_executor, "start_chunk", no_chunk)
+    monkeypatch.setattr(local_executor, "start_chunks", no_chunk)
     (out / "claims.md").unlink()
     assert main(argv) == 0
     assert (out / "claims.md").exists()
