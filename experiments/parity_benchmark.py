@@ -36,6 +36,14 @@ import numpy as np
 SHARED_PEER = Path(__file__).resolve().parents[2] / "shared" / "tools" / "numba_peer.py"
 
 
+def one_device_per_core() -> None:
+    """One XLA device per core, as ``vhip-roa sweep`` does; before JAX is imported, and
+    unless ``XLA_FLAGS`` sets the count already."""
+    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        flag = f"--xla_force_host_platform_device_count={len(os.sched_getaffinity(0))}"
+        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
+
+
 def _load_peer(path: Path):
     spec = importlib.util.spec_from_file_location("numba_peer", path)
     module = importlib.util.module_from_spec(spec)
@@ -63,10 +71,10 @@ def main(argv=None) -> None:
     if not args.peer.is_file():
         parser.error(f"no peer at {args.peer}: give its path with --peer")
 
-    from vhip_jax import Outcome, parse_config
-    from refine_benchmark import LAWS, G, Z_FINAL, TINY_AXES, config_text, grid4d_axes
-    from vhip_jax import run_sweep
     import h5py
+    from refine_benchmark import LAWS, G, Z_FINAL, TINY_AXES, config_text, grid4d_axes
+
+    from vhip_jax import Outcome, parse_config, run_sweep
 
     peer = _load_peer(args.peer)
     axes = grid4d_axes(args.shape)
@@ -153,8 +161,5 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).parent))
-    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        # One XLA device per core, as ``vhip-roa sweep`` does (before JAX is imported).
-        flag = f"--xla_force_host_platform_device_count={len(os.sched_getaffinity(0))}"
-        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
+    one_device_per_core()
     main()

@@ -143,21 +143,7 @@ def start_chunk(
 ) -> PendingChunk:
     """Start simulating one chunk (a number or a :class:`RoundChunk`) of controller
     ``controller_name`` and return at once."""
-    from vhip_jax.solve.dispatch import dispatch_states
-
-    config, controllers = _config(config_text)
-    started = time.perf_counter()
-    pending = dispatch_states(
-        chunk_states(config, chunk),
-        config.g,
-        config.z_final,
-        controller=controllers[controller_name],
-        allow_pulling=config.allow_pulling,
-        settings=config.settings,
-        lanes_per_device=config.lanes_per_device,
-        num_devices=num_devices,
-    )
-    return PendingChunk(pending, time.perf_counter() - started)
+    return start_chunks(config_text, controller_name, [chunk], num_devices)[0]
 
 
 def compute_chunk(

@@ -311,7 +311,8 @@ class ResultStore:
     def _dataset(self, path: str):
         """The open dataset at ``path``. Kept open while the file is: closing a dataset
         compresses and writes its partly filled HDF5 chunks, which the next write to them
-        read and decompressed again (that cycle took a third of a 1e6-state sweep's time)."""
+        read and decompressed again (44 ms per 16,384-state chunk, two fifths of a
+        250,000-state sweep: ``results/bench/parity_2026-12-15.txt``)."""
         dataset = self._datasets.get(path)
         if dataset is None:
             dataset = self._datasets[path] = self._file[path]

@@ -1,0 +1,65 @@
+"""What the in-step samples cost: sweeps of one 4D grid at several ``in_step_samples``,
+alternated in one process (the machine's speed drifts between minutes), medians.
+
+For each variant both laws (orbital energy and clipped) are simulated on every state of a
+grid with ``z0 != zf`` and ``zd0 != 0`` through :func:`vhip_jax.simulate_states` (no file),
+each variant's programs compiled beforehand. It prints the median wall time per variant and
+its ratio to the first::
+
+    python experiments/in_step_cost.py --samples 0 1 3 5 [--shape 20 10 50 25] [--rounds 3]
+"""
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import time
+from pathlib import Path
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--samples", type=int, nargs="+", default=[0, 1, 3, 5])
+    parser.add_argument("--shape", nargs=4, type=int, default=[20, 10, 50, 25])
+    parser.add_argument("--rounds", type=int, default=3, help="timed runs of each variant")
+    args = parser.parse_args(argv)
+
+    from refine_benchmark import LAWS, G, Z_FINAL, config_text, grid4d_axes
+
+    from vhip_jax import parse_config, simulate_states
+
+    config = parse_config(config_text(grid4d_axes(args.shape), None))
+    states = config.grid.states(0, config.grid.size)
+    variants = {n: dataclasses.replace(config.settings, in_step_samples=n) for n in args.samples}
+
+    def sweep(settings, rows):
+        for law in LAWS:
+            simulate_states(rows, G, Z_FINAL, controller=law, settings=settings)
+
+    for settings in variants.values():
+        sweep(settings, states[:300])  # compile
+    times = {n: [] for n in variants}
+    for _ in range(args.rounds):
+        for n, settings in variants.items():
+            started = time.perf_counter()
+            sweep(settings, states)
+            times[n].append(time.perf_counter() - started)
+    first = statistics.median(times[args.samples[0]])
+    print(f"{len(states):,} states, both laws, medians of {args.rounds}")
+    for n, values in times.items():
+        median = statistics.median(values)
+        print(
+            f"in_step_samples {n}: {median:.2f} s ({median / first:.2f}x the first), "
+            f"runs {', '.join(f'{v:.2f}' for v in values)}"
+        )
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    from parity_benchmark import one_device_per_core
+
+    one_device_per_core()
+    main()
