@@ -1,12 +1,16 @@
-"""What the in-step samples cost: sweeps of one 4D grid at several ``in_step_samples``,
-alternated in one process (the machine's speed drifts between minutes), medians.
+"""What the in-step samples cost: sweeps of one 4D grid at several ``in_step_samples``
+(with or without the vertices), alternated in one process (the machine's speed drifts
+between minutes), medians.
 
 For each variant both laws (orbital energy and clipped) are simulated on every state of a
 grid with ``z0 != zf`` and ``zd0 != 0`` through :func:`vhip_jax.simulate_states` (no file),
 each variant's programs compiled beforehand. It prints the median wall time per variant and
 its ratio to the first::
 
-    python experiments/in_step_cost.py --samples 0 1 3 5 [--shape 20 10 50 25] [--rounds 3]
+    python experiments/in_step_cost.py --samples 0 5 3v [--shape 20 10 50 25] [--rounds 3]
+
+A variant ``N`` is ``in_step_samples = N`` with the samples alone, ``Nv`` the same with the
+parabolas' vertices (``in_step_vertex``).
 """
 
 import argparse
@@ -22,7 +26,12 @@ def main(argv=None) -> None:
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("--samples", type=int, nargs="+", default=[0, 1, 3, 5])
+    parser.add_argument(
+        "--samples",
+        nargs="+",
+        default=["0", "5", "3v"],
+        help="variants: N samples alone, Nv with the vertices",
+    )
     parser.add_argument("--shape", nargs=4, type=int, default=[20, 10, 50, 25])
     parser.add_argument("--rounds", type=int, default=3, help="timed runs of each variant")
     args = parser.parse_args(argv)
@@ -33,7 +42,14 @@ def main(argv=None) -> None:
 
     config = parse_config(config_text(grid4d_axes(args.shape), None))
     states = config.grid.states(0, config.grid.size)
-    variants = {n: dataclasses.replace(config.settings, in_step_samples=n) for n in args.samples}
+    variants = {
+        name: dataclasses.replace(
+            config.settings,
+            in_step_samples=int(name.removesuffix("v")),
+            in_step_vertex=name.endswith("v"),
+        )
+        for name in args.samples
+    }
 
     def sweep(settings, rows):
         for law in LAWS:

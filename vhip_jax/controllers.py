@@ -255,6 +255,11 @@ class Controller:
             ``params``), held still along the trajectory; the point-foot decision rules
             then hold in ``x - r``. False for a CoP that moves with the state: then only
             rules true for any CoP inside the foot decide early.
+        smooth_input: ``u`` and the leg force are smooth along a trajectory (no clip, no
+            saturated CoP), so that a parabola through three samples may refine their
+            in-step extrema (``[solver] in_step_vertex``). False (the default) for a law
+            with a kink: there the parabola's vertex overshoots (the clipped law's
+            ``min_u`` came out at -4e4 where ``u >= 0``).
     """
 
     name: str
@@ -268,6 +273,7 @@ class Controller:
     for_limits: Callable[[Limits], "Controller"] | None = None
     cop: Callable | None = None
     constant_cop: bool = False
+    smooth_input: bool = False
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or "/" in self.name:
@@ -309,6 +315,7 @@ CONTROLLERS: dict[str, Controller] = {
             closed_form="orbital_energy_25",
             may_pull=True,
             singularity_margin=orbital_energy_singularity_margin,
+            smooth_input=True,
         ),
         Controller(
             name="clipped",
@@ -326,6 +333,7 @@ CONTROLLERS: dict[str, Controller] = {
             closed_form="capture_point_offset",
             may_pull=False,
             foot_guard=False,
+            smooth_input=True,
         ),
         saturated_controller(),
         lip_capture_controller(),
@@ -339,6 +347,7 @@ CONTROLLERS: dict[str, Controller] = {
             singularity_margin=orbital_energy_cop_margin,
             cop=lambda state, params: orbital_energy_cop_point(params) + 0.0 * state[0],
             constant_cop=True,
+            smooth_input=True,
         ),
         dcm_height_controller(),
     )

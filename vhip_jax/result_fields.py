@@ -35,6 +35,9 @@ class ResultField:
             accepted step end and reduced with ``reduction``; None for a field the solver
             loop or ``derive`` provides.
         reduction: ``MIN`` or ``MAX`` (with ``measure``).
+        vertex: whether the extremum inside a step is refined by the vertex of the parabola
+            through neighbouring samples (:mod:`vhip_jax.solve.in_step`): for the fields of
+            ``u``, which vary fastest along a step.
         derive: ``fields -> values`` from the other fields of a chunk (NumPy), or None.
     """
 
@@ -45,11 +48,14 @@ class ResultField:
     fill: float
     measure: Callable | None = None
     reduction: str | None = None
+    vertex: bool = False
     derive: Callable | None = None
 
     def __post_init__(self):
         if (self.measure is None) != (self.reduction is None):
             raise ValueError(f"result field {self.name!r}: give measure and reduction together")
+        if self.vertex and self.measure is None:
+            raise ValueError(f"result field {self.name!r}: vertex needs a measure")
 
 
 RESULT_FIELDS: tuple[ResultField, ...] = (
@@ -76,6 +82,7 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=lambda state, u, g: u,
         reduction=MIN,
+        vertex=True,
     ),
     ResultField(
         name="max_leg_force",
@@ -85,6 +92,7 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=normalized_leg_force,
         reduction=MAX,
+        vertex=True,
     ),
     ResultField(
         name="min_leg_force",
@@ -94,6 +102,7 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
         fill=np.nan,
         measure=normalized_leg_force,
         reduction=MIN,
+        vertex=True,
     ),
     ResultField(
         name="min_leg_length",
@@ -161,6 +170,8 @@ RESULT_FIELDS: tuple[ResultField, ...] = (
 FIELDS_BY_NAME = {field.name: field for field in RESULT_FIELDS}
 #: The fields reduced along a trajectory by the integration loop.
 MEASURED_FIELDS = tuple(field for field in RESULT_FIELDS if field.measure is not None)
+#: The measured fields whose in-step extremum is refined by a parabola's vertex.
+VERTEX_FIELDS = tuple(field for field in MEASURED_FIELDS if field.vertex)
 #: The fields the solver computes (the others are derived from them).
 SOLVER_FIELDS = tuple(field.name for field in RESULT_FIELDS if field.derive is None)
 

@@ -27,7 +27,7 @@ import jax.numpy as jnp
 
 from vhip_jax.foot import Foot
 from vhip_jax.outcomes import IDLE_LANE, UNDECIDED, Outcome
-from vhip_jax.result_fields import MEASURED_FIELDS
+from vhip_jax.result_fields import MEASURED_FIELDS, VERTEX_FIELDS
 from vhip_jax.solve.problem import (
     SOLVERS,
     TrajectoryArgs,
@@ -59,6 +59,7 @@ class _Lane(NamedTuple):
     solver_state: object  # the solver's own (the FSAL stage)
     error_history: tuple  # the PID controller's two previous inverse scaled errors
     extrema: dict  # running extremum of each measured result field
+    values: dict  # the VERTEX_FIELDS at y, for the in-step parabolas
     num_steps: jnp.ndarray  # steps tried, accepted and rejected
     outcome: jnp.ndarray  # UNDECIDED while it runs
 
@@ -72,6 +73,7 @@ class _Parts(NamedTuple):
     sample_code: object
     observe: object
     foot: Foot
+    vertex: bool  # whether the in-step parabolas refine the extrema
 
 
 def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
@@ -82,7 +84,10 @@ def _parts(controller, allow_pulling: bool, settings: SolverSettings) -> _Parts:
     )
     solver = SOLVERS[settings.solver]()
     term = diffrax.ODETerm(vector_field)
-    return _Parts(term, solver, pid, measure, decide, sample_code, problem.observe, settings.foot)
+    vertex = settings.in_step_vertex and controller.smooth_input
+    return _Parts(
+        term, solver, pid, measure, decide, sample_code, problem.observe, settings.foot, vertex
+    )
 
 
 def _end_derivatives(parts: _Parts, lane, t1, y1, new_solver_state):
@@ -105,6 +110,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
         term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
     )
     t_next = jnp.minimum(t_next, jnp.asarray(settings.t_max, t0.dtype))  # as diffeqsolve
+    measured = parts.measure(y0, args)[1]
     return _Lane(
         slot=jnp.int32(0),
         args=args,
@@ -113,10 +119,15 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
         t_next=t_next,
         solver_state=solver.init(term, t0, t_next, y0, args),
         error_history=(error_1, error_2),
-        extrema=parts.measure(y0, args)[1],
+        extrema=measured,
+        values=_vertex_values(measured),
         num_steps=jnp.int32(0),
         outcome=jnp.int8(UNDECIDED),
     )
+
+
+def _vertex_values(measured: dict) -> dict:
+    return {field.name: measured[field.name] for field in VERTEX_FIELDS}
 
 
 def _clip_floor(t_max, dtype):
@@ -166,6 +177,8 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
             observe=parts.observe,
             sample_code=parts.sample_code,
             num_samples=settings.in_step_samples,
+            # Where the step is kept, ``measured`` is at y1.
+            ends=(lane.values, measured) if parts.vertex else None,
         )
         inside_failed = keep & (inside.code != UNDECIDED)
         extrema = {
@@ -209,6 +222,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         ),
         error_history=(error_1, error_2),
         extrema=extrema,
+        values=_vertex_values(measured),
         num_steps=num_steps,
         outcome=outcome.astype(jnp.int8),
     )

@@ -33,6 +33,10 @@ class SolverSettings:
         in_step_samples: interior points of every accepted step at which the extrema and
             the instant failures (u < 0, the limits) are evaluated on the step's cubic
             Hermite interpolant; 0: at step ends only.
+        in_step_vertex: whether the in-step extrema of the fields of ``u`` (``min_u``, the
+            leg force) are refined by the vertices of the parabolas through neighbouring
+            samples (:mod:`vhip_jax.solve.in_step`), for laws with a smooth input
+            (``Controller.smooth_input``); False: the samples alone.
         foot: where the centre of pressure may lie (``[model] foot``; the point foot by
             default).
     """
@@ -48,10 +52,11 @@ class SolverSettings:
     tolerances: BalanceTolerances = BalanceTolerances()
     limits: Limits = Limits()
     # Against the exact cubic with pulling allowed (experiments/in_step_accuracy.py), the
-    # largest min_u error is 3.3e-2 at step ends only, 2.1e-3 / 6.6e-4 / 4.8e-4 with 3 / 5 / 7
-    # samples (min_leg_force: 8.9e-4 with 5); 5 cost +35 % (clipped) to +77 % (orbital
-    # energy) per step, 7 +51 / +153 % (results/bench/in_step_2026-12-13.txt).
-    in_step_samples: int = 5
+    # largest min_u error is 3.3e-2 at step ends only; with the samples alone 2.1e-3 /
+    # 1.3e-3 / 6.6e-4 with 3 / 4 / 5 samples; with the vertices 8.1e-4 with 3 (min_leg_force
+    # 8.6e-4), which meets 1e-3 at two samples fewer than the samples alone.
+    in_step_samples: int = 3
+    in_step_vertex: bool = True
     foot: Foot = Foot()
 
 

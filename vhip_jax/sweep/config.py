@@ -177,6 +177,16 @@ def _in_step_samples(solver: dict, default: int) -> int:
     return value
 
 
+def _in_step_vertex(solver: dict, default: bool) -> bool:
+    value = solver.get("in_step_vertex", default)
+    if not isinstance(value, bool):
+        raise ConfigError(
+            f"[solver] in_step_vertex = {value!r}: must be true (refine the in-step extrema "
+            "of u by parabolas) or false (the samples alone)"
+        )
+    return value
+
+
 def _bound(table: dict, where: str, name: str, *, positive: bool = False):
     if name not in table:
         return None
@@ -315,6 +325,7 @@ def parse_config(text: str) -> SweepConfig:
             "lanes_per_device",
             "precision",
             "in_step_samples",
+            "in_step_vertex",
         ),
     )
     defaults = SolverSettings()
@@ -353,6 +364,7 @@ def parse_config(text: str) -> SweepConfig:
         tolerances=tolerances,
         limits=limits,
         in_step_samples=_in_step_samples(solver, defaults.in_step_samples),
+        in_step_vertex=_in_step_vertex(solver, defaults.in_step_vertex),
         foot=foot,
     )
     chunk_size = int(

@@ -33,6 +33,7 @@ _SETTINGS = {
     "max_steps": "[solver] max_steps",
     "precision": "[solver] precision",
     "in_step_samples": "[solver] in_step_samples",
+    "in_step_vertex": "[solver] in_step_vertex",
     "foot": "[model] foot (heel, toe)",
 }
 #: Named tuples the fingerprint holds as lists: field names and the config key of each.

@@ -293,6 +293,7 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["limits"] = json.dumps(settings.limits._asdict())
         attrs["limits_description"] = settings.limits.describe()
         attrs["in_step_samples"] = settings.in_step_samples
+        attrs["in_step_vertex"] = settings.in_step_vertex
         attrs["chunk_size"] = config.chunk_size
         attrs["lanes_per_device"] = config.lanes_per_device
         if config.refine is not None:
