@@ -32,13 +32,32 @@ def test_dask_local_cluster_matches_local_run(tmp_path):
     assert b.attrs["resolved_config"] == CONFIG.fingerprint(executor="dask")
 
 
-def test_refined_rounds_run_on_dask(tmp_path):
-    # A boundary-adaptive sweep sends each round's scattered states to the workers.
+@pytest.fixture(scope="module")
+def scheduler():
+    """The address of a LocalCluster of two worker processes that outlives its sweeps:
+    each of them compiles the lane program once, not once a round (an executor without a
+    scheduler starts a cluster for every round, and its workers compile afresh)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=40,
+    ) as cluster:
+        yield cluster.scheduler_address
+
+
+def test_refined_rounds_run_on_dask(tmp_path, scheduler):
+    # A boundary-adaptive sweep sends each round's scattered states to the workers, here
+    # those of a running scheduler (the test above starts its own cluster).
     text = CONFIG.text + "[refine]\ncoarse = 4\naudit = 0.05\n"
     config = vhip_jax.parse_config(text)
     local, farmed = tmp_path / "local.h5", tmp_path / "dask.h5"
     vhip_jax.run_sweep(config, local, progress=False)
-    vhip_jax.run_sweep(config, farmed, progress=False, executor=vhip_jax.DaskExecutor(workers=2))
+    executor = vhip_jax.DaskExecutor(scheduler=scheduler)
+    vhip_jax.run_sweep(config, farmed, progress=False, executor=executor)
     a, b = vhip_jax.read_result_file(local), vhip_jax.read_result_file(farmed)
     assert b.complete and b.refined
     for name in ("outcome", "num_steps"):

@@ -14,11 +14,15 @@ from vhip_jax.cli import main
 from vhip_jax.sweep import local_executor
 
 GRID = {"x0": (-0.5, 0.5, 9), "xd0": (-1.5, 1.5, 11)}
+#: 256 states a chunk (Fig 5's 297 states in two) and so 256 lanes: the compile shape of
+#: the programs that the paper's claims and the report's slopes run with their own
+#: settings, so that the sweeps' programs are compiled once for both.
+SOLVER = {"chunk_size": 256}
 
 
 def write(tmp_path, name, g=G, z0=1.0, zd0=0.0):
     path = tmp_path / f"{name}.toml"
-    text = config_text(g=g, grid={**GRID, "z0": z0, "zd0": zd0}, solver={"chunk_size": 128})
+    text = config_text(g=g, grid={**GRID, "z0": z0, "zd0": zd0}, solver=SOLVER)
     path.write_text(text)
     return path
 
@@ -228,9 +232,10 @@ def test_report_over_a_foot_family(tmp_path):
     a CoP that moves with the state gets no boundary slope (no cone)."""
     names = ["orbital_energy", "orbital_energy_cop"]
     sources = []
-    for label, half_length in (("point", 0.0), ("foot_20cm", 0.1)):
+    # The paper test's foot: its orbital_energy_cop program serves both.
+    for label, half_length in (("point", 0.0), ("foot_10cm", 0.05)):
         path = tmp_path / f"{label}.toml"
-        text = config_text(names, grid={**GRID, "z0": 1.0}, solver={"chunk_size": 128})
+        text = config_text(names, grid={**GRID, "z0": 1.0}, solver=SOLVER)
         path.write_text(foot_text(text, half_length) if half_length else text)
         sources.append(str(path))
     out = tmp_path / "report"
@@ -244,7 +249,7 @@ def test_report_over_a_foot_family(tmp_path):
         for cells in table
         if len(cells) == 9 and cells[2] in names and cells[3] not in names
     }
-    for label, foot in (("foot_20cm", "[-0.1, 0.1]"),):
+    for label, foot in (("foot_10cm", "[-0.05, 0.05]"),):
         for name in names:
             slopes = rows[(label, f"foot = {foot} m", name)]
             if name == "orbital_energy":  # its CoP stays at the ankle: the paper's cone
