@@ -47,16 +47,21 @@ def test_the_dcm_decays_at_k_w_wherever_the_cop_or_the_push_can_hold_it(rng):
             rng.uniform(-0.3, 0.3, 400),
         ]
     )
+
+    def one(state):
+        rate = jax.jvp(dcm, (state,), (field(state),))[1]
+        decay = -jnp.sqrt(G / state[1]) * dcm(state)
+        return LAW.command(state, params), LAW.cop(state, params), rate, decay
+
+    # Every state at once (one compile, not hundreds of small dispatches), checked one by one.
+    u, r, rate, decay = (np.asarray(a) for a in jax.jit(jax.vmap(one))(jnp.asarray(states)))
     held = 0
-    for state in jnp.asarray(states):
-        u, r = LAW.command(state, params), LAW.cop(state, params)
+    for i in range(len(states)):
         # Held: the CoP command in the foot (r is the edge itself when the push holds it).
-        if not -FOOT.heel - 1e-12 <= float(r) <= FOOT.toe + 1e-12 or float(u) <= 0:
+        if not -FOOT.heel - 1e-12 <= r[i] <= FOOT.toe + 1e-12 or u[i] <= 0:
             continue
         held += 1
-        rate = jax.jvp(dcm, (state,), (field(state),))[1]
-        w = jnp.sqrt(G / state[1])
-        assert float(rate) == pytest.approx(float(-w * dcm(state)), rel=1e-9, abs=1e-12)
+        assert rate[i] == pytest.approx(decay[i], rel=1e-9, abs=1e-12), states[i]
     assert held > 100
 
 

@@ -140,7 +140,8 @@ def test_a_symmetric_foot_keeps_the_mirror_symmetry(law, rng):
     xd0 = np.sort(rng.uniform(0.05, 1.5, 5))
     axes = np.meshgrid(np.r_[-x0[::-1], x0], [1.0], np.r_[-xd0[::-1], xd0], [0.0], indexing="ij")
     grid = np.stack(axes, axis=-1)
-    settings = vhip_jax.SolverSettings(foot=Foot(0.08, 0.08))
+    # The symmetric foot of the second sweep above (its compiled programs).
+    settings = vhip_jax.SolverSettings(foot=Foot(0.1, 0.1))
     out = vhip_jax.simulate_states(grid.reshape(-1, 4), 9.8, 1.0, controller=law, settings=settings)
     outcome = out["outcome"].reshape(grid.shape[:-1])
     np.testing.assert_array_equal(outcome, outcome[::-1, :, ::-1, :])

@@ -19,6 +19,10 @@ SETTINGS = vhip_jax.SolverSettings()
 #: The per-state results of the lane loop (``integrate_queue``, ``simulate_states``),
 #: ``outcome`` first.
 FIELDS = (*SOLVER_FIELDS, "final_state")
+#: Lanes per device of the tests' lane programs: one compile shape, so that tests with the
+#: same controller and settings share one compiled program. Fewer than the states of every
+#: sample, so lanes are refilled.
+LANES = 8
 
 
 def sample_states(rng, count):
@@ -52,7 +56,9 @@ def diffeqsolve_reference(states, name, settings=SETTINGS):
 @pytest.mark.parametrize("controller", ["orbital_energy", "clipped", "lip"])
 def test_lane_results_equal_a_diffeqsolve_of_each_state(rng, controller):
     states = sample_states(rng, 32)
-    batch = vhip_jax.simulate_states(states, G, Z_FINAL, controller=controller, lanes_per_device=8)
+    batch = vhip_jax.simulate_states(
+        states, G, Z_FINAL, controller=controller, lanes_per_device=LANES
+    )
     outcome, t_end, final_state, num_steps = diffeqsolve_reference(states, controller)
     np.testing.assert_array_equal(batch["outcome"], outcome)
     # Other compile shapes round differently; over hundreds of steps that moves an event
@@ -69,10 +75,13 @@ def test_extrema_are_those_of_the_accepted_steps(rng):
     on, they can only reach further (tests/test_limits.py checks them against the cubic)."""
     states = sample_states(rng, 12)
     ends_only = dataclasses.replace(SETTINGS, in_step_samples=0)
+    # 8 lanes for 12 states (lanes are refilled), the compile shape of the tests above.
     batch = vhip_jax.simulate_states(
-        states, G, Z_FINAL, controller="clipped", lanes_per_device=4, settings=ends_only
+        states, G, Z_FINAL, controller="clipped", lanes_per_device=LANES, settings=ends_only
     )
-    inside = vhip_jax.simulate_states(states, G, Z_FINAL, controller="clipped", lanes_per_device=4)
+    inside = vhip_jax.simulate_states(
+        states, G, Z_FINAL, controller="clipped", lanes_per_device=LANES
+    )
     same = inside["outcome"] == batch["outcome"]
     assert same.mean() > 0.9
     assert np.all(inside["min_u"][same] <= batch["min_u"][same])
@@ -95,7 +104,7 @@ def test_extrema_are_those_of_the_accepted_steps(rng):
 def test_results_do_not_depend_on_the_order_of_the_states(rng):
     states = sample_states(rng, 300)
     order = rng.permutation(len(states))
-    kwargs = dict(controller="clipped", lanes_per_device=16)
+    kwargs = dict(controller="clipped", lanes_per_device=LANES)
     straight = vhip_jax.simulate_states(states, G, Z_FINAL, **kwargs)
     shuffled = vhip_jax.simulate_states(states[order], G, Z_FINAL, **kwargs)
     assert set(straight) == set(FIELDS)
@@ -173,7 +182,7 @@ def test_a_first_step_past_the_horizon_is_clipped_to_it(rng):
     settings = dataclasses.replace(SETTINGS, t_max=1e-3)
     states = sample_states(rng, 16)
     batch = vhip_jax.simulate_states(
-        states, G, Z_FINAL, controller="orbital_energy", settings=settings, lanes_per_device=8
+        states, G, Z_FINAL, controller="orbital_energy", settings=settings, lanes_per_device=LANES
     )
     outcome, t_end, final_state, _ = diffeqsolve_reference(states, "orbital_energy", settings)
     np.testing.assert_array_equal(batch["outcome"], outcome)

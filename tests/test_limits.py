@@ -138,6 +138,12 @@ def _peak_state(rng):
     return states, extrema
 
 
+def _median_bound(peak, limit: str) -> float:
+    """One bound (one compile): the median peak, above the fixed point's value."""
+    floor = {"leg_force_max": 1.0, "vertical_force_max": 1.0, "leg_length_max": Z_FINAL}
+    return float(max(np.median(peak), 1.05 * floor.get(limit, 0.0)))
+
+
 @pytest.mark.parametrize(
     "limit, outcome",
     [
@@ -155,9 +161,7 @@ def test_a_state_that_breaks_one_limit_carries_its_code(rng, limit, outcome):
         "leg_length_max": extrema["max_leg_length"],
         "friction": extrema["max_friction_ratio"],
     }[limit]
-    # One bound (one compile): the median peak, above the fixed point's value.
-    floor = {"leg_force_max": 1.0, "vertical_force_max": 1.0, "leg_length_max": Z_FINAL}
-    bound = float(max(np.median(peak), 1.05 * floor.get(limit, 0.0)))
+    bound = _median_bound(peak, limit)
     breaks, keeps = peak > 1.02 * bound, peak < 0.98 * bound
     assert breaks.sum() >= 10 and keeps.sum() >= 10
     result = simulate(states, limits=Limits(**{limit: bound}))
@@ -243,8 +247,14 @@ def test_limits_enter_the_fingerprint_and_the_file(tmp_path):
 def test_one_trajectory_fails_where_the_sweep_does(rng):
     """simulate_trajectory locates failures inside its steps like the sweeps."""
     states, extrema = _peak_state(rng)
-    states, peak = states[:12], extrema["max_leg_length"][:12]
-    limits = Limits(leg_length_max=float(np.median(peak)))
+    peak = extrema["max_leg_length"]
+    # The bound of the leg_length_max case above (its compiled program); 6 states whose
+    # exact path goes past it and 6 whose path stays inside it.
+    limits = Limits(leg_length_max=_median_bound(peak, "leg_length_max"))
+    past = np.flatnonzero(peak > 1.02 * limits.leg_length_max)[:6]
+    inside = np.flatnonzero(peak < 0.98 * limits.leg_length_max)[:6]
+    assert len(past) == len(inside) == 6
+    states = states[np.concatenate([past, inside])]
     swept = simulate(states, limits=limits)
     settings = dataclasses.replace(vhip_jax.SolverSettings(), limits=limits)
     for i, state in enumerate(states):
