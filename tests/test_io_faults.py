@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from vhip_jax.cli import main
 from vhip_jax.sweep import store as store_module
 from vhip_jax.sweep.journal import Journal
 
@@ -168,6 +169,7 @@ def test_a_full_disk_ends_in_one_line_and_resume_after_freeing_space(
     assert Journal(output).exists() and Journal(output).chunks("orbital_energy")
 
     subprocess.run(["mount", "-o", "remount,size=8m", str(small_disk)], check=True)
-    done = _cli("sweep", str(config), "-o", str(output), "-q", "--resume", cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
+    # The resume in this process: the reference's compiled programs, not a second
+    # process's start and compiles (the failed write needed its own process).
+    assert main(["sweep", str(config), "-o", str(output), "-q", "--resume"]) == 0
     _assert_identical(output, reference)

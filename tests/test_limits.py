@@ -235,13 +235,19 @@ def test_bad_limits_are_refused_with_the_key(limits, message):
 
 def test_limits_enter_the_fingerprint_and_the_file(tmp_path):
     plain = vhip_jax.parse_config(config_text(["orbital_energy"]))
-    limited = vhip_jax.parse_config(config_text(["orbital_energy"], limits="friction = 0.7"))
+    # LIMITS, whose program the test above compiled.
+    text = "leg_force = { min = 0.15, max = 3.0 }\nleg_length = { min = 0.7, max = 1.25 }\n"
+    limited = vhip_jax.parse_config(
+        config_text(["orbital_energy"], limits=text + "friction = 0.45")
+    )
+    assert limited.settings.limits == LIMITS
     assert plain.fingerprint() != limited.fingerprint()
     path = vhip_jax.run_sweep(limited, tmp_path / "limited.h5", progress=False)
     result = vhip_jax.read_result_file(path)
-    assert result.attrs["limits_description"] == "mu = 0.7"
+    description = "leg force in [0.15, 3], leg length in [0.7, 1.25] m, mu = 0.45"
+    assert result.attrs["limits_description"] == description
     report = vhip_jax.compare_result(result)
-    assert report["limits"] == "mu = 0.7"
+    assert report["limits"] == description
 
 
 def test_one_trajectory_fails_where_the_sweep_does(rng):

@@ -18,6 +18,8 @@ GRID = {"x0": (-0.5, 0.5, 9), "xd0": (-1.5, 1.5, 11)}
 #: the programs that the paper's claims and the report's slopes run with their own
 #: settings, so that the sweeps' programs are compiled once for both.
 SOLVER = {"chunk_size": 256}
+#: Heel = toe [m] of the finite feet here.
+FOOT = 0.1
 
 
 def write(tmp_path, name, g=G, z0=1.0, zd0=0.0):
@@ -60,10 +62,11 @@ def band_by_hand(x0, z0, xd0, half_length):
 
 
 def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
-    # A 10 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges).
+    # A 20 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges): the
+    # foot of tests/test_finite_foot.py and the foot figures (their compiled programs).
     foot = tmp_path / "foot.toml"
     grid = {**GRID, "z0": (0.6, 1.2, 4)}
-    foot.write_text(foot_text(config_text(["orbital_energy_cop", "lip_capture"], grid=grid), 0.05))
+    foot.write_text(foot_text(config_text(["orbital_energy_cop", "lip_capture"], grid=grid), FOOT))
     monkeypatch.setattr(paper, "FOOT_CONFIGS", (("foot_small", str(foot), "A small foot"),))
     fig6 = write(tmp_path, "fig6")
     fig5 = write(tmp_path, "fig5", z0=(0.8, 1.2, 3))
@@ -111,7 +114,7 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     (sweep,) = beyond["finite_foot"]
     result = vhip_jax.read_result_file(out / "data" / "foot_small.h5")
     x0, z0, xd0, _ = np.meshgrid(*result.grid.axes.values(), indexing="ij")
-    band = band_by_hand(x0, z0, xd0, 0.05)[..., 0]
+    band = band_by_hand(x0, z0, xd0, FOOT)[..., 0]
     balanced = result.controller("orbital_energy_cop")["balanced"][..., 0] == 1
     at_rest = xd0[..., 0] == 0
     assert [r["z0"] for r in sweep["rows"]] == pytest.approx([0.6, 0.8, 1.0, 1.2])
@@ -232,8 +235,7 @@ def test_report_over_a_foot_family(tmp_path):
     a CoP that moves with the state gets no boundary slope (no cone)."""
     names = ["orbital_energy", "orbital_energy_cop"]
     sources = []
-    # The paper test's foot: its orbital_energy_cop program serves both.
-    for label, half_length in (("point", 0.0), ("foot_10cm", 0.05)):
+    for label, half_length in (("point", 0.0), ("foot_20cm", FOOT)):
         path = tmp_path / f"{label}.toml"
         text = config_text(names, grid={**GRID, "z0": 1.0}, solver=SOLVER)
         path.write_text(foot_text(text, half_length) if half_length else text)
@@ -249,7 +251,7 @@ def test_report_over_a_foot_family(tmp_path):
         for cells in table
         if len(cells) == 9 and cells[2] in names and cells[3] not in names
     }
-    for label, foot in (("foot_10cm", "[-0.05, 0.05]"),):
+    for label, foot in (("foot_20cm", "[-0.1, 0.1]"),):
         for name in names:
             slopes = rows[(label, f"foot = {foot} m", name)]
             if name == "orbital_energy":  # its CoP stays at the ankle: the paper's cone
