@@ -260,7 +260,7 @@ def add_commands(sub) -> None:
         description=(
             "Run (or reuse) the Fig 6 and Fig 5 sweeps, render Figs 3, 4, 5 and 6, and write "
             "claims.md and claims.json: each quantitative claim of the paper with the "
-            "closed-form value and the value measured by simulation. 50-76 s cold on 2 cores, "
+            "closed-form value and the value measured by simulation. 50-99 s cold on 2 cores, "
             "12-18 s when its sweeps are reused."
         ),
     )
