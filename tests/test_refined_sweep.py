@@ -3,8 +3,12 @@ trajectories, the same file after ``kill -9`` and ``--resume`` and whatever the 
 devices, and an audit that finds what the lattice missed."""
 
 import json
+import os
+import subprocess
+import sys
 
 import h5py
+import jax
 import numpy as np
 import pytest
 
@@ -115,11 +119,22 @@ def test_chunk_size_and_device_count_do_not_change_the_file(slice_files, tmp_pat
     lanes = {"lanes_per_device": 32}
     big = sweep(refined(SLICE, solver=lanes), tmp_path / "big.h5")
     small = sweep(refined(SLICE, solver={**lanes, "chunk_size": 37}), tmp_path / "small.h5")
-    one_device = sweep(
-        refined(SLICE), tmp_path / "one.h5", executor=vhip_jax.LocalExecutor(num_devices=1)
-    )
     assert_same_file(big, small, bitwise=False)
-    assert_same_file(adaptive, one_device, bitwise=False)
+    # The test process has one device: the other count runs in a process with two.
+    config_path = tmp_path / "two_devices.toml"
+    config_path.write_text(refined(SLICE))
+    two_devices = tmp_path / "two.h5"
+    code = (
+        "import jax, sys; assert jax.local_device_count() == 2, jax.devices();"
+        "from vhip_jax.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    subprocess.run(
+        [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(two_devices), "-q"],
+        check=True,
+        env=dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2"),
+    )
+    assert jax.local_device_count() == 1
+    assert_same_file(adaptive, two_devices, bitwise=False)
 
 
 def test_kill_mid_refinement_then_resume_gives_the_same_file(slice_files, tmp_path):
