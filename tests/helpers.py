@@ -113,3 +113,33 @@ def kill_sweep_when(config_path, output, ready, timeout_s: float = 240.0) -> Non
     assert process.poll() is None, "the sweep finished before it could be killed"
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
+
+
+def sweep_on_two_devices(config_path, output) -> None:
+    """``vhip-roa sweep CONFIG -o OUTPUT`` in a new process with two CPU devices (the test
+    process has one)."""
+    code = (
+        "import jax, sys; assert jax.local_device_count() == 2, jax.devices();"
+        "from vhip_jax.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    subprocess.run(
+        [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(output), "-q"],
+        check=True,
+        env=dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2"),
+    )
+
+
+def states_toward_the_foot(rng, count):
+    """Random states ``(x0, z0, xd0, zd0)`` with ``x0 < 0`` moving toward the foot, where the
+    orbital energy law's ``u`` dips sharply near its singular surface."""
+    import numpy as np
+
+    return np.stack(
+        [
+            rng.uniform(-0.45, -0.1, count),
+            rng.uniform(0.8, 1.1, count),
+            rng.uniform(0.2, 2.0, count),
+            rng.uniform(-0.2, 0.2, count),
+        ],
+        axis=1,
+    )

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import states_toward_the_foot
 from vhip_jax.cubic_height import extrema_along_cubic
 from vhip_jax.result_fields import FIELDS_BY_NAME
 from vhip_jax.solve.in_step import parabola_vertex
@@ -41,24 +42,11 @@ def test_a_vertex_outside_the_points_or_of_the_wrong_sense_does_not_count(field,
     assert not bool(counts)
 
 
-def random_states(rng, count):
-    """States moving toward the foot, where u of the orbital energy law dips sharply."""
-    return np.stack(
-        [
-            rng.uniform(-0.45, -0.1, count),
-            rng.uniform(0.8, 1.1, count),
-            rng.uniform(0.2, 2.0, count),
-            rng.uniform(-0.2, 0.2, count),
-        ],
-        axis=1,
-    )
-
-
 def test_the_vertices_take_the_default_samples_within_1e3_of_the_exact_cubic(rng):
     """With pulling allowed every balanced path is the exact cubic (18). At the default
     sample count, the samples alone miss the smallest u by more than 1e-3; the vertices
     bring it within (tests/test_limits.py checks every field)."""
-    states = random_states(rng, 300)
+    states = states_toward_the_foot(rng, 300)
     errors = {}
     for vertex in (False, True):
         settings = dataclasses.replace(vhip_jax.SolverSettings(), in_step_vertex=vertex)
@@ -83,7 +71,7 @@ def test_a_law_with_a_kink_keeps_the_samples_alone(rng):
     with the vertices on."""
     assert not vhip_jax.get_controller("clipped").smooth_input
     assert vhip_jax.get_controller("orbital_energy").smooth_input
-    states = random_states(rng, 200)
+    states = states_toward_the_foot(rng, 200)
     result = vhip_jax.simulate_states(states, G, Z_FINAL, controller="clipped")
     assert np.all(result["min_u"] >= 0)
     assert np.sum(result["min_u"] == 0) >= 10  # the clip acts on these paths

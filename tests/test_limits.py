@@ -9,25 +9,12 @@ import pytest
 
 import vhip_jax
 from vhip_jax.cubic_height import extrema_along_cubic as exact_extrema
-from helpers import config_text
+from helpers import config_text, states_toward_the_foot
 from vhip_jax import closed_forms
 from vhip_jax.limits import Limits
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]: the issue's setting, away from the paper's
 OUTCOME = vhip_jax.Outcome
-
-
-def random_states(rng, count):
-    """States around the paper's region: x0 < 0 moving toward the foot."""
-    return np.stack(
-        [
-            rng.uniform(-0.45, -0.1, count),
-            rng.uniform(0.8, 1.1, count),
-            rng.uniform(0.2, 2.0, count),
-            rng.uniform(-0.2, 0.2, count),
-        ],
-        axis=1,
-    )
 
 
 def simulate(states, controller="orbital_energy", limits=Limits(), **options):
@@ -42,7 +29,7 @@ def in_25(states):
 
 
 def test_in_step_extrema_match_the_exact_cubic(rng):
-    states = random_states(rng, 300)
+    states = states_toward_the_foot(rng, 300)
     result = simulate(states, allow_pulling=True)
     balanced = result["outcome"] == OUTCOME.BALANCED
     assert balanced.sum() > 150  # with pulling allowed they follow the cubic to the foot
@@ -65,7 +52,7 @@ def test_in_step_extrema_match_the_exact_cubic(rng):
 
 def test_step_ends_alone_miss_the_extrema(rng):
     """The check above can fail: without in-step samples min_u is off by more than 1e-3."""
-    states = random_states(rng, 300)
+    states = states_toward_the_foot(rng, 300)
     settings = dataclasses.replace(vhip_jax.SolverSettings(), in_step_samples=0)
     result = vhip_jax.simulate_states(
         states, G, Z_FINAL, controller="orbital_energy", settings=settings, allow_pulling=True
@@ -112,7 +99,7 @@ LIMITS = Limits(
 
 
 def test_orbital_energy_balances_where_25_and_the_limits_say_so(rng):
-    states = random_states(rng, 1500)
+    states = states_toward_the_foot(rng, 1500)
     result = simulate(states, limits=LIMITS)
     expected = expected_balance(states, LIMITS)
     # Away from the limited region's boundary: a 1 % band in xd0.
@@ -132,7 +119,7 @@ def test_orbital_energy_balances_where_25_and_the_limits_say_so(rng):
 
 def _peak_state(rng):
     """A state (25) balances, with its exact extrema."""
-    states = random_states(rng, 400)
+    states = states_toward_the_foot(rng, 400)
     states = states[in_25(states)]
     extrema = exact_extrema(states, G, Z_FINAL)
     return states, extrema
@@ -171,7 +158,7 @@ def test_a_state_that_breaks_one_limit_carries_its_code(rng, limit, outcome):
 
 def test_friction_ratio_along_25_is_largest_at_the_start(rng):
     """Section VII: along (25)'s states the friction need is largest at t = 0."""
-    states = random_states(rng, 300)
+    states = states_toward_the_foot(rng, 300)
     result = simulate(states)
     balanced = result["outcome"] == OUTCOME.BALANCED
     assert balanced.sum() > 30
@@ -180,7 +167,9 @@ def test_friction_ratio_along_25_is_largest_at_the_start(rng):
 
 
 def test_saturated_without_force_limits_is_clipped(rng):
-    states = np.concatenate([random_states(rng, 300), rng.uniform(-1, 1, (300, 4)) + [0, 1, 0, 0]])
+    states = np.concatenate(
+        [states_toward_the_foot(rng, 300), rng.uniform(-1, 1, (300, 4)) + [0, 1, 0, 0]]
+    )
     for limits in (Limits(), Limits(leg_length_max=1.3, friction=0.6)):
         clipped = simulate(states, controller="clipped", limits=limits)
         saturated = vhip_jax.parse_config(
@@ -200,7 +189,7 @@ def _limits_toml(limits: Limits) -> str:
 
 
 def test_saturated_never_breaks_the_force_bound_it_saturates_to(rng):
-    states = random_states(rng, 600)
+    states = states_toward_the_foot(rng, 600)
     text = config_text(["saturated"], limits="leg_force = { min = 0.2, max = 2.5 }")
     config = vhip_jax.parse_config(text)
     saturated = config.resolve_controllers()[0]

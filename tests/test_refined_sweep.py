@@ -3,9 +3,6 @@ trajectories, the same file after ``kill -9`` and ``--resume`` and whatever the 
 devices, and an audit that finds what the lattice missed."""
 
 import json
-import os
-import subprocess
-import sys
 
 import h5py
 import jax
@@ -13,7 +10,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text, kill_sweep_when
+from helpers import config_text, kill_sweep_when, sweep_on_two_devices
 from vhip_jax.sweep.journal import journal_dir
 
 SLICE = {"x0": (-0.5, 0.5, 61), "xd0": (-1.5, 1.5, 61)}
@@ -124,15 +121,7 @@ def test_chunk_size_and_device_count_do_not_change_the_file(slice_files, tmp_pat
     config_path = tmp_path / "two_devices.toml"
     config_path.write_text(refined(SLICE))
     two_devices = tmp_path / "two.h5"
-    code = (
-        "import jax, sys; assert jax.local_device_count() == 2, jax.devices();"
-        "from vhip_jax.cli import main; sys.exit(main(sys.argv[1:]))"
-    )
-    subprocess.run(
-        [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(two_devices), "-q"],
-        check=True,
-        env=dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2"),
-    )
+    sweep_on_two_devices(config_path, two_devices)
     assert jax.local_device_count() == 1
     assert_same_file(adaptive, two_devices, bitwise=False)
 

@@ -1,16 +1,13 @@
 """Interrupted sweeps resume to the same file; results do not depend on chunking or devices."""
 
-import os
 import shutil
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import kill_sweep_when, small_config
+from helpers import kill_sweep_when, small_config, sweep_on_two_devices
 from vhip_jax.outcomes import NOT_COMPUTED
 from vhip_jax.sweep.journal import journal_dir
 from vhip_jax.sweep.output_lock import is_same_file, lock_path, output_lock
@@ -97,16 +94,7 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path, reference):
     out = tmp_path / "two_devices.h5"
     config_path = tmp_path / "sweep.toml"
     config_path.write_text(config().text)
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    code = (
-        "import jax, sys; assert jax.local_device_count() == 2, jax.devices();"
-        "from vhip_jax.cli import main; sys.exit(main(sys.argv[1:]))"
-    )
-    subprocess.run(
-        [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(out), "-q"],
-        check=True,
-        env=env,
-    )
+    sweep_on_two_devices(config_path, out)
     assert_same_results(reference, out)
 
 
