@@ -59,7 +59,7 @@ class _Lane(NamedTuple):
     solver_state: object  # the solver's own (the FSAL stage)
     error_history: tuple  # the PID controller's two previous inverse scaled errors
     extrema: dict  # running extremum of each measured result field
-    values: dict  # the VERTEX_FIELDS at y, for the in-step parabolas
+    values: dict  # the VERTEX_FIELDS at y, for the in-step parabolas (empty without them)
     num_steps: jnp.ndarray  # steps tried, accepted and rejected
     outcome: jnp.ndarray  # UNDECIDED while it runs
 
@@ -120,7 +120,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
         solver_state=solver.init(term, t0, t_next, y0, args),
         error_history=(error_1, error_2),
         extrema=measured,
-        values=_vertex_values(measured),
+        values=_vertex_values(measured) if parts.vertex else {},
         num_steps=jnp.int32(0),
         outcome=jnp.int8(UNDECIDED),
     )
@@ -222,7 +222,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         ),
         error_history=(error_1, error_2),
         extrema=extrema,
-        values=_vertex_values(measured),
+        values=_vertex_values(measured) if parts.vertex else {},
         num_steps=num_steps,
         outcome=outcome.astype(jnp.int8),
     )
