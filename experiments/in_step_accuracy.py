@@ -7,16 +7,19 @@ region studied in the limits work (g = 9.81, zf = 0.95) this prints the largest 
 error of each extremum (``min_u`` relative to ``|u| + g / zf``) for each number of in-step
 samples.
 
-    python experiments/in_step_accuracy.py [--samples 0 3 5 7] [--states 600]
+    python experiments/in_step_accuracy.py [--samples 0 3 5 3v] [--states 600]
+
+A variant ``N`` is ``in_step_samples = N`` with the samples alone, ``Nv`` the same with the
+parabolas' vertices (``in_step_vertex``, the default's ``3v``).
 """
 
 import argparse
-import dataclasses
 
 import numpy as np
 
 import vhip_jax
 from vhip_jax.cubic_height import extrema_along_cubic
+from in_step_cost import in_step_variant  # this folder's (run as a script)
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]
 FIELDS = ("min_u", "max_leg_force", "min_leg_force", "max_z", "max_leg_length")
@@ -24,7 +27,12 @@ FIELDS = ("min_u", "max_leg_force", "min_leg_force", "max_z", "max_leg_length")
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, nargs="+", default=[0, 3, 5, 7])
+    parser.add_argument(
+        "--samples",
+        nargs="+",
+        default=["0", "3", "5", "3v"],
+        help="variants: N samples alone, Nv with the vertices",
+    )
     parser.add_argument("--states", type=int, default=600, help="random states (600)")
     parser.add_argument("--path-samples", type=int, default=20001, help="points on each cubic")
     args = parser.parse_args(argv)
@@ -41,7 +49,7 @@ def main(argv=None) -> None:
     )
     exact = None
     for samples in args.samples:
-        settings = dataclasses.replace(vhip_jax.SolverSettings(), in_step_samples=samples)
+        settings = in_step_variant(vhip_jax.SolverSettings(), samples)
         result = vhip_jax.simulate_states(
             states, G, Z_FINAL, controller="orbital_energy", allow_pulling=True, settings=settings
         )
@@ -55,7 +63,7 @@ def main(argv=None) -> None:
             error = np.abs(result[name][kept] - exact[name]) / scale
             errors.append(f"{name} {error.max():.2e}")
         print(
-            f"in_step_samples {samples}: {kept.sum()} states, largest error: " + ", ".join(errors)
+            f"in-step variant {samples}: {kept.sum()} states, largest error: " + ", ".join(errors)
         )
 
 

@@ -21,6 +21,14 @@ import time
 from pathlib import Path
 
 
+def in_step_variant(settings, name: str):
+    """``settings`` with the in-step variant ``name``: ``"N"``, N samples alone; ``"Nv"``,
+    N samples with the parabolas' vertices."""
+    return dataclasses.replace(
+        settings, in_step_samples=int(name.removesuffix("v")), in_step_vertex=name.endswith("v")
+    )
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0],
@@ -42,14 +50,7 @@ def main(argv=None) -> None:
 
     config = parse_config(config_text(grid4d_axes(args.shape), None))
     states = config.grid.states(0, config.grid.size)
-    variants = {
-        name: dataclasses.replace(
-            config.settings,
-            in_step_samples=int(name.removesuffix("v")),
-            in_step_vertex=name.endswith("v"),
-        )
-        for name in args.samples
-    }
+    variants = {name: in_step_variant(config.settings, name) for name in args.samples}
 
     def sweep(settings, rows):
         for law in LAWS:
