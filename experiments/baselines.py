@@ -24,8 +24,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from vhip_jax import Outcome, get_controller
-from vhip_jax.model import ControlParameters
-from vhip_jax.outcomes import UNDECIDED
+from vhip_jax.core.model import ControlParameters
+from vhip_jax.core.outcomes import UNDECIDED
 from vhip_jax.solve.decision import classify_state
 
 PORTED_CONTROLLERS = ("orbital_energy", "clipped")

@@ -2,7 +2,8 @@
 
 Under the orbital energy controller with pulling allowed every state follows its cubic (18)
 to the foot, so the exact extrema of ``u``, the leg force and the height are known without
-integrating (:func:`vhip_jax.cubic_height.extrema_along_cubic`). For random states of the
+integrating (:func:`vhip_jax.closed_forms.cubic_height.extrema_along_cubic`). For random
+states of the
 region studied in the limits work (g = 9.81, zf = 0.95) this prints the largest relative
 error of each extremum (``min_u`` relative to ``|u| + g / zf``) for each number of in-step
 samples.
@@ -18,7 +19,7 @@ import argparse
 import numpy as np
 
 import vhip_jax
-from vhip_jax.cubic_height import extrema_along_cubic
+from vhip_jax.closed_forms.cubic_height import extrema_along_cubic
 from in_step_cost import in_step_variant  # this folder's (run as a script)
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]

@@ -63,11 +63,11 @@ E1, E2, E3, E4, E5, E6, E7 = (
     0.015151515151515152,
 )
 
-# Outcome codes of vhip_jax.outcomes.Outcome (the project is not imported: the baseline
+# Outcome codes of vhip_jax.core.outcomes.Outcome (the project is not imported: the baseline
 # stands alone).
 BALANCED, PULLED, DIVERGED, PASSED_FOOT, FELL, SINGULAR, TIMEOUT, SOLVER_FAILED = range(8)
 UNDECIDED = -2
-# vhip_jax.outcomes.BalanceTolerances defaults.
+# vhip_jax.core.outcomes.BalanceTolerances defaults.
 POSITION_TOL, VELOCITY_TOL, FOOT_DISTANCE, SINGULARITY_TOL = 1e-4, 1e-3, 1e-12, 1e-6
 
 _JIT = dict(error_model="numpy", fastmath=False, cache=False)

@@ -20,7 +20,7 @@ import numpy as np
 
 from vhip_jax import SolverSettings, get_controller
 from vhip_jax.solve.lane_queue import integrate_queue
-from vhip_jax.sweep.grid import Grid
+from vhip_jax.core.grid import Grid
 
 
 def main(argv=None) -> None:

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import vhip_jax
-from vhip_jax.defaults import G, Z_FINAL
+from vhip_jax.core.defaults import G, Z_FINAL
 
 __all__ = [
     "G",

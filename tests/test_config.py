@@ -6,7 +6,7 @@ import pytest
 
 import vhip_jax
 from helpers import ALL_CONTROLLERS, config_text
-from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
+from vhip_jax.core.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 
 GOOD = config_text(ALL_CONTROLLERS, allow_pulling=False)
 

@@ -11,8 +11,8 @@ import vhip_jax
 from helpers import config_text
 from vhip_jax import Outcome
 from vhip_jax.closed_forms import capture_point_offset
-from vhip_jax.foot import Foot, saturated_cop
-from vhip_jax.model import ControlParameters, vhip_acceleration
+from vhip_jax.core.foot import Foot, saturated_cop
+from vhip_jax.core.model import ControlParameters, vhip_acceleration
 
 G, ZF = 9.8, 1.0
 FOOT = Foot(0.1, 0.1)
@@ -144,7 +144,7 @@ def test_its_options_are_checked_and_reach_the_law():
         vhip_jax.controllers.dcm_height_controller(gain=0)
     with pytest.raises(vhip_jax.ConfigError, match="dip = 1"):
         vhip_jax.controllers.dcm_height_controller(dip=1)
-    from vhip_jax.controller_plugins import parse_reference, resolve
+    from vhip_jax.controllers.plugins import parse_reference, resolve
 
     low = resolve(parse_reference(factory, {"rise": 0.05}))
     assert low.name == "dcm_height" and "z in [0.75, 1.05] zf" in low.description

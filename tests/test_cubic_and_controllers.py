@@ -6,7 +6,7 @@ import pytest
 
 import vhip_jax
 from helpers import G, Z_FINAL
-from vhip_jax import cubic_height as cubic
+from vhip_jax.closed_forms import cubic_height as cubic
 from vhip_jax.controllers import orbital_energy_input
 
 

@@ -15,7 +15,7 @@ import pytest
 import vhip_jax
 from helpers import config_text
 from vhip_jax.controllers import saturated_controller
-from vhip_jax.limits import Limits
+from vhip_jax.core.limits import Limits
 from vhip_jax.solve import executable_cache
 from vhip_jax.solve.executable_cache import cache_key, controller_identity, load_or_compile
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from vhip_jax.result_fields import FIELDS_BY_NAME, SOLVER_FIELDS
+from vhip_jax.core.result_fields import FIELDS_BY_NAME, SOLVER_FIELDS
 from vhip_jax.sweep import local_executor
 from vhip_jax.sweep.chunk_task import PendingChunk
 

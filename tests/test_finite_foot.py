@@ -8,7 +8,7 @@ import vhip_jax
 from helpers import config_text
 from vhip_jax import Outcome
 from vhip_jax.closed_forms import capture_point_offset
-from vhip_jax.foot import Foot
+from vhip_jax.core.foot import Foot
 
 LAWS = ["orbital_energy", "orbital_energy_cop", "lip_capture"]
 REFERENCE = {

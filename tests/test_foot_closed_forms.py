@@ -10,8 +10,8 @@ from vhip_jax.closed_forms import (
     orbital_energy_condition,
     orbital_energy_cop_condition,
 )
-from vhip_jax.foot import Foot
-from vhip_jax.foot_closed_forms import best_constant_cop_condition
+from vhip_jax.core.foot import Foot
+from vhip_jax.closed_forms.finite_foot import best_constant_cop_condition
 
 FEET = [Foot(0.05, 0.1), Foot(0.1, 0.1)]
 MODELS = [(9.8, 1.0), (3.7, 0.8)]  # (g [m/s^2], zf [m])

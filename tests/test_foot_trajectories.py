@@ -10,7 +10,7 @@ import vhip_jax
 from helpers import config_text
 from vhip_jax import Outcome
 from vhip_jax.cli import main
-from vhip_jax.foot import Foot
+from vhip_jax.core.foot import Foot
 from vhip_jax.solve.trajectory_file import COLUMNS
 
 #: lip_capture balances it on the foot [-0.1, 0.1] (capture point 0.052 m) and not without.

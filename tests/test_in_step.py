@@ -8,8 +8,8 @@ import pytest
 
 import vhip_jax
 from helpers import states_toward_the_foot
-from vhip_jax.cubic_height import extrema_along_cubic
-from vhip_jax.result_fields import FIELDS_BY_NAME
+from vhip_jax.closed_forms.cubic_height import extrema_along_cubic
+from vhip_jax.core.result_fields import FIELDS_BY_NAME
 from vhip_jax.solve.in_step import parabola_vertex
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m], as in tests/test_limits.py

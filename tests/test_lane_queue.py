@@ -10,7 +10,7 @@ import pytest
 
 import vhip_jax
 from helpers import G, Z_FINAL
-from vhip_jax.result_fields import SOLVER_FIELDS
+from vhip_jax.core.result_fields import SOLVER_FIELDS
 from vhip_jax.solve.lane_queue import integrate_queue
 from vhip_jax.solve.problem import augmented_state, problem_functions, trajectory_args
 from vhip_jax.solve.trajectory import solve_outcome, solve_trajectory

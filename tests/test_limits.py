@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from vhip_jax.cubic_height import extrema_along_cubic as exact_extrema
+from vhip_jax.closed_forms.cubic_height import extrema_along_cubic as exact_extrema
 from helpers import config_text, states_toward_the_foot
 from vhip_jax import closed_forms
-from vhip_jax.limits import Limits
+from vhip_jax.core.limits import Limits
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]: the setting, away from the paper's
 OUTCOME = vhip_jax.Outcome

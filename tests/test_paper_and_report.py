@@ -9,7 +9,7 @@ import pytest
 
 import vhip_jax
 from helpers import G, config_text
-from vhip_jax.analysis import paper
+from vhip_jax.workflows import paper
 from vhip_jax.cli import main
 from vhip_jax.sweep import local_executor
 

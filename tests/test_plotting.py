@@ -11,7 +11,7 @@ import vhip_jax
 from helpers import G, config_text, small_config
 from vhip_jax.cli import main
 from vhip_jax.cli.types import parse_fix
-from vhip_jax.outcomes import LIMIT_OUTCOMES
+from vhip_jax.core.outcomes import LIMIT_OUTCOMES
 from vhip_jax.plotting import (
     fig5_figure,
     fig6_figure,

@@ -12,11 +12,11 @@ import pytest
 import vhip_jax
 from helpers import config_text
 from vhip_jax.analysis.beyond_paper import beyond_markdown, extreme_actions
-from vhip_jax.analysis.report import Member
-from vhip_jax.analysis.report_page import refine_note
+from vhip_jax.workflows.report import Member
+from vhip_jax.workflows.report_page import refine_note
 from vhip_jax.cli import main
-from vhip_jax.outcomes import NOT_COMPUTED
-from vhip_jax.result_fields import FIELDS_BY_NAME
+from vhip_jax.core.outcomes import NOT_COMPUTED
+from vhip_jax.core.result_fields import FIELDS_BY_NAME
 
 CONTROLLERS = ("orbital_energy", "clipped")
 GRID = {"x0": (-0.5, 0.5, 41), "xd0": (-1.5, 1.5, 41)}

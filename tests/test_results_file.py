@@ -8,7 +8,7 @@ import pytest
 
 import vhip_jax
 from helpers import FIG6_GRID, G, Z_FINAL, small_config
-from vhip_jax.sweep.grid import AXIS_LONG_NAMES, AXIS_NAMES, flat_range_slabs, slab_shape
+from vhip_jax.core.grid import AXIS_LONG_NAMES, AXIS_NAMES, flat_range_slabs, slab_shape
 
 #: What a point-foot sweep stores: the closed forms of a finite foot are left out.
 POINT_FOOT_FORMS = [f for f in vhip_jax.CLOSED_FORMS.values() if not f.needs_foot]

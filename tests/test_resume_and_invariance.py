@@ -8,7 +8,7 @@ import pytest
 
 import vhip_jax
 from helpers import kill_sweep_when, small_config, sweep_on_two_devices
-from vhip_jax.outcomes import NOT_COMPUTED
+from vhip_jax.core.outcomes import NOT_COMPUTED
 from vhip_jax.sweep.journal import journal_dir
 from vhip_jax.sweep.output_lock import is_same_file, lock_path, output_lock
 

@@ -14,24 +14,24 @@ import importlib
 _PUBLIC = {
     "CLOSED_FORMS": "vhip_jax.closed_forms",
     "CONTROLLERS": "vhip_jax.controllers",
-    "RESULT_FIELDS": "vhip_jax.result_fields",
-    "BalanceTolerances": "vhip_jax.outcomes",
+    "RESULT_FIELDS": "vhip_jax.core.result_fields",
+    "BalanceTolerances": "vhip_jax.core.outcomes",
     "ClosedForm": "vhip_jax.closed_forms",
-    "ConfigError": "vhip_jax.errors",
-    "ControlParameters": "vhip_jax.model",
+    "ConfigError": "vhip_jax.core.errors",
+    "ControlParameters": "vhip_jax.core.model",
     "Controller": "vhip_jax.controllers",
     "DaskExecutor": "vhip_jax.sweep.dask_executor",
     "LocalExecutor": "vhip_jax.sweep.local_executor",
-    "Outcome": "vhip_jax.outcomes",
-    "ResultField": "vhip_jax.result_fields",
-    "ResultFileError": "vhip_jax.errors",
+    "Outcome": "vhip_jax.core.outcomes",
+    "ResultField": "vhip_jax.core.result_fields",
+    "ResultFileError": "vhip_jax.core.errors",
     "SolverSettings": "vhip_jax.solve.settings",
     "SweepConfig": "vhip_jax.sweep.config",
     "SweepResult": "vhip_jax.sweep.result_file",
     "Trajectory": "vhip_jax.solve.trajectory",
-    "UnknownNameError": "vhip_jax.errors",
-    "UsageError": "vhip_jax.errors",
-    "VhipError": "vhip_jax.errors",
+    "UnknownNameError": "vhip_jax.core.errors",
+    "UsageError": "vhip_jax.core.errors",
+    "VhipError": "vhip_jax.core.errors",
     "compare_result": "vhip_jax.analysis.comparison",
     "get_closed_form": "vhip_jax.closed_forms",
     "get_controller": "vhip_jax.controllers",
@@ -39,7 +39,7 @@ _PUBLIC = {
     "open_result": "vhip_jax.analysis.xarray_result",
     "outcome_names": "vhip_jax.analysis.xarray_result",
     "parse_config": "vhip_jax.sweep.config",
-    "plot_outcomes": "vhip_jax.analysis.xarray_result",
+    "plot_outcomes": "vhip_jax.plotting.xarray_outcomes",
     "read_result_file": "vhip_jax.sweep.result_file",
     "run_sweep": "vhip_jax.sweep.run",
     "simulate_states": "vhip_jax.solve.dispatch",
@@ -51,7 +51,7 @@ __all__ = sorted(_PUBLIC) + ["__version__"]
 
 def __getattr__(name: str):
     if name == "__version__":
-        from vhip_jax.sweep.result_file import package_version
+        from vhip_jax.core.version import package_version
 
         return package_version()
     if name in _PUBLIC:

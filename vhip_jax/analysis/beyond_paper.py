@@ -21,7 +21,7 @@ from vhip_jax.analysis.foot_regions import (
     plane_at,
 )
 from vhip_jax.closed_forms import REGION
-from vhip_jax.outcomes import LIMIT_OUTCOMES
+from vhip_jax.core.outcomes import LIMIT_OUTCOMES
 
 #: The peaks reported, as (result field, label, unit).
 PEAKS = (

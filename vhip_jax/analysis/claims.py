@@ -10,8 +10,8 @@ import numpy as np
 
 from vhip_jax import closed_forms
 from vhip_jax.analysis.thresholds import empirical_ratio_threshold
-from vhip_jax.defaults import G, Z_FINAL
-from vhip_jax.outcomes import Outcome
+from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.outcomes import Outcome
 from vhip_jax.solve.dispatch import simulate_states
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 from vhip_jax.solve.trajectory import simulate_trajectory

@@ -3,8 +3,8 @@
 import numpy as np
 
 from vhip_jax.closed_forms import REGION, ClosedForm
-from vhip_jax.errors import ResultFileError
-from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
+from vhip_jax.core.errors import ResultFileError
+from vhip_jax.core.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 
 
 def outcome_counts(outcome: np.ndarray) -> dict:

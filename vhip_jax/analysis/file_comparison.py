@@ -9,9 +9,9 @@ count as ``NOT_COMPUTED``.
 
 import numpy as np
 
-from vhip_jax.errors import ResultFileError, UsageError
-from vhip_jax.outcomes import NOT_COMPUTED_NAME
-from vhip_jax.sweep.grid import AXIS_NAMES
+from vhip_jax.core.errors import ResultFileError, UsageError
+from vhip_jax.core.outcomes import NOT_COMPUTED_NAME
+from vhip_jax.core.grid import AXIS_NAMES
 
 
 def check_same_grid(a, b) -> None:

@@ -11,8 +11,8 @@ balance. Counts are over the computed states of a plane (a 2D slice, axes ``x0, 
 import numpy as np
 
 from vhip_jax.closed_forms import capture_band
-from vhip_jax.plotting.slices import resolve_slice
-from vhip_jax.sweep.grid import AXIS_NAMES
+from vhip_jax.core.grid_slice import resolve_slice
+from vhip_jax.core.grid import AXIS_NAMES
 
 #: The controller whose region is the band (a constant height, the CoP steering the
 #: capture point).
@@ -35,7 +35,7 @@ def capture_band_mask(result) -> np.ndarray:
 
 def plane_at(result, z0=None, zd0: float = 0.0):
     """The ``(x0, xd0)`` plane nearest ``z0`` (default ``z_final``) and ``zd0`` (a
-    :class:`vhip_jax.plotting.slices.Slice`)."""
+    :class:`vhip_jax.core.grid_slice.Slice`)."""
     wanted = {"z0": result.z_final if z0 is None else z0, "zd0": zd0}
     nearest = {
         name: float(axis[int(np.argmin(np.abs(axis - wanted[name])))])

@@ -3,8 +3,8 @@
 import numpy as np
 
 from vhip_jax.analysis.comparison import compare_result
-from vhip_jax.result_fields import FIELDS_BY_NAME
-from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
+from vhip_jax.core.result_fields import FIELDS_BY_NAME
+from vhip_jax.core.grid import AXIS_NAMES, AXIS_UNITS
 
 
 def _field_range(name, values, known) -> str:

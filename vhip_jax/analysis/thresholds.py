@@ -9,10 +9,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from vhip_jax.outcomes import Outcome
+from vhip_jax.core.outcomes import Outcome
 from vhip_jax.solve.dispatch import simulate_states
 from vhip_jax.solve.settings import SolverSettings
-from vhip_jax.controller_plugins import as_controller
+from vhip_jax.controllers.plugins import as_controller
 
 
 class RayThresholds(NamedTuple):

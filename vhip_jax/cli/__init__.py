@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
-from vhip_jax.errors import ResultFileBroken, VhipError
+from vhip_jax.core.errors import ResultFileBroken, VhipError
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,8 +7,8 @@ import numpy as np
 
 from vhip_jax.cli.sweep_commands import add_option_argument, controller_from_arguments
 from vhip_jax.cli.types import float_list, positive_float, positive_int
-from vhip_jax.defaults import G, Z_FINAL
-from vhip_jax.errors import UsageError
+from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.errors import UsageError
 
 
 def cmd_compare(args) -> int:

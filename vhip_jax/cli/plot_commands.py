@@ -14,8 +14,8 @@ from vhip_jax.cli.types import (
     parse_state,
     positive_float,
 )
-from vhip_jax.defaults import G, Z_FINAL
-from vhip_jax.errors import UsageError
+from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.errors import UsageError
 
 FIGURE_HELP = (
     "fig6: the (x0, xd0) plane at zd0 = 0, z0 = z_final with every closed form (the LIP line "

@@ -5,8 +5,8 @@ import dataclasses
 from pathlib import Path
 
 from vhip_jax.cli.types import finite_float, parse_options, positive_float, positive_int
-from vhip_jax.defaults import G, Z_FINAL
-from vhip_jax.errors import UsageError
+from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.errors import UsageError
 
 TRAJECTORY_SUFFIXES = (".csv", ".h5", ".hdf5")
 
@@ -15,7 +15,7 @@ def controller_from_arguments(path: str, options=None, config=None):
     """The controller a ``--controller`` argument names (built-in or plug-in path) with
     its ``--option`` values, or, when a ``--config`` names it, with the config's options,
     adapted to the config's limits."""
-    from vhip_jax.controller_plugins import parse_reference, resolve
+    from vhip_jax.controllers.plugins import parse_reference, resolve
 
     if config is None:
         return resolve(parse_reference(path, parse_options(options)))
@@ -146,7 +146,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_paper(args) -> int:
-    from vhip_jax.analysis.paper import reproduce_paper
+    from vhip_jax.workflows.paper import reproduce_paper
 
     reproduce_paper(
         args.output,
@@ -160,7 +160,7 @@ def cmd_paper(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from vhip_jax.analysis.report import write_report
+    from vhip_jax.workflows.report import write_report
 
     print(f"wrote {write_report(args.inputs, args.output, quiet=args.quiet)}")
     return 0

@@ -9,8 +9,8 @@ import math
 import re
 import tomllib
 
-from vhip_jax.errors import UsageError
-from vhip_jax.sweep.grid import AXIS_NAMES
+from vhip_jax.core.errors import UsageError
+from vhip_jax.core.grid import AXIS_NAMES
 
 #: A comma-separated list of numbers whose first one is negative, e.g. ``-0.3,1,0.8,0``:
 #: read as a value, not as an option (argparse only knows plain negative numbers).

@@ -44,7 +44,7 @@ def draw_controller_disagreement(ax, x, y, cut, result, name, color, removed=Non
     and their legend handle (none unless it is compared with a region).
 
     Args:
-        cut: the :class:`vhip_jax.plotting.slices.Slice` drawn.
+        cut: the :class:`vhip_jax.core.grid_slice.Slice` drawn.
         removed: the states of the plane that the limits remove from the region (a file
             swept under ``[limits]``): left out, the rest counted as not explained by them.
     """

@@ -17,7 +17,7 @@ from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
 from vhip_jax.plotting.plane_drawing import dress_plane, draw_level
-from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import (
     LINE_COLORS,
     axis_label,

@@ -18,7 +18,7 @@ from vhip_jax.plotting.plane_drawing import (
     model_text,
     selected_controllers,
 )
-from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import (
     AXIS_SYMBOLS,
     axis_label,

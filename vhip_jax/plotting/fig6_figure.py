@@ -12,7 +12,7 @@ from vhip_jax.plotting.plane_drawing import (
     finish_plane,
     selected_controllers,
 )
-from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import check_output_path, save_figure
 
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)

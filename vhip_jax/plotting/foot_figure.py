@@ -20,7 +20,7 @@ from vhip_jax.analysis.foot_regions import (
     capture_band_mask,
     plane_at,
 )
-from vhip_jax.errors import UsageError
+from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.fig6_foot import draw_band_edges
 from vhip_jax.plotting.plane_drawing import draw_cells, dress_plane, line_color, model_text
 from vhip_jax.plotting.style import check_output_path, save_figure, states_text

@@ -18,9 +18,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from vhip_jax.analysis.comparison import kept_fraction
-from vhip_jax.errors import UsageError
+from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.plane_drawing import draw_cells, draw_closed_form, model_text
-from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
 
 import matplotlib  # noqa: E402  (after style, which selects the backend)

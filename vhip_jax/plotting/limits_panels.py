@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.patches import Patch
 
 from vhip_jax.closed_forms import REGION
-from vhip_jax.outcomes import LIMIT_OUTCOMES
+from vhip_jax.core.outcomes import LIMIT_OUTCOMES
 from vhip_jax.plotting.closed_form_comparison import (
     compared_with_line,
     draw_controller_disagreement,

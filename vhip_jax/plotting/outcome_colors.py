@@ -1,7 +1,7 @@
 """The colour of each outcome, apart from :mod:`vhip_jax.plotting.style` so that notebook
 plots (:func:`vhip_jax.plot_outcomes`) use them without selecting the Agg backend."""
 
-from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
+from vhip_jax.core.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 
 #: Colour of each outcome code and of states not computed yet.
 OUTCOME_COLORS = {

@@ -11,7 +11,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import REGION
-from vhip_jax.errors import ResultFileError
+from vhip_jax.core.errors import ResultFileError
 from vhip_jax.plotting.style import LINE_COLORS, REGION_COLORS, axis_label, cycled
 
 

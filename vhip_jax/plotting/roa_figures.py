@@ -15,7 +15,7 @@ entries say: a region's boundary, or a line) only appear beside them. What the p
 figures share is in :mod:`vhip_jax.plotting.plane_drawing`.
 """
 
-from vhip_jax.errors import UsageError
+from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.fig5_figure import plot_fig5
 from vhip_jax.plotting.fig6_figure import plot_fig6
 from vhip_jax.plotting.slice_figure import plot_slice

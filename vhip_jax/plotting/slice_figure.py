@@ -8,7 +8,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from vhip_jax.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
+from vhip_jax.core.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
     completeness_note,
@@ -17,7 +17,7 @@ from vhip_jax.plotting.plane_drawing import (
     model_text,
     selected_controllers,
 )
-from vhip_jax.plotting.slices import resolve_slice
+from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import OUTCOME_COLORS, axis_label, check_output_path, save_figure
 
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)

@@ -8,13 +8,12 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 
-from vhip_jax.errors import UsageError  # noqa: E402
+from vhip_jax.core.errors import UsageError  # noqa: E402
 from vhip_jax.plotting.outcome_colors import OUTCOME_COLORS  # noqa: E402, F401  (re-exported)
-from vhip_jax.sweep.grid import AXIS_UNITS  # noqa: E402
+from vhip_jax.core.grid import AXIS_SYMBOLS, AXIS_UNITS  # noqa: E402, F401  (re-exported)
 
 OUTPUT_SUFFIXES = (".png", ".pdf")
 DPI = 150
-AXIS_SYMBOLS = {"x0": r"$x_0$", "z0": r"$z_0$", "xd0": r"$\dot x_0$", "zd0": r"$\dot z_0$"}
 #: Fill colours of simulated regions, taken in the order of a file's controllers.
 REGION_COLORS = ("#fd8d3c", "#9ecae1", "tab:green", "#bcbddc", "#fdd0a2", "#c7e9c0", "#d9d9d9")
 #: Line and marker colours, in the same order.

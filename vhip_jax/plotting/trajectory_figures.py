@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vhip_jax.defaults import G, Z_FINAL
+from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.plotting.style import LINE_COLORS, check_output_path, cycled, save_figure
 
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)

@@ -4,19 +4,19 @@ Classification looks only at the simulated state and the commanded input, never 
 closed-form conditions the map is compared with.
 """
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import jax.numpy as jnp
 
-from vhip_jax.foot import Foot
-from vhip_jax.limits import Limits, force_broken, leg_length_broken, slipping
-from vhip_jax.model import lever_state
-from vhip_jax.outcomes import UNDECIDED, Outcome
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.limits import Limits, force_broken, leg_length_broken, slipping
+from vhip_jax.core.model import lever_state
+from vhip_jax.core.outcomes import UNDECIDED, Outcome
 
 
 def instant_events(state, u, g, limits: Limits, allow_pulling: bool) -> list:
     """``(condition, outcome)`` of the failures that can happen at any instant, also inside
-    a step, in their order (:data:`vhip_jax.outcomes.DECISION_ORDER`): the limits, then
+    a step, in their order (:data:`vhip_jax.core.outcomes.DECISION_ORDER`): the limits, then
     ``u < 0`` under unilateral contact."""
     return limit_events(state, u, g, limits, allow_pulling) + pull_events(u, allow_pulling)
 
@@ -84,10 +84,10 @@ def classify_state(
         allow_pulling: whether ``u < 0`` is applied rather than a failure (static).
         tolerances: :class:`BalanceTolerances`.
         g: gravitational acceleration [m/s^2] (for the force limits).
-        limits: the :class:`vhip_jax.limits.Limits` (static).
+        limits: the :class:`vhip_jax.core.limits.Limits` (static).
         cop, cop_initial: the CoP ``r`` [m] at the state and at the start (inside the
             foot), None for a law without one (the ankle).
-        foot: the :class:`vhip_jax.foot.Foot` (static).
+        foot: the :class:`vhip_jax.core.foot.Foot` (static).
         constant_cop: whether the law holds its CoP still (static).
 
     With the ankle or a CoP held still, the point-foot rules hold in ``x - r``. With a CoP

@@ -13,18 +13,18 @@ number of devices.
 
 import functools
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from vhip_jax.defaults import LANES_PER_DEVICE
+from vhip_jax.core.defaults import LANES_PER_DEVICE
 from vhip_jax.solve.executable_cache import cache_key, load_or_compile
 from vhip_jax.solve.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
 from vhip_jax.solve.problem import DTYPES
 from vhip_jax.solve.settings import SolverSettings
-from vhip_jax.controller_plugins import as_controller
+from vhip_jax.controllers.plugins import as_controller
 
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 

@@ -21,12 +21,12 @@ from the spacing, not the interpolant.
 
 from typing import NamedTuple
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import jax.numpy as jnp
 
-from vhip_jax.outcomes import UNDECIDED
-from vhip_jax.result_fields import MAX, MEASURED_FIELDS, VERTEX_FIELDS
+from vhip_jax.core.outcomes import UNDECIDED
+from vhip_jax.core.result_fields import MAX, MEASURED_FIELDS, VERTEX_FIELDS
 
 
 class InStep(NamedTuple):

@@ -18,16 +18,16 @@ controller and stopping event (``tests/test_lane_queue.py`` compares the two).
 import functools
 from typing import NamedTuple
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import diffrax
 import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
 
-from vhip_jax.foot import Foot
-from vhip_jax.outcomes import IDLE_LANE, UNDECIDED, Outcome
-from vhip_jax.result_fields import MEASURED_FIELDS, VERTEX_FIELDS
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.outcomes import IDLE_LANE, UNDECIDED, Outcome
+from vhip_jax.core.result_fields import MEASURED_FIELDS, VERTEX_FIELDS
 from vhip_jax.solve.problem import (
     SOLVERS,
     TrajectoryArgs,
@@ -316,7 +316,7 @@ def integrate_queue(
 
     Returns:
         Per-state results keyed by the solver's result fields
-        (``vhip_jax.result_fields.SOLVER_FIELDS``) and ``final_state``, each of shape
+        (``vhip_jax.core.result_fields.SOLVER_FIELDS``) and ``final_state``, each of shape
         ``(capacity,)`` (``(capacity, 4)``); rows from ``count`` on are undefined.
     """
     if queue.shape[0] % lanes:

@@ -17,16 +17,16 @@ Each trajectory stops at the first accepted step end where
 
 from typing import NamedTuple
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import diffrax
 import jax.numpy as jnp
 import optimistix as optx
 
 from vhip_jax.controllers import Controller
-from vhip_jax.foot import Foot, cop_saturation, saturated_cop
-from vhip_jax.model import ControlParameters, lever_state, vhip_acceleration
-from vhip_jax.result_fields import COP_SATURATION, MEASURED_FIELDS
+from vhip_jax.core.foot import Foot, cop_saturation, saturated_cop
+from vhip_jax.core.model import ControlParameters, lever_state, vhip_acceleration
+from vhip_jax.core.result_fields import COP_SATURATION, MEASURED_FIELDS
 from vhip_jax.solve.decision import classify_state, first_match, instant_events
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
@@ -142,7 +142,7 @@ def problem_functions(controller: Controller, allow_pulling: bool, settings: Sol
 
     ``vector_field(t, y, args)``: derivative of the augmented vector ``y``;
     ``measure(y, args)``: ``(u, measured)``, the input and a dict of the values of the
-    measured result fields (``vhip_jax.result_fields.MEASURED_FIELDS``) at ``y``;
+    measured result fields (``vhip_jax.core.result_fields.MEASURED_FIELDS``) at ``y``;
     ``decide(state, args, u=None)``: an :class:`Outcome` code or ``UNDECIDED``;
     ``sample_code(state, u, args)``: the failures possible at any instant (limits, u < 0),
     tested inside steps; ``observe(state, args)``: ``(u, r, lever)``, the input, the CoP

@@ -2,9 +2,9 @@
 
 import dataclasses
 
-from vhip_jax.foot import Foot
-from vhip_jax.limits import Limits
-from vhip_jax.outcomes import BalanceTolerances
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.limits import Limits
+from vhip_jax.core.outcomes import BalanceTolerances
 
 #: Runge-Kutta methods by config name. The plain names run diffrax's tableaus with unrolled
 #: stages (several times faster under vmap, see ``unrolled_runge_kutta``); ``*_diffrax``

@@ -4,16 +4,16 @@ import dataclasses
 import functools
 from typing import NamedTuple
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import diffrax
 import jax
 import jax.numpy as jnp
 
-from vhip_jax.controller_plugins import as_controller
+from vhip_jax.controllers.plugins import as_controller
 from vhip_jax.controllers import Controller
-from vhip_jax.model import normalized_leg_force
-from vhip_jax.outcomes import UNDECIDED, Outcome
+from vhip_jax.core.model import normalized_leg_force
+from vhip_jax.core.outcomes import UNDECIDED, Outcome
 from vhip_jax.solve.problem import (
     SOLVERS,
     augmented_state,

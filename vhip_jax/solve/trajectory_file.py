@@ -5,7 +5,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from vhip_jax.errors import UsageError
+from vhip_jax.core.errors import UsageError
 
 #: ``r``: the centre of pressure (0 for a point foot or a law without a CoP).
 COLUMNS = ("t", "x", "z", "xd", "zd", "u", "leg_force", "r")

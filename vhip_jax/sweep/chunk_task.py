@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from vhip_jax.result_fields import stored_arrays
+from vhip_jax.core.result_fields import stored_arrays
 from vhip_jax.sweep.config import SweepConfig, parse_config
 
 

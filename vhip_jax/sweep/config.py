@@ -1,6 +1,6 @@
 """Sweep configurations: TOML files read with ``tomllib`` and validated strictly.
 
-Every problem is a :class:`vhip_jax.errors.ConfigError` with a one-line message naming
+Every problem is a :class:`vhip_jax.core.errors.ConfigError` with a one-line message naming
 the key, the value and what is allowed. Unknown keys are errors: a typo must not be
 silently ignored.
 """
@@ -13,15 +13,15 @@ from pathlib import Path
 
 import numpy as np
 
-from vhip_jax.controller_plugins import ControllerReference, parse_reference, resolve
+from vhip_jax.controllers.plugins import ControllerReference, parse_reference, resolve
 from vhip_jax.controllers import CONTROLLERS, Controller
-from vhip_jax.defaults import CHUNK_SIZE, LANES_PER_DEVICE
-from vhip_jax.errors import ConfigError
-from vhip_jax.foot import Foot
-from vhip_jax.limits import Limits, check_fixed_point
-from vhip_jax.outcomes import DECISION_RULE, BalanceTolerances
+from vhip_jax.core.defaults import CHUNK_SIZE, LANES_PER_DEVICE
+from vhip_jax.core.errors import ConfigError
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.limits import Limits, check_fixed_point
+from vhip_jax.core.outcomes import DECISION_RULE, BalanceTolerances
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
-from vhip_jax.sweep.grid import AXIS_NAMES, Grid
+from vhip_jax.core.grid import AXIS_NAMES, Grid
 from vhip_jax.sweep.refinement import RefineSettings
 
 #: Where a sweep's chunks ran: part of the fingerprint, since float fields may differ in
@@ -82,7 +82,7 @@ class SweepConfig:
         a wrong resume). It includes each plug-in's identity (path, options, source hash),
         the lane count and the executor (``"local"`` or ``"dask"``), whose float results
         may differ in their last bits, and the version of the decision rule
-        (:data:`vhip_jax.outcomes.DECISION_RULE`)."""
+        (:data:`vhip_jax.core.outcomes.DECISION_RULE`)."""
         if executor not in EXECUTORS:
             raise ValueError(f"executor {executor!r}: one of {', '.join(EXECUTORS)}")
         settings = dataclasses.asdict(self.settings)

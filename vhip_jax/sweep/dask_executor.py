@@ -16,7 +16,7 @@ import hashlib
 import uuid
 
 from vhip_jax.sweep.chunk_task import compute_chunk
-from vhip_jax.errors import UsageError
+from vhip_jax.core.errors import UsageError
 
 
 class DaskExecutor:

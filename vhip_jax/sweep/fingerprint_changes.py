@@ -11,8 +11,8 @@ in the fingerprint.
 
 import json
 
-from vhip_jax.limits import Limits
-from vhip_jax.outcomes import BalanceTolerances
+from vhip_jax.core.limits import Limits
+from vhip_jax.core.outcomes import BalanceTolerances
 
 #: Fingerprint key -> how the config names it.
 _TOP_LEVEL = {

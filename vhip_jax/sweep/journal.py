@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vhip_jax.errors import ResultFileError
+from vhip_jax.core.errors import ResultFileError
 
 
 def journal_dir(result_path) -> Path:

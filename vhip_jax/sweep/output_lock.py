@@ -14,7 +14,7 @@ import fcntl
 import os
 from pathlib import Path
 
-from vhip_jax.errors import ResultFileError
+from vhip_jax.core.errors import ResultFileError
 
 
 def lock_path(result_path) -> Path:

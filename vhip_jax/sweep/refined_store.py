@@ -16,9 +16,9 @@ import json
 import h5py
 import numpy as np
 
-from vhip_jax.errors import ResultFileError
-from vhip_jax.outcomes import Outcome
-from vhip_jax.result_fields import RESULT_FIELDS
+from vhip_jax.core.errors import ResultFileError
+from vhip_jax.core.outcomes import Outcome
+from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.result_file import (
     CLOSED_FORM_GROUP,
     INTEGRATED_GROUP,

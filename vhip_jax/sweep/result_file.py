@@ -4,7 +4,7 @@ Layout:
 - root datasets ``x0``, ``z0``, ``xd0``, ``zd0``: 1-D increasing dimension scales with
   ``units`` and ``long_name``;
 - one group per controller (``/orbital_energy``, ...; a plug-in's group is its ``name``)
-  holding one dataset per result field (``vhip_jax.result_fields.RESULT_FIELDS``: ``outcome``
+  holding one dataset per result field (``vhip_jax.core.result_fields.RESULT_FIELDS``: ``outcome``
   as int8 with ``flag_values``/``flag_meanings``, ``balanced``, ``min_u``, ...), each of
   shape ``(len(x0), len(z0), len(xd0), len(zd0))`` with the four scales attached and
   ``units``, ``long_name`` and the fill value of states not computed yet; group attributes
@@ -29,14 +29,13 @@ only dense ``outcome``, ``balanced`` and ``simulated`` (1 integrated, 0 inferred
 each array when first asked for: the fields of a refined file as dense arrays, NaN (an
 integer field: its fill value) at the inferred states.
 
-Every failure to read is a :class:`vhip_jax.errors.ResultFileError` naming the file and
+Every failure to read is a :class:`vhip_jax.core.errors.ResultFileError` naming the file and
 what it lacks.
 """
 
 import dataclasses
 import json
 from collections.abc import Mapping
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import h5py
@@ -44,11 +43,12 @@ import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
 from vhip_jax.controllers import CONTROLLERS, Controller
-from vhip_jax.errors import ResultFileError
-from vhip_jax.foot import Foot
-from vhip_jax.outcomes import Outcome
-from vhip_jax.result_fields import FIELDS_BY_NAME, RESULT_FIELDS
-from vhip_jax.sweep.grid import (
+from vhip_jax.core.errors import ResultFileError
+from vhip_jax.core.version import package_version
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.outcomes import Outcome
+from vhip_jax.core.result_fields import FIELDS_BY_NAME, RESULT_FIELDS
+from vhip_jax.core.grid import (
     AXIS_LONG_NAMES,
     AXIS_NAMES,
     AXIS_UNITS,
@@ -74,14 +74,6 @@ REFINE_PHASES = ("lattice", "refine", "faces", "audit", "audit refine")
 #: Elements per HDF5 chunk of the dense int8 arrays of a boundary-adaptive sweep (written
 #: whole at the end, read whole).
 LARGE_CHUNK = 1 << 20
-
-
-def package_version() -> str:
-    """The installed vhip_jax version (``"unknown"`` when run from an uninstalled tree)."""
-    try:
-        return version("vhip_jax")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def _attach_scales(dataset, scales):

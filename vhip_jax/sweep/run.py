@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vhip_jax.errors import ResultFileError, UsageError
+from vhip_jax.core.errors import ResultFileError, UsageError
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
 from vhip_jax.sweep.output_lock import output_lock

@@ -5,7 +5,7 @@ is complete; the store keeps the crash-safe journal (:mod:`.journal`) and the HD
 (:mod:`.result_file`) in step and checks the fingerprint on resume. A chunk goes to the
 journal first and then to the HDF5 file, so whatever fails (a full disk, a lost
 permission, a vanished folder) the finished chunks survive and ``--resume`` continues.
-Every such failure is one :class:`vhip_jax.errors.ResultFileError` line naming the file,
+Every such failure is one :class:`vhip_jax.core.errors.ResultFileError` line naming the file,
 what failed and how to continue.
 """
 
@@ -20,9 +20,9 @@ import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS
-from vhip_jax.errors import ResultFileBroken, ResultFileError
-from vhip_jax.foot import Foot
-from vhip_jax.result_fields import RESULT_FIELDS
+from vhip_jax.core.errors import ResultFileBroken, ResultFileError
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
 from vhip_jax.sweep.result_file import (

@@ -20,9 +20,9 @@ import numpy as np
 
 from vhip_jax.analysis.comparison import compare_result
 from vhip_jax.analysis.file_comparison import compare_controllers
-from vhip_jax.analysis.report_page import write_pages
+from vhip_jax.workflows.report_page import write_pages
 from vhip_jax.closed_forms import REGION
-from vhip_jax.errors import UsageError, VhipError
+from vhip_jax.core.errors import UsageError, VhipError
 from vhip_jax.plotting.family_figures import (
     own_slice,
     plot_controller_pair,
@@ -30,7 +30,7 @@ from vhip_jax.plotting.family_figures import (
     plot_transitions,
 )
 from vhip_jax.sweep.config import load_config, parse_config
-from vhip_jax.sweep.grid import AXIS_NAMES
+from vhip_jax.core.grid import AXIS_NAMES
 from vhip_jax.sweep.result_file import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 

@@ -11,9 +11,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from vhip_jax.limits import friction_ratio, leg_length
-from vhip_jax.model import normalized_leg_force
-from vhip_jax.outcomes import NOT_COMPUTED, Outcome
+from vhip_jax.core.limits import friction_ratio, leg_length
+from vhip_jax.core.model import normalized_leg_force
+from vhip_jax.core.outcomes import NOT_COMPUTED, Outcome
 
 #: How a measured quantity is reduced along a trajectory.
 MIN, MAX = "min", "max"

@@ -9,7 +9,7 @@ so the system is solvable for ``x0 != 0`` (but ill-conditioned as ``x0 -> 0``).
 All functions broadcast over leading axes and work on NumPy or JAX arrays.
 """
 
-from vhip_jax import float64  # noqa: F401  (before any array is made)
+import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import jax.numpy as jnp
 import numpy as np

@@ -22,8 +22,8 @@ import json
 import re
 
 from vhip_jax.controllers import CONTROLLERS, Controller
-from vhip_jax.errors import ConfigError
-from vhip_jax.limits import Limits
+from vhip_jax.core.errors import ConfigError
+from vhip_jax.core.limits import Limits
 
 _IMPORT_PATH = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
 
@@ -198,12 +198,12 @@ def _resolve(reference: ControllerReference) -> Controller:
 def check_traceable(controller: Controller, where: str) -> None:
     """Trace the controller's functions under ``vmap`` in float64 and float32 (no
     numbers are computed); a one-line :class:`ConfigError` if that fails."""
-    from vhip_jax import float64  # noqa: F401  (before any array is made)
+    import vhip_jax.float64  # noqa: F401  (before any array is made)
 
     import jax
     import jax.numpy as jnp
 
-    from vhip_jax.model import ControlParameters
+    from vhip_jax.core.model import ControlParameters
 
     for dtype in (jnp.float64, jnp.float32):
         states = jax.ShapeDtypeStruct((8, 4), dtype)

@@ -4,9 +4,8 @@ import dataclasses
 
 import numpy as np
 
-from vhip_jax.errors import ResultFileError, UsageError
-from vhip_jax.plotting.style import AXIS_SYMBOLS
-from vhip_jax.sweep.grid import AXIS_NAMES, AXIS_UNITS
+from vhip_jax.core.errors import ResultFileError, UsageError
+from vhip_jax.core.grid import AXIS_NAMES, AXIS_SYMBOLS, AXIS_UNITS
 
 
 @dataclasses.dataclass(frozen=True)

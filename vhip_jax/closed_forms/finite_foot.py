@@ -1,4 +1,5 @@
-"""Closed forms of a finite foot that take the best CoP over the foot, exactly.
+"""Closed forms of a finite foot: the capture band, (25) about the constant CoP ``r*``, and
+(25) at the best constant CoP over the foot, exactly.
 
 The best constant CoP (``best_constant_cop``, "(25) union"): the union over the CoPs
 ``r`` [m] in the foot ``[-heel, toe]`` of (25) at the shifted state ``(x0 - r, z0, xd0, zd0)``
@@ -28,6 +29,44 @@ simulation's ``foot_distance``: no CoP lies beyond it. NumPy only; broadcasts.
 
 import numpy as np
 
+from vhip_jax.closed_forms.point_foot import (
+    FOOT_ROUNDING,
+    capture_point_offset,
+    orbital_energy_condition,
+)
+
+
+def capture_band(x0, z0, xd0, zd0, g, foot):
+    """0-step capturability on a finite foot: ``-heel <= x0 + sqrt(z0 / g) xd0 <= toe`` at
+    ``zd0 = 0`` (Koolen et al., IJRR 2012). The region of ``lip_capture``, whose CoP steers
+    the capture point (``xi' = w0 (xi - r)``) and whose constant ``u = g / z0`` keeps the
+    height only from ``zd0 = 0``."""
+    xi0 = capture_point_offset(x0, z0, xd0, g)
+    # Closed, to the grid's rounding: from a capture point on an edge, the CoP holds the
+    # edge (xi' = 0) and the CoM comes to rest above it.
+    heel, toe = foot.heel + FOOT_ROUNDING, foot.toe + FOOT_ROUNDING
+    return (-heel <= xi0) & (xi0 <= toe) & (zd0 == 0)
+
+
+def constant_cop_choice(x0, z0, xd0, g, heel, toe):
+    """``r* = clip(x0 + sqrt(z0 / g) xd0, -heel, toe)`` [m]: the CoP ``orbital_energy_cop``
+    holds still, the capture point where it lies in the foot."""
+    return np.clip(capture_point_offset(x0, z0, xd0, g), -heel, toe)
+
+
+def orbital_energy_cop_condition(x0, z0, xd0, zd0, g, z_final, foot):
+    """(25) about the constant CoP ``r*`` (:func:`constant_cop_choice`): (25) at
+    ``(x0 - r*, z0, xd0, zd0)``, plus the states already at rest above ``r*`` (``xd0 = 0``,
+    ``zd0 = 0``, ``z0 = zf`` with ``x0`` in the foot). The region of ``orbital_energy_cop``."""
+    r = constant_cop_choice(x0, z0, xd0, g, foot.heel, foot.toe)
+    # A start above r* to the grid's rounding (x0 at a foot edge) is above it: there (20)
+    # is undefined, as at x0 = 0 on a point foot (the simulation's foot_distance, 1e-12 m).
+    lever = np.where(np.abs(x0 - r) <= FOOT_ROUNDING, 0.0, x0 - r)
+    # At rest exactly above r*: the law holds it there (off by a rounding it is singular).
+    at_rest = (x0 - r == 0) & (xd0 == 0) & (zd0 == 0) & (z0 == z_final)
+    return orbital_energy_condition(lever, z0, xd0, zd0, g, z_final) | at_rest
+
+
 #: Bisection steps for the minimum of h when z0 < 0 (its bracket spans a factor 1.2).
 _BISECTION_STEPS = 60
 
@@ -40,12 +79,10 @@ def best_constant_cop_condition(x0, z0, xd0, zd0, g, z_final, foot):
     The most the orbital energy controller (20) reaches with any CoP held still; in the
     ``zd0 = 0`` plane with ``z0 >= 0.75 zf`` (the Fig 6 plane among them) it equals
     ``orbital_energy_25_cop``, off it it is larger. ``x0`` [m], ``z0`` [m], ``xd0`` [m/s],
-    ``zd0`` [m/s], ``g`` [m/s^2] > 0, ``z_final`` [m] > 0, ``foot``: :class:`vhip_jax.foot.Foot`.
+    ``zd0`` [m/s], ``g`` [m/s^2] > 0, ``z_final`` [m] > 0,
+    ``foot``: :class:`vhip_jax.core.foot.Foot`.
     Returns a boolean array of the broadcast shape.
     """
-    # closed_forms imports this module for its registry: import it at call time.
-    from vhip_jax.closed_forms import FOOT_ROUNDING, orbital_energy_condition
-
     x0, z0, xd0, zd0, g, z_final = np.broadcast_arrays(
         *(np.asarray(v, float) for v in (x0, z0, xd0, zd0, g, z_final))
     )
@@ -74,8 +111,6 @@ def best_constant_cop_condition(x0, z0, xd0, zd0, g, z_final, foot):
 def _holds_below_ground(x, far, near, above, z0, xd0, zd0, g, z_final):
     """For ``z0 < 0``: (25) holds for some ``t`` in the foot's range ``[t_far, t_near]``
     [1/s] (``t_near = inf`` above the foot) iff it holds where the convex ``h`` is least."""
-    from vhip_jax.closed_forms import orbital_energy_condition
-
     with np.errstate(divide="ignore"):
         t_far = np.abs(xd0 / (far - x))
         t_near = np.where(above, np.inf, np.abs(xd0 / (near - x)))

@@ -7,6 +7,8 @@ import numpy as np
 
 AXIS_NAMES = ("x0", "z0", "xd0", "zd0")
 AXIS_UNITS = {"x0": "m", "z0": "m", "xd0": "m/s", "zd0": "m/s"}
+#: The axes' symbols in figures and captions (matplotlib mathtext).
+AXIS_SYMBOLS = {"x0": r"$x_0$", "z0": r"$z_0$", "xd0": r"$\dot x_0$", "zd0": r"$\dot z_0$"}
 AXIS_LONG_NAMES = {
     "x0": "initial horizontal CoM position relative to the foot",
     "z0": "initial CoM height",

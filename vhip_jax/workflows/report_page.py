@@ -1,5 +1,5 @@
 """The report's pages: a self-contained ``index.html`` (CSS inline, images beside it) and
-``index.md``, from the rows and figures :mod:`vhip_jax.analysis.report` computed."""
+``index.md``, from the rows and figures :mod:`vhip_jax.workflows.report` computed."""
 
 import html
 from pathlib import Path

@@ -24,8 +24,8 @@ from vhip_jax.analysis.beyond_paper import (
 )
 from vhip_jax.analysis.comparison import compare_result, comparison_markdown
 from vhip_jax.analysis.foot_regions import BAND_HEIGHT_RATIO
-from vhip_jax.defaults import G, Z_FINAL
-from vhip_jax.errors import UsageError
+from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.roa_figures import plot_result
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.solve.trajectory import simulate_runs

@@ -59,6 +59,9 @@ The functions trace under ``jax.vmap``; they import ``jax.numpy`` where they run
 
 from typing import NamedTuple
 
+from vhip_jax.controllers.controller import Controller
+from vhip_jax.core.errors import ConfigError
+
 
 class DcmHeightGains(NamedTuple):
     """The gains of the ``dcm_height`` law.
@@ -121,3 +124,42 @@ def dcm_height_law(state, params, gains: DcmHeightGains):
     positive = u > 0
     r = jnp.where(positive, x + w * demand / jnp.where(positive, u, 1.0), x)
     return u, r
+
+
+def dcm_height_controller(
+    gain: float = 1.0, height_pole: float = 2.0, rise: float = 0.25, dip: float = 0.25
+) -> "Controller":
+    """The CoP and the height together (this module's laws): the CoP steers the DCM
+    ``xi = x + xd / w``, ``w = sqrt(g / z)``, to ``xi' = -k w xi`` while a PD law takes the
+    height to ``zf``; where the CoP saturates, the push ``u`` takes over, held between the
+    pushes toward ``(1 - dip) zf`` and ``(1 + rise) zf``. It comes to rest above the ankle
+    at ``z_final``. No closed form.
+
+    Args:
+        gain: ``k`` [-] > 0.
+        height_pole: ``p`` [-] > 0, the height's double pole at ``-p sqrt(g / zf)``.
+        rise, dip: the height band, fractions of ``zf`` [-]: ``rise >= 0``,
+            ``0 <= dip < 1``.
+    """
+    if not (gain > 0 and height_pole > 0 and rise >= 0 and 0 <= dip < 1):
+        raise ConfigError(
+            f"dcm_height: gain = {gain!r}, height_pole = {height_pole!r}, rise = {rise!r}, "
+            f"dip = {dip!r}: need gain > 0, height_pole > 0, rise >= 0 and 0 <= dip < 1"
+        )
+    gains = DcmHeightGains(float(gain), float(height_pole), float(rise), float(dip))
+
+    def command(state, params):
+        return dcm_height_law(state, params, gains)[0]
+
+    def cop(state, params):
+        return dcm_height_law(state, params, gains)[1]
+
+    return Controller(
+        name="dcm_height",
+        description=f"CoP on the DCM and a PD height that pushes where the CoP saturates, "
+        f"k = {gain:g}, p = {height_pole:g}, z in [{1 - dip:g}, {1 + rise:g}] zf",
+        command=command,
+        may_pull=False,
+        foot_guard=False,
+        cop=cop,
+    )

@@ -24,7 +24,7 @@ class ControlParameters(NamedTuple):
         x_initial: horizontal CoM position of the initial state [m].
         xd_initial: horizontal CoM velocity of the initial state [m/s].
         heel, toe: the foot ``[-heel, toe]`` [m] the CoP may move in (0, 0: a point foot;
-            :mod:`vhip_jax.foot`).
+            :mod:`vhip_jax.core.foot`).
     """
 
     g: Any

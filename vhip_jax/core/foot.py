@@ -2,7 +2,7 @@
 
 The CoP ``r`` [m] lies on the ground inside the foot ``[-heel, toe]``, measured from the
 ankle (the point foot's origin). The leg force acts along the line from the CoP to the CoM,
-so ``xdd = (x - r) u`` (:func:`vhip_jax.model.vhip_acceleration`). ``heel = toe = 0`` is the
+so ``xdd = (x - r) u`` (:func:`vhip_jax.core.model.vhip_acceleration`). ``heel = toe = 0`` is the
 paper's point foot. This module imports no array library (configs name it).
 """
 

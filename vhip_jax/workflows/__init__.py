@@ -1,0 +1,1 @@
+"""Workflows that combine sweeps, analysis and figures: the paper and the family reports."""
