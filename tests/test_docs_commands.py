@@ -23,7 +23,7 @@ DOC_FILES = [README, *sorted((ROOT / "docs").glob("*.md"))]
 
 SETUP_COMMANDS = (
     "pip install -e . && vhip-roa paper",
-    'pip install -e ".[test]" && ruff check . && ruff format --check . && pytest',
+    'pip install -e ".[test]" && ruff check . && ruff format --check . && lint-imports && pytest',
 )
 FENCE = re.compile(r"^[ \t]*```(\w*)[^\n]*\n(.*?)^[ \t]*```", re.M | re.S)
 INLINE = re.compile(r"`(vhip-roa [^`]+)`")
