@@ -30,6 +30,7 @@ from vhip_jax.plotting.roa_figures import plot_result
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.solve.trajectory import simulate_runs
 from vhip_jax.sweep.config import load_config
+from vhip_jax.sweep.shipped_configs import resolve_config
 from vhip_jax.sweep.result_file import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
@@ -70,19 +71,15 @@ def reproduce_paper(
     results = {}
     sweeps = (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
     for name, config_path in sweeps:
-        if not Path(config_path).exists():
-            raise UsageError(
-                f"{config_path} not found: run from the repository root or pass --{name}-config"
-            )
         _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
-        path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
+        config = load_config(_config_file(name, config_path))
+        path = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
         results[name] = path
     feet = {}
     for name, config_path, title in FOOT_CONFIGS:
-        if not Path(config_path).exists():
-            raise UsageError(f"{config_path} not found: run from the repository root")
         _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
-        path = run_or_reuse(load_config(config_path), data_dir / f"{name}.h5", progress=not quiet)
+        config = load_config(_config_file(name, config_path))
+        path = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
         feet[name] = (config_path, title, path)
     _say("[paper] figures", quiet)
     plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
@@ -152,3 +149,15 @@ def reproduce_paper(
     )
     _say(f"[paper] wrote {claims_path} and {output_dir / 'claims.json'}", quiet)
     return claims_path
+
+
+def _config_file(name: str, config_path) -> Path:
+    """The config of sweep ``name``: ``config_path`` as given, or the shipped config of that
+    name (so that the paper runs from any folder after ``pip install``)."""
+    found = resolve_config(config_path)
+    if found is None:
+        raise UsageError(
+            f"the {name} sweep's config {str(config_path)!r} is neither a file nor a shipped "
+            "config (configs/...): give the path of an existing TOML file"
+        )
+    return found
