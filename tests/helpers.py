@@ -4,16 +4,16 @@
 otherwise); ``small_config`` parses it into a :class:`vhip_jax.SweepConfig`.
 """
 
-import importlib.util
 import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
+import tomllib
 
 import vhip_jax
 from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.sweep import config_writer
 
 __all__ = [
     "G",
@@ -28,26 +28,12 @@ __all__ = [
 #: The built-in controllers, in the order the tests name them.
 ALL_CONTROLLERS = ("orbital_energy", "clipped", "lip")
 
+#: The grid's axes, in the order configs list them.
+AXES = ("x0", "z0", "xd0", "zd0")
+
 #: A small Fig 6 style slice: ``z0 = z_final``, ``zd0 = 0`` [m, m, m/s, m/s]. An axis is a
 #: number (``{ value = v }``) or ``(start, stop, num)``.
 FIG6_GRID = {"x0": (-0.5, 0.5, 5), "z0": Z_FINAL, "xd0": (-1.5, 1.5, 7), "zd0": 0.0}
-
-
-def toml_value(value) -> str:
-    """A Python value as TOML: strings quoted, booleans lower case, numbers as ``repr``."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f'"{value}"'
-    return repr(value)
-
-
-def axis_text(spec) -> str:
-    """``1.0`` -> ``{ value = 1.0 }``; ``(a, b, n)`` -> ``{ start = a, stop = b, num = n }``."""
-    if isinstance(spec, tuple):
-        start, stop, num = spec
-        return f"{{ start = {start!r}, stop = {stop!r}, num = {num!r} }}"
-    return f"{{ value = {spec!r} }}"
 
 
 def config_text(
@@ -60,7 +46,7 @@ def config_text(
     z_final=Z_FINAL,
     limits: str = "",
 ) -> str:
-    """The TOML text of a sweep config.
+    """The TOML text of a sweep config (:mod:`vhip_jax.sweep.config_writer`).
 
     Args:
         controllers: controller names (built-in names or plug-in paths).
@@ -71,32 +57,20 @@ def config_text(
         limits: the body of a ``[limits]`` section (TOML lines), none when empty.
     """
     axes = {**FIG6_GRID, **(grid or {})}
-    lines = ["[model]", f"g = {g!r}", f"z_final = {z_final!r}", "[controllers]"]
-    lines.append("names = [" + ", ".join(toml_value(name) for name in controllers) + "]")
-    if allow_pulling is not None:
-        lines.append(f"allow_pulling = {toml_value(allow_pulling)}")
-    lines.append("[grid]")
-    lines += [f"{name} = {axis_text(axes[name])}" for name in ("x0", "z0", "xd0", "zd0")]
-    if solver:
-        lines.append("[solver]")
-        lines += [f"{key} = {toml_value(value)}" for key, value in solver.items()]
-    if limits:
-        lines += ["[limits]", limits.strip()]
-    return "\n".join(lines) + "\n"
+    return config_writer.config_text(
+        {
+            "model": {"g": g, "z_final": z_final},
+            "controllers": {"names": list(controllers), "allow_pulling": allow_pulling},
+            "grid": {name: config_writer.grid_axis(axes[name]) for name in AXES},
+            "solver": solver or None,
+            "limits": tomllib.loads(limits) if limits else None,
+        }
+    )
 
 
 def small_config(controllers=ALL_CONTROLLERS, **options) -> "vhip_jax.SweepConfig":
     """``config_text(controllers, **options)`` parsed and validated."""
     return vhip_jax.parse_config(config_text(controllers, **options))
-
-
-def load_experiment(name: str):
-    """The module ``experiments/<name>.py`` (the experiments are scripts, not a package)."""
-    path = Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def kill_sweep_when(config_path, output, ready, timeout_s: float = 240.0) -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
 from vhip_jax.core.errors import ResultFileBroken, VhipError
+from vhip_jax.solve.devices import use_one_device_per_core
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,17 +27,6 @@ def build_parser() -> argparse.ArgumentParser:
     plot_commands.add_commands(sub)
     analysis_commands.add_commands(sub)
     return parser
-
-
-def use_every_cpu_core() -> None:
-    """Expose one XLA CPU device per core (XLA:CPU barely multithreads loop code), unless
-    the user chose a device count. Must run before JAX starts its backend."""
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_force_host_platform_device_count" not in flags:
-        count = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-        os.environ["XLA_FLAGS"] = (
-            f"{flags} --xla_force_host_platform_device_count={count or 1}".strip()
-        )
 
 
 def use_compilation_cache() -> None:
@@ -58,7 +48,7 @@ def use_compilation_cache() -> None:
 
 
 def main(argv=None) -> int:
-    use_every_cpu_core()
+    use_one_device_per_core()
     use_compilation_cache()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
