@@ -84,7 +84,7 @@ def test_a_failed_hdf5_write_is_one_error_and_resume_completes(tmp_path, monkeyp
     message = str(raised.value)
     assert "\n" not in message
     assert str(path) in message and "No space left on device" in message
-    assert "--resume" in message
+    assert "resume=True" in message and "--" not in message
     journal = Journal(path)
     assert journal.exists()
     recorded = sum(len(journal.chunks(name)) for name in ("orbital_energy", "clipped"))
@@ -105,7 +105,7 @@ def test_a_failed_journal_write_is_one_error_and_resume_completes(tmp_path, monk
         vhip_jax.run_sweep(config, path, progress=False)
     message = str(raised.value)
     assert "\n" not in message and "Permission denied" in message
-    assert "journal" in message and "--resume" in message
+    assert "journal" in message and "resume=True" in message
     assert len(Journal(path).chunks("orbital_energy")) == 2
 
     monkeypatch.undo()
@@ -118,7 +118,7 @@ def test_too_little_space_is_refused_before_writing(tmp_path, monkeypatch):
     monkeypatch.setattr(
         store_module.shutil, "disk_usage", lambda _: usage._replace(free=200 * 1024)
     )
-    with pytest.raises(vhip_jax.ResultFileError, match="not enough free space .*--resume"):
+    with pytest.raises(vhip_jax.ResultFileError, match="not enough free space .*resume=True"):
         vhip_jax.run_sweep(vhip_jax.parse_config(CONFIG), tmp_path / "out.h5", progress=False)
 
 

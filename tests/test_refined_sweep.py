@@ -136,7 +136,7 @@ def test_kill_mid_refinement_then_resume_gives_the_same_file(slice_files, tmp_pa
     journal = journal_dir(out)
     kill_sweep_when(config_path, out, lambda: any(journal.glob("*-r002-*.npz")))
     assert any(journal.glob("*-r001-*.npz"))
-    with pytest.raises(vhip_jax.ResultFileError, match="--force"):
+    with pytest.raises(vhip_jax.ResultFileError, match="force=True"):
         sweep(config_path.read_text(), out)
     sweep(config_path.read_text(), out, resume=True)
     assert_same_file(expected, out)

@@ -171,7 +171,7 @@ def test_chunk_values_land_where_the_states_are(result_path):
 
 
 def test_refuses_to_overwrite(result_path):
-    with pytest.raises(vhip_jax.ResultFileError, match="--force"):
+    with pytest.raises(vhip_jax.ResultFileError, match="force=True"):
         vhip_jax.run_sweep(CONFIG, result_path, progress=False)
     other = small_config(CONTROLLERS, grid={**GRID, "xd0": (-1.0, 1.0, 11)}, solver=SOLVER)
     with pytest.raises(vhip_jax.ResultFileError, match="different config"):

@@ -7,6 +7,8 @@ import pytest
 
 import vhip_jax
 from helpers import config_text, small_config
+from vhip_jax.cli import main
+from vhip_jax.core.errors import OutputExists
 from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
 
@@ -90,7 +92,32 @@ def test_a_refused_resume_names_the_change(lab_module, tmp_path):
         )
     message = str(refusal.value)
     assert message.startswith(f"cannot resume {str(output)!r}: it was made from a different")
-    assert '{"scale": 1.0} -> {"scale": 1.25}' in message and "--force" in message
+    assert '{"scale": 1.0} -> {"scale": 1.25}' in message and "force=True" in message
+    assert refusal.value.changes == (
+        '[controllers.options."lab_law:constant"]: {"scale": 1.0} -> {"scale": 1.25}',
+    )
+
+
+def test_the_library_names_its_arguments_and_the_cli_its_flags(tmp_path, capsys):
+    config = tmp_path / "small.toml"
+    config.write_text(config_text(["clipped"], grid=GRID, solver=SOLVER))
+    output = tmp_path / "small.h5"
+    assert main(["sweep", str(config), "-o", str(output), "-q"]) == 0
+    with pytest.raises(OutputExists) as refusal:
+        vhip_jax.run_sweep(vhip_jax.load_config(config), output, progress=False)
+    assert refusal.value.path == str(output) and refusal.value.resumable
+    assert "use force=True to overwrite it, or resume=True to continue it" in str(refusal.value)
+    capsys.readouterr()
+    assert main(["sweep", str(config), "-o", str(output), "-q"]) == 2
+    assert "use --force to overwrite it, or --resume to continue it" in capsys.readouterr().err
+    other = tmp_path / "other.toml"
+    other.write_text(config_text(["clipped"], grid={**GRID, "x0": (-0.5, 0.5, 7)}, solver=SOLVER))
+    assert main(["sweep", str(other), "-o", str(output), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "holds another sweep" in err and "--force" in err and "--resume" not in err
+    assert main(["sweep", str(other), "-o", str(output), "-q", "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "[grid] x0.num: 5 -> 7" in err and "or --force to start again" in err
 
 
 def test_an_unreadable_file_is_compared_through_its_journal(tmp_path):

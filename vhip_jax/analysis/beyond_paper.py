@@ -211,7 +211,7 @@ def finite_foot_summary(result, rows, controller: str = "orbital_energy_cop") ->
         "controller": controller,
         "foot": result.foot.describe(),
         "z_final": result.z_final,
-        "limits": result.attrs.get("limits_description", "none"),
+        "limits": result.limits.describe(),
         "plane": {
             name: [float(result.grid.axes[name][0]), float(result.grid.axes[name][-1]), n]
             for name, n in (("x0", result.grid.shape[0]), ("xd0", result.grid.shape[2]))

@@ -151,7 +151,7 @@ def compare_result(result) -> dict:
         "g": result.g,
         "z_final": result.z_final,
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
-        "limits": str(result.attrs.get("limits_description", "none")),
+        "limits": result.limits.describe(),
         "controllers": {
             name: controller_comparison(result, name, mesh) for name in result.controllers
         },

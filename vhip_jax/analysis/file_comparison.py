@@ -48,7 +48,7 @@ def outcome_names(data) -> np.ndarray:
 
 
 def compare_outcomes(first, second) -> dict:
-    """Two :class:`vhip_jax.sweep.result_file.ControllerResult` of one grid (one controller
+    """Two :class:`vhip_jax.sweep.result_reader.ControllerResult` of one grid (one controller
     in two files, or two controllers of one file) compared state by state, each decoded by
     its own code table: the keys of a controller in :func:`compare_files`."""
     names_a, names_b = outcome_names(first).ravel(), outcome_names(second).ravel()

@@ -93,7 +93,7 @@ def describe(result) -> str:
         f"{result.path}: {status}",
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
         f"allow_pulling = {bool(a.get('allow_pulling', False))}",
-        f"limits: {a.get('limits_description', 'none')}",
+        f"limits: {result.limits.describe()}",
         f"solver: {a.get('solver')}, rtol = {a.get('rtol')}, atol = {a.get('atol')}, "
         f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "
         f"chunk_size = {a.get('chunk_size')}",
@@ -157,7 +157,7 @@ def describe(result) -> str:
                     "  closed-form states that did not balance: "
                     + ", ".join(f"{k} {v}" for k, v in removed.items())
                 )
-            if report.get("limits", "none") != "none" and c["simulated_only"]:
+            if result.limits.any and c["simulated_only"]:
                 lines.append(
                     f"  ERROR: {c['simulated_only']} states balance outside the closed form, "
                     "which no limit can widen"

@@ -21,7 +21,8 @@ from vhip_jax.analysis.file_comparison import decode_outcomes
 from vhip_jax.core.errors import UsageError
 from vhip_jax.core.outcomes import NOT_COMPUTED
 from vhip_jax.core.grid import AXIS_LONG_NAMES, AXIS_NAMES, AXIS_UNITS
-from vhip_jax.sweep.result_file import SIMULATED, read_result_file
+from vhip_jax.sweep.result_layout import SIMULATED
+from vhip_jax.sweep.result_reader import read_result_file
 
 
 def open_result(path):

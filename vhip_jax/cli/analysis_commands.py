@@ -14,7 +14,7 @@ from vhip_jax.core.errors import UsageError
 def cmd_compare(args) -> int:
     from vhip_jax.analysis import file_comparison
     from vhip_jax.analysis.comparison import compare_result, comparison_markdown
-    from vhip_jax.sweep.result_file import read_result_file
+    from vhip_jax.sweep.result_reader import read_result_file
 
     if len(args.result) > 2:
         raise UsageError(f"compare takes one or two result files, got {len(args.result)}")

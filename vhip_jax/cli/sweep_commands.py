@@ -6,7 +6,7 @@ from pathlib import Path
 
 from vhip_jax.cli.types import finite_float, parse_options, positive_float, positive_int
 from vhip_jax.core.defaults import G, Z_FINAL
-from vhip_jax.core.errors import UsageError
+from vhip_jax.core.errors import SweepOutputError, UsageError
 
 TRAJECTORY_SUFFIXES = (".csv", ".h5", ".hdf5")
 
@@ -56,6 +56,10 @@ def cmd_sweep(args) -> int:
             progress=not args.quiet,
             executor=executor,
         )
+    except SweepOutputError as error:
+        # The library names run_sweep's arguments; the command line names its flags.
+        error.args = (error.worded(resume="--resume", force="--force"),)
+        raise
     except KeyboardInterrupt:
         print(
             f"\ninterrupted: finished chunks are kept in {args.output}; continue with\n"
@@ -69,7 +73,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_info(args) -> int:
     from vhip_jax.analysis.summary import describe
-    from vhip_jax.sweep.result_file import read_result_file
+    from vhip_jax.sweep.result_reader import read_result_file
 
     print(describe(read_result_file(args.result)))
     return 0

@@ -13,7 +13,91 @@ class ResultFileError(VhipError):
     """A result file is missing, unreadable, or lacks what was asked of it."""
 
 
-class ResultFileBroken(ResultFileError):
+class SweepOutputError(ResultFileError):
+    """A sweep stopped at its output file. It carries what a caller needs to say how to go
+    on in its own words: ``str()`` names :func:`vhip_jax.run_sweep`'s arguments
+    (``resume=True``, ``force=True``), :meth:`worded` any others (the CLI's flags).
+
+    Attributes:
+        path: the output file.
+    """
+
+    def __init__(self, path):
+        self.path = str(path)
+        super().__init__(self.worded(resume="resume=True", force="force=True"))
+
+    def worded(self, *, resume: str, force: str) -> str:
+        """The message, naming the way to continue the sweep ``resume`` and the way to
+        start it again ``force``."""
+        raise NotImplementedError
+
+
+class OutputExists(SweepOutputError):
+    """The output exists, and neither overwriting nor continuing it was asked for.
+
+    Attributes:
+        resumable: whether it (or its journal) holds this very sweep, so that a resume
+            would be accepted.
+    """
+
+    def __init__(self, path, *, resumable: bool):
+        self.resumable = resumable
+        super().__init__(path)
+
+    def worded(self, *, resume: str, force: str) -> str:
+        if self.resumable:
+            return f"{self.path!r} exists: use {force} to overwrite it, or {resume} to continue it"
+        return (
+            f"{self.path!r} exists and holds another sweep (a resume would be refused): use "
+            f"{force} to overwrite it, or write elsewhere"
+        )
+
+
+class ResumeRefused(SweepOutputError):
+    """A resume was asked for, and the output cannot be continued.
+
+    Attributes:
+        reason: why, e.g. ``"it is unreadable and has no journal"``.
+        changes: the settings that differ from the stored sweep's, one line each
+            (``"[solver] rtol: 1e-06 -> 1e-07"``); empty unless it was made from another
+            config.
+    """
+
+    def __init__(self, path, reason: str, changes=()):
+        self.reason, self.changes = reason, tuple(changes)
+        super().__init__(path)
+
+    def worded(self, *, resume: str, force: str) -> str:
+        if self.changes:
+            return (
+                f"cannot resume {self.path!r}: {self.reason}: {'; '.join(self.changes)}; use "
+                f"the same config, or {force} to start again"
+            )
+        return f"cannot resume {self.path!r}: {self.reason}; use {force} to start again"
+
+
+class ChunksKept(SweepOutputError):
+    """Reading or writing the output failed; the finished chunks are kept in the journal,
+    so that the same sweep resumed after the cause is fixed continues.
+
+    Attributes:
+        problem: what failed, e.g. ``"writing 'out.h5' failed: No space left on device"``.
+        fix: what to do first, e.g. ``"free space"``.
+        journal: the journal holding the finished chunks.
+    """
+
+    def __init__(self, path, problem: str, fix: str, journal):
+        self.problem, self.fix, self.journal = problem, fix, str(journal)
+        super().__init__(path)
+
+    def worded(self, *, resume: str, force: str) -> str:
+        return (
+            f"{self.problem}. Finished chunks are kept in {self.journal!r}: {self.fix}, then "
+            f"run the same sweep with {resume}"
+        )
+
+
+class ResultFileBroken(ChunksKept):
     """An HDF5 write failed: the file is abandoned, and the HDF5 library may no longer shut
     down cleanly in this process (the CLI exits at once after saying so)."""
 

@@ -9,7 +9,6 @@ leg-length maximum the balanced set of an xd0 ray can have two ends, so fraction
 areas are reported, not a bisection slope.
 """
 
-import json
 import math
 from pathlib import Path
 
@@ -38,18 +37,9 @@ LIMIT_KEYS = {
 }
 
 
-def file_limits(result) -> dict:
-    """The ``[limits]`` of a result file, by key (None where absent)."""
-    text = result.attrs.get("limits")
-    if text is None:
-        return {key: None for key in LIMIT_KEYS}
-    return json.loads(text)
-
-
 def varying_limit(results) -> str:
     """The one limit key whose value differs across the family."""
-    values = [file_limits(r) for r in results]
-    varying = [k for k in LIMIT_KEYS if len({json.dumps(v.get(k)) for v in values}) > 1]
+    varying = [k for k in LIMIT_KEYS if len({getattr(r.limits, k) for r in results}) > 1]
     if len(varying) != 1:
         what = ", ".join(varying) or "none"
         raise UsageError(
@@ -65,7 +55,7 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
     if len(results) < 2:
         raise UsageError("--figure limits needs two or more result files (one per limit value)")
     key = varying_limit(results)
-    values = [file_limits(r)[key] for r in results]
+    values = [getattr(r.limits, key) for r in results]
     # Loosest first (None: no limit), so that tighter regions are drawn on top.
     loosest_first = sorted(
         range(len(results)),

@@ -2,11 +2,9 @@
 remove from each controller's closed-form region (the states inside it with a limit
 outcome: FORCE_LIMIT, LEG_LENGTH_LIMIT, SLIPPED).
 
-The file's limits are its root attributes ``limits`` (JSON, by key) and
-``limits_description`` (in words).
+The file's limits are :attr:`vhip_jax.SweepResult.limits`.
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +60,7 @@ def plot_fig6_limits(result, output, names, cut) -> Path:
         ax.set_title(name, color=line_color(result, name), fontweight="bold")
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7.5)
     fig.suptitle(
-        f"States from which balance is achieved under the limits: {limits_text(result)}\n"
+        f"States from which balance is achieved under the limits: {result.limits.describe()}\n"
         f"{cut.describe()}, {model_text(result)}" + completeness_note(result)
     )
     return save_figure(fig, output)
@@ -110,24 +108,6 @@ def _removed_text(cut, data, removed) -> str:
         for code, count in zip(*np.unique(codes, return_counts=True))
     ]
     return states_text(int(removed.sum())) + (": " + ", ".join(parts) if parts else "")
-
-
-def has_limits(result) -> bool:
-    """Whether the file was swept under ``[limits]`` (its root attribute ``limits``)."""
-    text = result.attrs.get("limits")
-    if text is None:
-        return False
-    try:
-        values = json.loads(text.decode() if isinstance(text, bytes) else text)
-    except (TypeError, ValueError):
-        return limits_text(result) != "none"
-    return any(v is not None for v in values.values())
-
-
-def limits_text(result) -> str:
-    """The file's limits in words (root attribute ``limits_description``)."""
-    text = result.attrs.get("limits_description", "none")
-    return text.decode() if isinstance(text, bytes) else str(text)
 
 
 def limit_codes(data) -> list:

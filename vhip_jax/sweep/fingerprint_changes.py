@@ -11,39 +11,8 @@ in the fingerprint.
 
 import json
 
-from vhip_jax.core.limits import Limits
-from vhip_jax.core.outcomes import BalanceTolerances
+from vhip_jax.sweep.settings_table import BY_PATH, DERIVED_LABELS
 
-#: Fingerprint key -> how the config names it.
-_TOP_LEVEL = {
-    "g": "[model] g",
-    "z_final": "[model] z_final",
-    "allow_pulling": "[controllers] allow_pulling",
-    "chunk_size": "[solver] chunk_size",
-    "lanes_per_device": "[solver] lanes_per_device",
-    "executor": "executor (local or Dask)",
-    "decision_rule": "the decision rule's version (outcomes of this version of vhip_jax)",
-}
-#: ``SolverSettings`` field -> config key.
-_SETTINGS = {
-    "solver": "[solver] method",
-    "rtol": "[solver] rtol",
-    "atol": "[solver] atol",
-    "t_max": "[solver] t_max",
-    "max_steps": "[solver] max_steps",
-    "precision": "[solver] precision",
-    "in_step_samples": "[solver] in_step_samples",
-    "in_step_vertex": "[solver] in_step_vertex",
-    "foot": "[model] foot (heel, toe)",
-}
-#: Named tuples the fingerprint holds as lists: field names and the config key of each.
-_NAMED_LISTS = {
-    "tolerances": [f"[balance] {name}" for name in BalanceTolerances._fields],
-    "limits": [
-        "[limits] " + name.replace("_min", ".min").replace("_max", ".max")
-        for name in Limits._fields
-    ],
-}
 _ABSENT = "(absent)"
 
 
@@ -69,10 +38,10 @@ def fingerprint_changes(stored: str, current: str) -> list[str]:
             changes += _controller_changes(a, b)
         elif key == "settings" and isinstance(a, dict) and isinstance(b, dict):
             changes += _settings_changes(a, b)
-        elif key == "refine":
-            changes += _section_changes("[refine]", a, b)
+        elif (key,) in BY_PATH:
+            changes += _setting_changes(BY_PATH[(key,)], a, b)
         else:
-            changes.append(_line(_TOP_LEVEL.get(key, key), a, b))
+            changes.append(_line(DERIVED_LABELS.get(key, key), a, b))
     return changes
 
 
@@ -160,15 +129,25 @@ def _section_changes(section: str, old, new) -> list[str]:
     ]
 
 
+def _setting_changes(row, old, new) -> list[str]:
+    """The lines of one setting (:mod:`.settings_table`): one per part of a named tuple,
+    one per key of a section held as a table, else one."""
+    if isinstance(old, dict) or isinstance(new, dict):
+        return _section_changes(row.name, old, new)
+    if row.parts and isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+        return [_line(n, x, y) for n, x, y in zip(row.parts, old, new) if x != y]
+    return [_line(row.name, old, new)]
+
+
 def _settings_changes(old: dict, new: dict) -> list[str]:
     changes = []
     for key in sorted(old.keys() | new.keys()):
         a, b = old.get(key, _ABSENT), new.get(key, _ABSENT)
         if a == b:
             continue
-        names = _NAMED_LISTS.get(key)
-        if names and isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-            changes += [_line(n, x, y) for n, x, y in zip(names, a, b) if x != y]
+        row = BY_PATH.get(("settings", key))
+        if row is None:  # one a later version adds
+            changes.append(_line(f"[solver] {key}", a, b))
         else:
-            changes.append(_line(_SETTINGS.get(key, f"[solver] {key}"), a, b))
+            changes += _setting_changes(row, a, b)
     return changes

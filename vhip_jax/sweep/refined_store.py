@@ -16,10 +16,10 @@ import json
 import h5py
 import numpy as np
 
-from vhip_jax.core.errors import ResultFileError
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import RESULT_FIELDS
-from vhip_jax.sweep.result_file import (
+from vhip_jax.sweep.result_file_writer import write_flat_range
+from vhip_jax.sweep.result_layout import (
     CLOSED_FORM_GROUP,
     INTEGRATED_GROUP,
     LARGE_CHUNK,
@@ -28,7 +28,6 @@ from vhip_jax.sweep.result_file import (
     REFINE_PHASES,
     REQUIRED_FIELDS,
     SIMULATED,
-    write_flat_range,
 )
 from vhip_jax.sweep.store import ResultStore, closed_form_chunk
 
@@ -51,12 +50,12 @@ class RefinedStore(ResultStore):
         path, journal = self.path, self.journal
         if resume and journal.exists():
             if journal.fingerprint() != self.fingerprint:
-                raise ResultFileError(self._refusal(journal.fingerprint()))
+                raise self._refusal(journal.fingerprint())
             return True
         if resume and path.exists():
             stored, _ = self._stored_fingerprint()
             if stored is not None and stored != self.fingerprint:
-                raise ResultFileError(self._refusal(stored))
+                raise self._refusal(stored)
         elif path.exists() and not force:
             raise self._exists()
         self._start_journal()

@@ -2,10 +2,10 @@
 
 The sweep asks the store what is done, hands it each finished chunk and tells it when it
 is complete; the store keeps the crash-safe journal (:mod:`.journal`) and the HDF5 file
-(:mod:`.result_file`) in step and checks the fingerprint on resume. A chunk goes to the
+(:mod:`.result_file_writer`) in step and checks the fingerprint on resume. A chunk goes to the
 journal first and then to the HDF5 file, so whatever fails (a full disk, a lost
-permission, a vanished folder) the finished chunks survive and ``--resume`` continues.
-Every such failure is one :class:`vhip_jax.core.errors.ResultFileError` line naming the file,
+permission, a vanished folder) the finished chunks survive and a resume continues.
+Every such failure is one :class:`vhip_jax.core.errors.ChunksKept` line naming the file,
 what failed and how to continue.
 """
 
@@ -20,20 +20,20 @@ import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS
-from vhip_jax.core.errors import ResultFileBroken, ResultFileError
+from vhip_jax.core.errors import (
+    ChunksKept,
+    OutputExists,
+    ResultFileBroken,
+    ResultFileError,
+    ResumeRefused,
+)
 from vhip_jax.core.foot import Foot
 from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
-from vhip_jax.sweep.result_file import (
-    CLOSED_FORM_GROUP,
-    PROGRESS_GROUP,
-    SECONDS_GROUP,
-    create_result_file,
-    open_for_reading,
-    read_flat_range,
-    write_flat_range,
-)
+from vhip_jax.sweep.result_file_writer import create_result_file, write_flat_range
+from vhip_jax.sweep.result_layout import CLOSED_FORM_GROUP, PROGRESS_GROUP, SECONDS_GROUP
+from vhip_jax.sweep.result_reader import open_for_reading, read_flat_range
 
 _HDF5_REASON = re.compile(r"error message = '([^']+)'")
 #: Free space [bytes] kept beyond what a write needs: HDF5 metadata, the journal's index.
@@ -112,13 +112,14 @@ class ResultStore:
     # ----------------------------------------------------------------------------------
     # Errors
 
-    def failed(self, what: str, error: BaseException, target=None) -> ResultFileError:
+    def failed(self, what: str, error: BaseException, target=None) -> ChunksKept:
         """The one-line error of an I/O failure while doing ``what``."""
         target = self.path if target is None else target
-        return ResultFileError(
-            f"{what} {str(target)!r} failed: {failure_reason(error)}. Finished chunks are "
-            f"kept in {str(self.journal.path)!r}: fix the cause (free space, permissions), "
-            "then run the same sweep with --resume"
+        return ChunksKept(
+            self.path,
+            f"{what} {str(target)!r} failed: {failure_reason(error)}",
+            "fix the cause (free space, permissions)",
+            self.journal.path,
         )
 
     @contextlib.contextmanager
@@ -131,7 +132,9 @@ class ResultStore:
             broken = self._abandon_file()
             failure = self.failed(what, error, target)
             if broken:
-                raise ResultFileBroken(str(failure)) from None
+                raise ResultFileBroken(
+                    failure.path, failure.problem, failure.fix, failure.journal
+                ) from None
             raise failure from None
 
     def _abandon_file(self) -> bool:
@@ -153,11 +156,12 @@ class ResultStore:
         except OSError as error:
             raise self.failed(what, error) from None
         if free < num_bytes + SPACE_MARGIN:
-            raise ResultFileError(
+            raise ChunksKept(
+                self.path,
                 f"{what} {str(self.path)!r}: not enough free space ({_size(free)} left, "
-                f"{_size(num_bytes + SPACE_MARGIN)} needed with a margin). Finished "
-                f"chunks are kept in {str(self.journal.path)!r}: free space, then run the "
-                "same sweep with --resume"
+                f"{_size(num_bytes + SPACE_MARGIN)} needed with a margin)",
+                "free space",
+                self.journal.path,
             )
 
     # ----------------------------------------------------------------------------------
@@ -170,7 +174,7 @@ class ResultStore:
         path, journal = self.path, self.journal
         if resume and journal.exists():
             if journal.fingerprint() != self.fingerprint:
-                raise ResultFileError(self._refusal(journal.fingerprint()))
+                raise self._refusal(journal.fingerprint())
             # The HDF5 file may have been left half-written: rebuild it from the journal.
             self.create()
             with self.writing():
@@ -183,12 +187,9 @@ class ResultStore:
         if resume and path.exists():
             stored, complete = self._stored_fingerprint()
             if stored is None:
-                raise ResultFileError(
-                    f"cannot resume {str(path)!r}: it is unreadable and has no journal; use "
-                    "--force to start again"
-                )
+                raise ResumeRefused(path, "it is unreadable and has no journal")
             if stored != self.fingerprint:
-                raise ResultFileError(self._refusal(stored))
+                raise self._refusal(stored)
             with self._io("starting the journal of", journal.path):
                 journal.start(self.fingerprint)
                 if not complete:
@@ -199,10 +200,8 @@ class ResultStore:
         self._start_journal()
         return True
 
-    def _exists(self) -> ResultFileError:
-        return ResultFileError(
-            f"{str(self.path)!r} exists: use --force to overwrite it, or --resume to continue it"
-        )
+    def _exists(self) -> OutputExists:
+        return OutputExists(self.path, resumable=stored_fingerprint(self.path) == self.fingerprint)
 
     def _start_journal(self) -> None:
         """A fresh journal for a sweep computed from the start."""
@@ -210,13 +209,10 @@ class ResultStore:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.journal.start(self.fingerprint)
 
-    def _refusal(self, stored: str) -> str:
+    def _refusal(self, stored: str) -> ResumeRefused:
         """Why a resume is refused: each setting that differs, old and new value."""
         changes = fingerprint_changes(stored, self.fingerprint)
-        return (
-            f"cannot resume {str(self.path)!r}: it was made from a different config: "
-            f"{'; '.join(changes)}; use the same config, or --force to start again"
-        )
+        return ResumeRefused(self.path, "it was made from a different config", changes)
 
     def create(self) -> None:
         """Create the empty result file."""

@@ -31,7 +31,7 @@ from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.solve.trajectory import simulate_runs
 from vhip_jax.sweep.config import load_config
 from vhip_jax.sweep.shipped_configs import resolve_config
-from vhip_jax.sweep.result_file import read_result_file
+from vhip_jax.sweep.result_reader import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
@@ -118,7 +118,7 @@ def reproduce_paper(
     comparisons = {name: compare_result(read_result_file(p)) for name, p in results.items()}
     fig5 = read_result_file(results["fig5"])
     beyond = {
-        "limits": limited.attrs.get("limits_description", "none"),
+        "limits": limited.limits.describe(),
         "extreme_actions": extreme_actions(fig5),
         "limited_regions": limited_regions(limited, fig5),
         "finite_foot": foot_sweeps,

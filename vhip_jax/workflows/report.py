@@ -31,7 +31,7 @@ from vhip_jax.plotting.family_figures import (
 )
 from vhip_jax.sweep.config import load_config, parse_config
 from vhip_jax.core.grid import AXIS_NAMES
-from vhip_jax.sweep.result_file import read_result_file
+from vhip_jax.sweep.result_reader import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
 #: Rays of the bisection [m], as in the claims (both sides of the foot).
@@ -52,12 +52,15 @@ class Member:
         comparison: its :func:`vhip_jax.compare_result`.
         differences: what differs from the reference, e.g. ``["g = 1.62"]`` (empty for the
             reference and for a sweep that differs in nothing shown).
+        varies: the kinds of those differences, keys of :func:`differing` (``"limits"``,
+            ``"foot"``, ...).
     """
 
     name: str
     result: object
     comparison: dict
     differences: list
+    varies: tuple = ()
 
     @property
     def label(self) -> str:
@@ -77,26 +80,26 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     raise UsageError(f"{source}: give TOML configs or .h5 result files")
 
 
-def differences(result, reference) -> list[str]:
-    """What differs in ``result`` from ``reference``: model, slice, grid, limits."""
-    found = []
+def differing(result, reference) -> dict[str, str]:
+    """What differs in ``result`` from ``reference`` (model, slice, grid, limits, foot), in
+    words, by kind: ``{"g": "g = 1.62", "limits": "limits: leg force <= 2"}``."""
+    found = {}
     for key in ("g", "z_final"):
         if not math.isclose(float(result.attrs[key]), float(reference.attrs[key])):
-            found.append(f"{key} = {float(result.attrs[key]):g}")
+            found[key] = f"{key} = {float(result.attrs[key]):g}"
     if bool(result.attrs.get("allow_pulling")) != bool(reference.attrs.get("allow_pulling")):
-        found.append("pulling allowed" if result.attrs.get("allow_pulling") else "no pulling")
+        found["pulling"] = "pulling allowed" if result.attrs.get("allow_pulling") else "no pulling"
     mine, theirs = own_slice(result).values, own_slice(reference).values
     for key in ("z0", "zd0"):
         if not math.isclose(mine[key], theirs[key], abs_tol=1e-12):
-            found.append(f"{key} = {mine[key]:g}")
+            found[key] = f"{key} = {mine[key]:g}"
     if result.grid.shape != reference.grid.shape:
-        found.append("grid " + " x ".join(map(str, result.grid.shape)))
-    limits = result.attrs.get("limits_description", "none")
-    if limits != reference.attrs.get("limits_description", "none"):
-        found.append(f"limits: {limits}")
+        found["grid"] = "grid " + " x ".join(map(str, result.grid.shape))
+    if result.limits != reference.limits:
+        found["limits"] = f"limits: {result.limits.describe()}"
     if result.foot != reference.foot:
         heel, toe = result.foot
-        found.append("foot = point" if result.foot.is_point else f"foot = [{-heel:g}, {toe:g}] m")
+        found["foot"] = "foot = point" if result.foot.is_point else f"foot = [{-heel:g}, {toe:g}] m"
     return found
 
 
@@ -108,7 +111,7 @@ def simulated_slope(member: Member, name: str):
 
     result = member.result
     pairing = result.paired_closed_form(name)
-    if result.attrs.get("limits_description", "none") != "none":
+    if result.limits.any:
         return None, None  # the balanced set of a ray can have two ends
     if not result.foot.is_point and (pairing is None or pairing[0].ratio_threshold is None):
         return None, None  # a CoP that moves with the state: no cone, no single slope
@@ -191,10 +194,9 @@ def _is_limit_family(members) -> bool:
 
 
 def _differ_only_in(members, what: str) -> bool:
-    """Whether every member but the reference differs from it, and in ``what`` only."""
-    return all(
-        m.differences and all(d.startswith(what) for d in m.differences) for m in members[1:]
-    )
+    """Whether every member but the reference differs from it, and in ``what`` only (a
+    key of :func:`differing`)."""
+    return all(m.varies and set(m.varies) == {what} for m in members[1:])
 
 
 def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
@@ -208,10 +210,12 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
     results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
     reference = results[0]
-    members = [
-        Member(name, result, compare_result(result), differences(result, reference))
-        for name, result in zip(names, results)
-    ]
+    members = []
+    for name, result in zip(names, results):
+        found = differing(result, reference)
+        members.append(
+            Member(name, result, compare_result(result), list(found.values()), tuple(found))
+        )
     figures = []
     controllers = list(dict.fromkeys(n for m in members for n in m.result.controllers))
     limit_family = len(members) > 1 and _is_limit_family(members)

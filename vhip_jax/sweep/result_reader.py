@@ -1,33 +1,7 @@
-"""The HDF5 result file of a sweep (a contract: other tools and users' scripts read it).
-
-Layout:
-- root datasets ``x0``, ``z0``, ``xd0``, ``zd0``: 1-D increasing dimension scales with
-  ``units`` and ``long_name``;
-- one group per controller (``/orbital_energy``, ...; a plug-in's group is its ``name``)
-  holding one dataset per result field (``vhip_jax.core.result_fields.RESULT_FIELDS``: ``outcome``
-  as int8 with ``flag_values``/``flag_meanings``, ``balanced``, ``min_u``, ...), each of
-  shape ``(len(x0), len(z0), len(xd0), len(zd0))`` with the four scales attached and
-  ``units``, ``long_name`` and the fill value of states not computed yet; group attributes
-  ``description``, ``reference`` (built-in name or plug-in import path), ``options``
-  (JSON), ``closed_form`` (the closed form the map is compared with, ``""`` for none) and
-  ``may_pull``, so that a reader never imports a plug-in;
-- ``/closed_form/<name>``: every registered closed form
-  (``vhip_jax.closed_forms.CLOSED_FORMS``) with ``kind``, ``equation`` and ``description``;
-- ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written, and
-  ``/sweep_progress/seconds/<controller>``: the compute time of each chunk [s];
-- root attributes: ``g``, ``z_final``, ``allow_pulling``, ``controllers`` (group names),
-  ``config`` (the TOML text), ``resolved_config`` (the fingerprint, JSON),
-  ``vhip_jax_version``, the solver settings, ``chunk_size``, ``lanes_per_device`` and
-  ``complete``.
-
-A boundary-adaptive sweep (``[refine]``, root attribute ``refine``) stores per controller
-only dense ``outcome``, ``balanced`` and ``simulated`` (1 integrated, 0 inferred), and in
-``/<controller>/integrated`` the C-order flat ``index`` of each integrated state and one
-1-D dataset per other field; ``/sweep_progress/refine/<controller>`` holds its ``rounds``,
-``audit`` and ``audit_mismatches`` tables, the group attributes ``refine_integrated`` and
-``refine_audit`` (JSON) its summary. :func:`read_result_file` reads both layouts alike,
-each array when first asked for: the fields of a refined file as dense arrays, NaN (an
-integer field: its fill value) at the inferred states.
+"""Reading a sweep's result file (:mod:`.result_layout`), also while a sweep writes it:
+:func:`read_result_file` gives a :class:`SweepResult`, whose arrays are read when first
+asked for. What it needs of a controller (description, closed-form pairing, whether it may
+pull) comes from the file's attributes, so that a reader never imports a controller.
 
 Every failure to read is a :class:`vhip_jax.core.errors.ResultFileError` naming the file and
 what it lacks.
@@ -42,258 +16,22 @@ import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
-from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.core.errors import ResultFileError
-from vhip_jax.core.version import package_version
 from vhip_jax.core.foot import Foot
+from vhip_jax.core.grid import AXIS_NAMES, Grid, flat_range_slabs
+from vhip_jax.core.limits import Limits
 from vhip_jax.core.outcomes import Outcome
-from vhip_jax.core.result_fields import FIELDS_BY_NAME, RESULT_FIELDS
-from vhip_jax.core.grid import (
-    AXIS_LONG_NAMES,
-    AXIS_NAMES,
-    AXIS_UNITS,
-    Grid,
-    flat_range_slabs,
-    slab_shape,
+from vhip_jax.core.result_fields import FIELDS_BY_NAME
+from vhip_jax.sweep.result_layout import (
+    CLOSED_FORM_GROUP,
+    INTEGRATED_GROUP,
+    PROGRESS_GROUP,
+    REFINE_GROUP,
+    REFINE_PHASES,
+    REQUIRED_FIELDS,
+    SECONDS_GROUP,
+    SIMULATED,
 )
-
-CLOSED_FORM_GROUP = "closed_form"
-PROGRESS_GROUP = "sweep_progress"
-SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]
-#: Fields every controller group must have to be read at all.
-REQUIRED_FIELDS = ("outcome", "balanced")
-#: Of a boundary-adaptive sweep: the subgroup of a controller holding the fields of the
-#: integrated states only (``index``: their C-order flat grid index, then one 1-D dataset
-#: per field), and the dense mask of the integrated states.
-INTEGRATED_GROUP = "integrated"
-SIMULATED = "simulated"
-#: Inside PROGRESS_GROUP: a refinement's bookkeeping, one subgroup per controller.
-REFINE_GROUP = "refine"
-#: The phases of a refinement's rounds, by code (``rounds`` column 1).
-REFINE_PHASES = ("lattice", "refine", "faces", "audit", "audit refine")
-#: Elements per HDF5 chunk of the dense int8 arrays of a boundary-adaptive sweep (written
-#: whole at the end, read whole).
-LARGE_CHUNK = 1 << 20
-
-
-def _attach_scales(dataset, scales):
-    # h5py's low-level calls: the ``dataset.dims`` proxies cost most of a file's creation.
-    for dim, (name, scale) in enumerate(zip(AXIS_NAMES, scales)):
-        h5py.h5ds.attach_scale(dataset.id, scale.id, dim)
-        h5py.h5ds.set_label(dataset.id, dim, name.encode())
-
-
-def storage_chunks(shape, target: int = 1 << 13) -> tuple[int, ...]:
-    """HDF5 chunk shape of about ``target`` elements along the C-order flat index, so that
-    writing a contiguous range of states touches few HDF5 chunks."""
-    chunks = [1] * len(shape)
-    size = 1
-    for dim in reversed(range(len(shape))):
-        if size * shape[dim] <= target:
-            chunks[dim] = shape[dim]
-            size *= shape[dim]
-        else:
-            chunks[dim] = max(1, target // size)
-            break
-    return tuple(chunks)
-
-
-def _new_variable(group, name, dtype, units, long_name, fill, shape, scales, chunk=1 << 13):
-    dataset = group.create_dataset(
-        name,
-        shape=shape,
-        dtype=dtype,
-        chunks=storage_chunks(shape, chunk),
-        fillvalue=fill,
-        compression="gzip",
-        compression_opts=1,  # most of the size gain of gzip at a fraction of its time
-        shuffle=True,  # byte shuffling: smaller and faster to compress on these arrays
-    )
-    dataset.attrs["units"] = units
-    dataset.attrs["long_name"] = long_name
-    _attach_scales(dataset, scales)
-    return dataset
-
-
-def _controller_group(f, controller: Controller, reference, config, scales):
-    group = f.create_group(controller.name)
-    group.attrs["description"] = controller.description
-    group.attrs["reference"] = reference.path
-    group.attrs["options"] = reference.options_json
-    paired = controller.closed_form_for(config.allow_pulling)
-    if paired is not None and CLOSED_FORMS[paired].needs_foot and config.settings.foot.is_point:
-        paired = None  # a reference of a finite foot: not stored for a point foot
-    group.attrs["closed_form"] = paired or ""
-    group.attrs["may_pull"] = controller.may_pull
-    refined = config.refine is not None
-    dense = [f for f in RESULT_FIELDS if not refined or f.name in REQUIRED_FIELDS]
-    chunk = LARGE_CHUNK if refined else 1 << 13
-    for field in dense:
-        dataset = _new_variable(
-            group,
-            field.name,
-            field.dtype,
-            field.units,
-            field.long_name,
-            field.fill,
-            config.grid.shape,
-            scales,
-            chunk,
-        )
-        if field.name == "outcome":
-            dataset.attrs["flag_values"] = np.array([int(o) for o in Outcome], "i1")
-            dataset.attrs["flag_meanings"] = " ".join(o.name for o in Outcome)
-            for outcome in Outcome:
-                dataset.attrs[f"meaning_{outcome.name}"] = outcome.meaning
-
-
-def _integrated_fields(group, config, scales) -> None:
-    """The layout of a boundary-adaptive sweep's controller: the dense ``simulated`` mask
-    and the fields of the integrated states, stored sparsely as resizable 1-D datasets
-    (created up front: SWMR allows no new objects while the sweep writes)."""
-    dataset = _new_variable(
-        group,
-        SIMULATED,
-        "u1",
-        "1",
-        "1 where the state was integrated (lattice, refinement or audit), 0 where its "
-        "outcome was inferred from the uniform box holding it",
-        0,
-        config.grid.shape,
-        scales,
-        LARGE_CHUNK,
-    )
-    dataset.attrs["flag_values"] = np.array([0, 1], "u1")
-    dataset.attrs["flag_meanings"] = "inferred integrated"
-    sparse = group.create_group(INTEGRATED_GROUP)
-    sparse.attrs["description"] = (
-        "fields of the integrated states: index is the C-order flat index into the grid "
-        "(x0, z0, xd0, zd0); every other dataset holds one value per index. At inferred "
-        "states the float fields read as NaN."
-    )
-    for name, dtype, units, long_name in [
-        ("index", "i8", "1", "C-order flat index of the integrated state"),
-        *[
-            (f.name, f.dtype, f.units, f.long_name)
-            for f in RESULT_FIELDS
-            if f.name not in REQUIRED_FIELDS
-        ],
-    ]:
-        column = sparse.create_dataset(
-            name,
-            shape=(0,),
-            maxshape=(None,),
-            dtype=dtype,
-            chunks=(1 << 16,),
-            compression="gzip",
-            compression_opts=1,
-            shuffle=True,
-        )
-        column.attrs["units"] = units
-        column.attrs["long_name"] = long_name
-
-
-def _refine_bookkeeping(progress, names) -> None:
-    """Per controller, resizable tables of the rounds and the audit, filled as it runs."""
-    group = progress.create_group(REFINE_GROUP)
-    group.attrs["phases"] = list(REFINE_PHASES)
-    for name in names:
-        mine = group.create_group(name)
-        rounds = mine.create_dataset("rounds", shape=(0, 4), maxshape=(None, 4), dtype="f8")
-        rounds.attrs["columns"] = ["round", "phase code (see phases)", "states", "seconds"]
-        audit = mine.create_dataset("audit", shape=(0, 2), maxshape=(None, 2), dtype="i8")
-        audit.attrs["columns"] = ["audit round", "sample size"]
-        mismatches = mine.create_dataset(
-            "audit_mismatches", shape=(0, 4), maxshape=(None, 4), dtype="i8"
-        )
-        mismatches.attrs["columns"] = [
-            "audit round",
-            "inferred outcome code",
-            "integrated outcome code",
-            "states",
-        ]
-
-
-def create_result_file(path, config, controllers, fingerprint: str, num_chunks: int) -> None:
-    """Create an empty, incomplete result file.
-
-    Args:
-        config: the :class:`vhip_jax.sweep.config.SweepConfig`.
-        controllers: its resolved controllers (``config.resolve_controllers()``).
-        fingerprint: what a resume must match (``config.fingerprint(executor)``).
-        num_chunks: chunks per controller.
-    """
-    grid, settings = config.grid, config.settings
-    # The newest format, so that the sweep can write in SWMR mode while others read.
-    with h5py.File(path, "w", libver="latest") as f:
-        scales = []
-        for name in AXIS_NAMES:
-            axis = f.create_dataset(name, data=grid.axes[name])
-            axis.make_scale(name)
-            axis.attrs["units"] = AXIS_UNITS[name]
-            axis.attrs["long_name"] = AXIS_LONG_NAMES[name]
-            scales.append(axis)
-        for controller, reference in zip(controllers, config.controllers):
-            _controller_group(f, controller, reference, config, scales)
-            if config.refine is not None:
-                _integrated_fields(f[controller.name], config, scales)
-        closed = f.create_group(CLOSED_FORM_GROUP)
-        for form in CLOSED_FORMS.values():
-            if form.needs_foot and settings.foot.is_point:
-                continue  # a point-foot file keeps the layout it always had
-            fill = 0 if form.kind == REGION else np.nan
-            dataset = _new_variable(
-                closed,
-                form.name,
-                form.dtype,
-                form.units,
-                f"{form.equation}: {form.description}",
-                fill,
-                grid.shape,
-                scales,
-                1 << 13 if config.refine is None else LARGE_CHUNK,
-            )
-            dataset.attrs["kind"] = form.kind
-            dataset.attrs["equation"] = form.equation
-            dataset.attrs["description"] = form.description
-        progress = f.create_group(PROGRESS_GROUP)
-        names = [c.name for c in controllers]
-        for name in (*names, CLOSED_FORM_GROUP):
-            progress.create_dataset(name, shape=(num_chunks,), dtype="u1", fillvalue=0)
-        seconds = progress.create_group(SECONDS_GROUP)
-        for name in names:
-            dataset = seconds.create_dataset(name, shape=(num_chunks,), dtype="f8")
-            dataset.attrs["units"] = "s"
-        if config.refine is not None:
-            _refine_bookkeeping(progress, names)
-        attrs = f.attrs
-        attrs["g"] = config.g
-        attrs["z_final"] = config.z_final
-        attrs["allow_pulling"] = config.allow_pulling
-        attrs["controllers"] = names
-        attrs["config"] = config.text
-        attrs["resolved_config"] = fingerprint
-        attrs["vhip_jax_version"] = package_version()
-        attrs["solver"] = settings.solver
-        attrs["rtol"] = settings.rtol
-        attrs["atol"] = settings.atol
-        attrs["t_max"] = settings.t_max
-        attrs["max_steps"] = settings.max_steps
-        attrs["precision"] = settings.precision
-        for key, value in settings.tolerances._asdict().items():
-            attrs[f"tolerance_{key}"] = value
-        attrs["limits"] = json.dumps(settings.limits._asdict())
-        attrs["limits_description"] = settings.limits.describe()
-        attrs["in_step_samples"] = settings.in_step_samples
-        attrs["in_step_vertex"] = settings.in_step_vertex
-        attrs["chunk_size"] = config.chunk_size
-        attrs["lanes_per_device"] = config.lanes_per_device
-        if config.refine is not None:
-            attrs["refine"] = json.dumps(dataclasses.asdict(config.refine))
-        if not settings.foot.is_point:
-            attrs["foot_heel"] = settings.foot.heel
-            attrs["foot_toe"] = settings.foot.toe
-        attrs["complete"] = False
 
 
 def open_for_reading(path) -> h5py.File:
@@ -304,12 +42,6 @@ def open_for_reading(path) -> h5py.File:
         return h5py.File(path, "r", swmr=True)
     except (OSError, ValueError):
         return h5py.File(path, "r")
-
-
-def write_flat_range(dataset, start: int, values: np.ndarray) -> None:
-    """Write ``values`` to the C-order flat index range starting at ``start``."""
-    for selection, offset, length in flat_range_slabs(start, start + len(values), dataset.shape):
-        dataset[selection] = values[offset : offset + length].reshape(slab_shape(selection))
 
 
 def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
@@ -435,6 +167,8 @@ class ControllerResult:
         reference: built-in name or plug-in import path it was simulated from.
         options: a plug-in's options.
         closed_form: name of the closed form its map is compared with, or None.
+        may_pull: whether its law may command ``u < 0`` (applied only with
+            ``allow_pulling``); True where the file does not say.
         fields: the result fields the file holds, by name (a :class:`LazyArrays`).
         chunks_done: per chunk, 1 once written.
         seconds: compute time of its chunks [s] (of its rounds for a refined sweep), or
@@ -459,6 +193,7 @@ class ControllerResult:
     chunks_done: np.ndarray | None
     seconds: float | None
     path: Path
+    may_pull: bool = True
     outcome_names: dict = dataclasses.field(default_factory=dict)
     refined: bool = False
     refine: dict | None = None
@@ -537,6 +272,22 @@ class SweepResult:
         )
 
     @property
+    def limits(self) -> Limits:
+        """The sweep's ``[limits]`` (root attribute ``limits``, JSON by key); no limits
+        where the file has none, as sweeps before limits wrote it."""
+        text = self.attrs.get("limits")
+        if text is None:
+            return Limits()
+        try:
+            values = json.loads(_text(text))
+            return Limits(**{key: values.get(key) for key in Limits._fields})
+        except (TypeError, ValueError, AttributeError):
+            raise ResultFileError(
+                f"{str(self.path)!r}: its attribute limits = {text!r} is not the JSON of the "
+                "[limits] by key; the file is damaged or not a vhip_jax result file"
+            ) from None
+
+    @property
     def g(self) -> float:
         return float(self.attrs["g"])
 
@@ -601,12 +352,10 @@ def _closed_form_record(name: str, dataset) -> ClosedForm:
     )
 
 
-def _pairing(group, name: str, allow_pulling: bool) -> str | None:
-    if "closed_form" in group.attrs:
-        return _text(group.attrs["closed_form"]) or None
-    # Files written before the pairing was recorded: the built-in controller's.
-    builtin = CONTROLLERS.get(name)
-    return builtin.closed_form_for(allow_pulling) if builtin is not None else None
+def _pairing(group) -> str | None:
+    """The closed form the group's map is compared with (its attribute ``closed_form``);
+    None where it is ``""`` or absent (files of versions that did not record it)."""
+    return _text(group.attrs.get("closed_form", "")) or None
 
 
 def _group_arrays(group, path, shape) -> LazyArrays:
@@ -664,7 +413,7 @@ def _refine_record(f, group, name) -> tuple[dict | None, list | None]:
     return audit, rounds
 
 
-def _read_controller(f, path, name, allow_pulling, progress, shape) -> ControllerResult:
+def _read_controller(f, path, name, progress, shape) -> ControllerResult:
     if name not in f or not isinstance(f[name], h5py.Group):
         raise ResultFileError(f"{str(path)!r} lists controller {name!r} but has no group for it")
     group = f[name]
@@ -696,7 +445,8 @@ def _read_controller(f, path, name, allow_pulling, progress, shape) -> Controlle
         description=_text(group.attrs.get("description", "")),
         reference=_text(group.attrs.get("reference", name)),
         options=options,
-        closed_form=_pairing(group, name, allow_pulling),
+        closed_form=_pairing(group),
+        may_pull=bool(group.attrs.get("may_pull", True)),
         fields=fields,
         chunks_done=progress.get(name),
         seconds=seconds,
@@ -731,7 +481,6 @@ def read_result_file(path) -> SweepResult:
             )
         grid = Grid({name: f[name][()] for name in AXIS_NAMES})
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-        allow_pulling = bool(attrs.get("allow_pulling", False))
         group = f.get(PROGRESS_GROUP)
         progress = (
             {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
@@ -739,9 +488,7 @@ def read_result_file(path) -> SweepResult:
             else {}
         )
         names = [_text(n) for n in f.attrs["controllers"]]
-        controllers = {
-            n: _read_controller(f, path, n, allow_pulling, progress, grid.shape) for n in names
-        }
+        controllers = {n: _read_controller(f, path, n, progress, grid.shape) for n in names}
         closed = f.get(CLOSED_FORM_GROUP)
         datasets = (
             {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}
