@@ -5,7 +5,7 @@ from pathlib import Path
 
 from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
 from vhip_jax.plotting.fig6_foot import plot_fig6_foot
-from vhip_jax.plotting.limits_panels import has_limits, plot_fig6_limits
+from vhip_jax.plotting.limits_panels import plot_fig6_limits
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
     draw_closed_form,
@@ -43,7 +43,7 @@ def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
     output = check_output_path(output)
     names = selected_controllers(result, controllers)
     cut = resolve_slice(result, ("x0", "xd0"), fixed or {}, {"z0": result.z_final, "zd0": 0.0})
-    if has_limits(result):
+    if result.limits.any:
         return plot_fig6_limits(result, output, names, cut)
     if not result.foot.is_point:
         return plot_fig6_foot(result, output, names, cut)

@@ -28,7 +28,7 @@ from vhip_jax.plotting.style import check_output_path, save_figure, states_text
 import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 #: What the files of a foot family share (root attributes).
-SHARED_ATTRIBUTES = ("g", "z_final", "allow_pulling", "limits_description")
+SHARED_ATTRIBUTES = ("g", "z_final", "allow_pulling")
 #: The law whose sets the plane panel draws, where the files hold it.
 PLANE_CONTROLLER = "orbital_energy_cop"
 #: Fills of the plane panel: band states kept, states added outside it, band states lost.
@@ -42,6 +42,8 @@ def check_foot_family(results) -> None:
     if len(results) < 2:
         raise UsageError("--figure foot needs two or more result files (one per foot)")
     differ = [k for k in SHARED_ATTRIBUTES if len({str(r.attrs.get(k)) for r in results}) > 1]
+    if len({r.limits for r in results}) > 1:
+        differ.append("limits")
     if differ:
         raise UsageError(
             "--figure foot needs files that differ in the foot only; these also differ in: "
