@@ -8,14 +8,13 @@
   stopped by a diffrax event with the same decision rule.
 
 State ``(x, z, xd, zd)`` [m, m, m/s, m/s]; input ``u`` [1/s^2]; ``g`` [m/s^2]; ``zf`` [m].
-Only the orbital energy controller (20) and the clipped controller (22) are ported.
+Only the orbital energy controller (20) and the clipped controller (22) are ported. The
+naive vmap computes in the precision JAX is in: call it inside ``jax.enable_x64(True)``.
 """
 
 import functools
 import math
 import time
-
-import vhip_jax.float64  # noqa: F401  (before any JAX array is made)
 
 import diffrax
 import jax

@@ -11,7 +11,7 @@ Each figure is the wall time of a new process, the median of ``--repeats`` runs:
 
 Usage::
 
-    python experiments/first_sweep.py [--config configs/fig6.toml] [--repeats 3]
+    python -m experiments first-sweep [--config configs/fig6.toml] [--repeats 3]
 """
 
 import argparse
@@ -37,8 +37,8 @@ def timed(command: list[str], home: Path) -> float:
     return time.perf_counter() - started
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="configs/fig6.toml", help="sweep config")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each (median kept)")
     args = parser.parse_args(argv)
@@ -72,6 +72,4 @@ def main(argv=None) -> None:
             f"{name:<22} {median[name]:6.2f} s  ({median[name] / stack:4.2f}x the stack)  [{runs}]"
         )
 
-
-if __name__ == "__main__":
-    main()
+    return 0

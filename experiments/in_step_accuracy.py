@@ -8,7 +8,7 @@ region studied in the limits work (g = 9.81, zf = 0.95) this prints the largest 
 error of each extremum (``min_u`` relative to ``|u| + g / zf``) for each number of in-step
 samples.
 
-    python experiments/in_step_accuracy.py [--samples 0 3 5 3v] [--states 600]
+    python -m experiments in-step-accuracy [--samples 0 3 5 3v] [--states 600]
 
 A variant ``N`` is ``in_step_samples = N`` with the samples alone, ``Nv`` the same with the
 parabolas' vertices (``in_step_vertex``, the default's ``3v``).
@@ -16,18 +16,19 @@ parabolas' vertices (``in_step_vertex``, the default's ``3v``).
 
 import argparse
 
+import jax
 import numpy as np
 
 import vhip_jax
+from experiments.builders import in_step_variant
 from vhip_jax.closed_forms.cubic_height import extrema_along_cubic
-from in_step_cost import in_step_variant  # this folder's (run as a script)
 
 G, Z_FINAL = 9.81, 0.95  # [m/s^2, m]
 FIELDS = ("min_u", "max_leg_force", "min_leg_force", "max_z", "max_leg_length")
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument(
         "--samples",
         nargs="+",
@@ -37,6 +38,13 @@ def main(argv=None) -> None:
     parser.add_argument("--states", type=int, default=600, help="random states (600)")
     parser.add_argument("--path-samples", type=int, default=20001, help="points on each cubic")
     args = parser.parse_args(argv)
+    with jax.enable_x64(True):  # the errors are of float64 fields
+        report(args)
+    return 0
+
+
+def report(args) -> None:
+    """Print the largest error of each field for each variant of ``args.samples``."""
     rng = np.random.default_rng(1)
     n = args.states
     states = np.stack(
@@ -66,7 +74,3 @@ def main(argv=None) -> None:
         print(
             f"in-step variant {samples}: {kept.sum()} states, largest error: " + ", ".join(errors)
         )
-
-
-if __name__ == "__main__":
-    main()

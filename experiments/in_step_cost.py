@@ -7,30 +7,23 @@ grid with ``z0 != zf`` and ``zd0 != 0`` through :func:`vhip_jax.simulate_states`
 each variant's programs compiled beforehand. It prints the median wall time per variant and
 its ratio to the first::
 
-    python experiments/in_step_cost.py --samples 0 5 3v [--shape 20 10 50 25] [--rounds 3]
+    python -m experiments in-step-cost --samples 0 5 3v [--shape 20 10 50 25] [--rounds 3]
 
 A variant ``N`` is ``in_step_samples = N`` with the samples alone, ``Nv`` the same with the
 parabolas' vertices (``in_step_vertex``).
 """
 
 import argparse
-import dataclasses
 import statistics
-import sys
 import time
-from pathlib import Path
+
+from experiments import builders
+from vhip_jax import parse_config, simulate_states
 
 
-def in_step_variant(settings, name: str):
-    """``settings`` with the in-step variant ``name``: ``"N"``, N samples alone; ``"Nv"``,
-    N samples with the parabolas' vertices."""
-    return dataclasses.replace(
-        settings, in_step_samples=int(name.removesuffix("v")), in_step_vertex=name.endswith("v")
-    )
-
-
-def main(argv=None) -> None:
+def main(argv=None, prog=None) -> int:
     parser = argparse.ArgumentParser(
+        prog=prog,
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -44,17 +37,13 @@ def main(argv=None) -> None:
     parser.add_argument("--rounds", type=int, default=3, help="timed runs of each variant")
     args = parser.parse_args(argv)
 
-    from refine_benchmark import LAWS, G, Z_FINAL, config_text, grid4d_axes
-
-    from vhip_jax import parse_config, simulate_states
-
-    config = parse_config(config_text(grid4d_axes(args.shape), None))
+    config = parse_config(builders.sweep_text(builders.grid4d_axes(args.shape)))
     states = config.grid.states(0, config.grid.size)
-    variants = {name: in_step_variant(config.settings, name) for name in args.samples}
+    variants = {name: builders.in_step_variant(config.settings, name) for name in args.samples}
 
     def sweep(settings, rows):
-        for law in LAWS:
-            simulate_states(rows, G, Z_FINAL, controller=law, settings=settings)
+        for law in builders.LAWS:
+            simulate_states(rows, builders.G, builders.Z_FINAL, controller=law, settings=settings)
 
     for settings in variants.values():
         sweep(settings, states[:300])  # compile
@@ -73,10 +62,4 @@ def main(argv=None) -> None:
             f"runs {', '.join(f'{v:.2f}' for v in values)}"
         )
 
-
-if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).parent))
-    from parity_benchmark import one_device_per_core
-
-    one_device_per_core()
-    main()
+    return 0

@@ -1,7 +1,7 @@
 """Where the outcomes of two result files of one grid differ: per controller, the count,
 how many lie off a given x0 column, and the transitions by outcome name.
 
-    python experiments/outcome_changes.py OLD.h5 NEW.h5 [--column-x0 0.0] [--fields]
+    python -m experiments outcome-changes OLD.h5 NEW.h5 [--column-x0 0.0] [--fields]
 
 ``--fields`` also compares every other result field both files hold, bit for bit (NaN
 equal to NaN), and names the fields only one of them holds.
@@ -17,13 +17,13 @@ import numpy as np
 import vhip_jax
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("old")
     parser.add_argument("new")
     parser.add_argument("--column-x0", type=float, default=0.0, help="x0 [m] to single out")
     parser.add_argument("--fields", action="store_true", help="compare every field too")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     old, new = vhip_jax.read_result_file(args.old), vhip_jax.read_result_file(args.new)
     x0 = old.grid.axes["x0"]
     for name, a in old.controllers.items():
@@ -53,6 +53,4 @@ def main() -> None:
                 + (f"; in one file only: {', '.join(only)}" if only else "")
             )
 
-
-if __name__ == "__main__":
-    main()
+    return 0

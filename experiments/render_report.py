@@ -1,7 +1,7 @@
 """Screenshot of a report page in a real browser (headless Chromium, Debian package
 ``chromium``), to check how ``vhip-roa report`` looks.
 
-    python experiments/render_report.py reports/family/index.html -o results/reports/family.png
+    python -m experiments render-report reports/family/index.html -o results/reports/family.png
 """
 
 import argparse
@@ -12,8 +12,8 @@ import tempfile
 from pathlib import Path
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("page", type=Path, help="the report's index.html")
     parser.add_argument("-o", "--output", type=Path, required=True, help="screenshot .png")
     parser.add_argument("--width", type=int, default=1280, help="window width [px] (1280)")
@@ -45,7 +45,3 @@ def main(argv=None) -> int:
         return 1
     print(f"wrote {args.output}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -6,14 +6,12 @@ lane, with :func:`vhip_jax.solve.lane_queue.integrate_queue` on one device and p
 nanoseconds per trajectory-step (wall time / steps taken by all trajectories) and states
 per second.
 
-    python experiments/step_cost.py [--lanes 64 128 256 512 1024] [--method tsit5_diffrax]
+    python -m experiments step-cost [--lanes 64 128 256 512 1024] [--method tsit5_diffrax]
         [--in-step-samples 0 3 7] [--controller orbital_energy]
 """
 
 import argparse
 import time
-
-import vhip_jax.float64  # noqa: F401  (before any JAX array is made)
 
 import jax
 import jax.numpy as jnp
@@ -27,8 +25,8 @@ from vhip_jax.solve.lane_queue import (
 )
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--lanes", type=int, nargs="+", default=[64, 128, 256, 512, 1024])
     parser.add_argument("--method", default="tsit5", help="[solver] method, e.g. tsit5_diffrax")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per size (best kept)")
@@ -41,6 +39,13 @@ def main(argv=None) -> None:
     )
     parser.add_argument("--controller", default="clipped", help="built-in controller (clipped)")
     args = parser.parse_args(argv)
+    with jax.enable_x64(True):  # the lane loop in float64, as a sweep runs it
+        report(args)
+    return 0
+
+
+def report(args) -> None:
+    """Print the cost of a trajectory-step for each setting of ``args``."""
     controller = get_controller(args.controller)
     g, zf = jnp.asarray(9.8), jnp.asarray(1.0)
     for samples, lanes in ((k, n) for k in args.in_step_samples for n in args.lanes):
@@ -82,7 +87,3 @@ def _timed(function) -> float:
     started = time.perf_counter()
     function()
     return time.perf_counter() - started
-
-
-if __name__ == "__main__":
-    main()

@@ -72,7 +72,7 @@ def test_missing_file(tmp_path):
 def test_shipped_configs_are_valid(monkeypatch):
     root = Path(__file__).parent.parent
     # configs/pd_height.toml names the example plug-ins, found on the Python path.
-    monkeypatch.syspath_prepend(str(root / "experiments" / "plugins"))
+    monkeypatch.syspath_prepend(str(root / "examples"))
     configs = sorted(root.joinpath("configs").glob("*.toml"))
     assert len(configs) >= 3
     shapes = {p.stem: vhip_jax.load_config(p).grid.shape for p in configs}

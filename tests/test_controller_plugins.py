@@ -14,7 +14,7 @@ import pytest
 import vhip_jax
 from vhip_jax.cli import main
 
-PLUGINS = Path(__file__).resolve().parents[1] / "experiments" / "plugins"
+PLUGINS = Path(__file__).resolve().parents[1] / "examples"
 PD = "user_controllers:pd_height"
 COPY = "user_controllers:orbital_energy_copy"
 

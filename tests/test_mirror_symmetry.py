@@ -12,7 +12,7 @@ from vhip_jax import Outcome
 
 from helpers import G, Z_FINAL
 
-PLUGINS = Path(__file__).resolve().parents[1] / "experiments" / "plugins"
+PLUGINS = Path(__file__).resolve().parents[1] / "examples"
 #: A capture-point feedback reading ``a = xd / x`` and clipped at 0 (a user's plug-in).
 CAPTURE_POINT = "user_controllers:capture_point"
 SYMMETRIC_LAWS = ("orbital_energy", "clipped", "lip", "saturated", CAPTURE_POINT)

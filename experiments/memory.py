@@ -4,7 +4,7 @@ Runs ``vhip-roa sweep CONFIG -o OUT --force`` as a child process (progress bar i
 then prints the wall time, states per second, the child's peak resident memory and
 ``vhip-roa info``. Default: ``configs/bench_10M.toml`` (56^4 = 9.8 million states).
 
-    python experiments/bench_memory.py [--config configs/bench_10M.toml] [--output /tmp/big.h5]
+    python -m experiments memory [--config configs/bench_10M.toml] [--output /tmp/big.h5]
 """
 
 import argparse
@@ -17,14 +17,14 @@ import time
 from pathlib import Path
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None, prog=None) -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="configs/bench_10M.toml", help="sweep config")
     parser.add_argument("--output", default="/tmp/vhip_bench_memory.h5", help="result file")
     args = parser.parse_args(argv)
 
     now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    print(f"# bench_memory {now}")
+    print(f"# python -m experiments memory, {now}")
     print(f"# machine: {platform.platform()}, python {platform.python_version()}")
     print(f"# config: {args.config}")
     command = [sys.executable, "-m", "vhip_jax", "sweep", args.config, "-o", args.output, "--force"]
@@ -52,7 +52,3 @@ def main(argv=None) -> int:
     print(f"result file: {Path(args.output).stat().st_size / 2**20:,.1f} MiB")
     print(info.stdout)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

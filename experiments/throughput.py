@@ -1,104 +1,46 @@
-"""Throughput benchmark: the sweep against a scipy loop, a naive diffrax vmap and numba.
+"""Throughput benchmark: the sweep against a scipy loop, a naive diffrax vmap and the peer.
 
 For each problem and controller, on the same initial states and at the same tolerances:
 
-1. ``sweep``: :func:`vhip_jax.run_sweep` on a TOML config written to a temporary
-   directory (the real code path, HDF5 output included), after a warm-up run on a tiny grid
-   with the same chunk size and lanes per device that pays the compile;
+1. ``sweep``: :func:`vhip_jax.run_sweep` on a TOML config (the real code path, HDF5
+   output included), after a warm-up run on a tiny grid with the same chunk size and lanes
+   per device that pays the compile;
 2. ``scipy``: a plain loop of ``scipy.integrate.solve_ivp`` (RK45), one state at a time, on
-   a random subset of the states (see ``experiments/baselines.py``);
+   a random subset of the states (``experiments/baselines.py``);
 3. ``naive``: one jitted ``jax.vmap`` of ``diffrax.diffeqsolve`` over all the states (Tsit5,
    default PID controller, ``dt0=None``, no ``p = ln|x|``, no chunking), compiled ahead of
    time so that compile and run are timed apart;
-4. ``numba``: the compiled per-state loop of ``experiments/numba_baseline.py`` (Tsit5, the
-   sweep's step-size control and stopping rule, ``prange`` over all cores) on all the
-   states, its compile paid beforehand (orbital_energy and clipped only).
+4. ``numba``: the numba peer (``experiments/numba_peer.py``, or ``--peer PATH``: Tsit5, PI
+   step control, the sweep's stopping rule, ``prange`` over all cores) on all the states,
+   its compile paid beforehand.
 
-Problems: ``fig6``, the paper's Fig 6 slice (``z0 = zf``, ``zd0 = 0``, ``x0`` in
-[-0.5, 0.5] m, ``xd0`` in [-1.5, 1.5] m/s), and ``grid4d``, a 4D grid with ``zd0 != 0`` and
-``z0 != zf``. ``--scaling`` adds the sweep's throughput on growing Fig 6 style slices.
+Problems: ``fig6`` and ``grid4d`` (``experiments/builders.py``). ``--scaling`` adds the
+sweep's throughput on growing Fig 6 style slices. One XLA device per core, as ``vhip-roa
+sweep`` (``XLA_FLAGS=--xla_force_host_platform_device_count=N`` chooses another count).
 
 Example (small, about 20 s on 2 cores)::
 
-    python experiments/bench_throughput.py --fig6-size 21 --grid4d-shape 5 2 5 2 \
+    python -m experiments throughput --fig6-size 21 --grid4d-shape 5 2 5 2 \
         --scipy-states 30 --json /tmp/bench.json
 """
 
 import argparse
-import datetime
 import json
 import math
-import os
-import platform
-import resource
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
+from experiments import builders
+from experiments.baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes
+from vhip_jax import Outcome, SolverSettings, parse_config, read_result_file, run_sweep
+from vhip_jax.solve.settings import FLOAT32_TOLERANCES
 
-def _host_devices_from_argv(argv) -> None:
-    """Apply ``--host-devices N`` before JAX is imported (it only acts at import time);
-    without it, one device per core, as ``vhip-roa sweep`` does."""
-    if not any(arg.startswith("--host-devices") for arg in argv):
-        argv = [*argv, "--host-devices", str(len(os.sched_getaffinity(0)))]
-    for i, arg in enumerate(argv):
-        value = (
-            arg.split("=", 1)[1]
-            if arg.startswith("--host-devices=")
-            else (argv[i + 1] if arg == "--host-devices" and i + 1 < len(argv) else None)
-        )
-        if value is not None and "jax" not in sys.modules:
-            flag = f"--xla_force_host_platform_device_count={int(value)}"
-            os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
-
-
-if __name__ == "__main__":
-    _host_devices_from_argv(sys.argv[1:])
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import diffrax  # noqa: E402
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import scipy  # noqa: E402
-
-import vhip_jax  # noqa: E402
-import vhip_jax.float64  # noqa: E402, F401  (turns on float64)
-from baselines import PORTED_CONTROLLERS, make_naive_vmap, scipy_outcomes  # noqa: E402
-from numba_baseline import CONTROLLERS as NUMBA_CONTROLLERS  # noqa: E402
-from numba_baseline import compile_baseline, run_baseline  # noqa: E402
-from vhip_jax import (  # noqa: E402
-    Outcome,
-    SolverSettings,
-    parse_config,
-    read_result_file,
-    run_sweep,
-)
-from vhip_jax.solve.settings import FLOAT32_TOLERANCES  # noqa: E402
-
-try:
-    import psutil
-except ImportError:  # pragma: no cover - optional
-    psutil = None
-
-G = 9.8  # [m/s^2]
-Z_FINAL = 1.0  # [m]
-AXES = ("x0", "z0", "xd0", "zd0")
-X0_RANGE = (-0.5, 0.5)  # [m]
-XD0_RANGE = (-1.5, 1.5)  # [m/s]
-Z0_RANGE = (0.8, 1.2)  # [m], grid4d
-ZD0_RANGE = (-0.3, 0.3)  # [m/s], grid4d
-# Warm-up grid: states that balance under both controllers (Fig 3 of the paper), so that
-# they are integrated and not decided at t = 0.
-WARMUP_AXES = {
-    "x0": {"value": -0.3},  # [m]
-    "z0": {"value": 1.0},  # [m]
-    "xd0": {"start": 1.0, "stop": 1.2, "num": 2},  # [m/s]
-    "zd0": {"value": 0.0},  # [m/s]
-}
+G, Z_FINAL = builders.G, builders.Z_FINAL
 
 
 # ---------------------------------------------------------------------------------------
@@ -106,9 +48,10 @@ WARMUP_AXES = {
 # ---------------------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(prog=None) -> argparse.ArgumentParser:
     defaults = SolverSettings()
     p = argparse.ArgumentParser(
+        prog=prog,
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -154,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="vector-field evaluations allowed per scipy state",
     )
     p.add_argument("--no-naive", action="store_true", help="skip the naive diffrax vmap")
-    p.add_argument("--no-numba", action="store_true", help="skip the numba per-state baseline")
+    p.add_argument("--no-numba", action="store_true", help="skip the numba peer")
+    builders.add_peer_option(p)
     p.add_argument(
         "--sweep-repeats",
         type=int,
@@ -208,16 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--in-step-samples",
         type=int,
         default=None,
-        help="sweep [solver] in_step_samples (default: the config's, 5); 0 tests step ends "
-        "only, as the numba baseline does",
-    )
-    p.add_argument(
-        "--host-devices",
-        type=int,
-        default=None,
-        help="number of XLA CPU devices (--xla_force_host_platform_device_count; default: "
-        "one per core, as vhip-roa sweep); only when run as a script, applied before JAX "
-        "is imported",
+        help="sweep [solver] in_step_samples (default: the config's); 0 tests step ends "
+        "only, as the numba peer does",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the scipy subset")
     p.add_argument(
@@ -245,105 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PATH",
         help="write every figure to this JSON file",
     )
-    refine = p.add_argument_group(
-        "boundary-adaptive sweeps (--refine: experiments/refine_benchmark.py instead of the above)"
-    )
-    refine.add_argument(
-        "--refine",
-        action="store_true",
-        help="time the adaptive sweep ([refine]) against the full sweep and numba on the "
-        "full grid, both laws, warm, the fixed costs of a tiny sweep subtracted",
-    )
-    refine.add_argument(
-        "--refine-sizes",
-        type=int,
-        nargs="*",
-        default=[1001, 2001, 4001],
-        metavar="N",
-        help="Fig 6 slices of N x N states",
-    )
-    refine.add_argument(
-        "--refine-grid4d",
-        type=int,
-        nargs=4,
-        default=[100, 10, 100, 10],
-        metavar=("NX", "NZ", "NXD", "NZD"),
-        help="a 4D grid (0 0 0 0: none)",
-    )
-    refine.add_argument(
-        "--refine-skip-full",
-        nargs="*",
-        default=["fig6_4001"],
-        metavar="GRID",
-        help="grids (fig6_N, grid4d_AxBxCxD) without the full sweep: compared with numba",
-    )
-    refine.add_argument("--refine-coarse", type=int, default=16, help="[refine] coarse")
-    refine.add_argument("--refine-audit", type=float, default=0.002, help="[refine] audit")
     return p
-
-
-# ---------------------------------------------------------------------------------------
-# Machine, memory
-# ---------------------------------------------------------------------------------------
-
-
-def cpu_model() -> str:
-    """CPU model name from ``lscpu`` (or /proc/cpuinfo), or the platform's processor."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout
-        for line in out.splitlines():
-            if line.strip().startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def machine_header() -> dict:
-    """Date, machine and library versions of this run."""
-    return {
-        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "cpu_count": os.cpu_count(),
-        "cpu_model": cpu_model(),
-        "jax_backend": jax.default_backend(),
-        "jax_devices": len(jax.devices()),
-        "versions": {
-            "jax": jax.__version__,
-            "jaxlib": _jaxlib_version(),
-            "diffrax": diffrax.__version__,
-            "numpy": np.__version__,
-            "scipy": scipy.__version__,
-            "vhip_jax": vhip_jax.__version__,
-        },
-        "psutil": psutil is not None,
-    }
-
-
-def _jaxlib_version():
-    try:
-        import jaxlib
-
-        return jaxlib.__version__
-    except (ImportError, AttributeError):
-        return None
-
-
-def memory_mib() -> dict:
-    """Peak resident memory of the process so far and the current one [MiB]."""
-    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    scale = 1 / 1024**2 if sys.platform == "darwin" else 1 / 1024  # bytes on macOS
-    info = {"peak_rss_mib": kib * scale}
-    if psutil is not None:
-        info["rss_mib"] = psutil.Process().memory_info().rss / 1024**2
-    return info
 
 
 # ---------------------------------------------------------------------------------------
@@ -351,44 +189,10 @@ def memory_mib() -> dict:
 # ---------------------------------------------------------------------------------------
 
 
-def axis_spec(start: float, stop: float, num: int) -> dict:
-    """One grid axis as in the TOML ``[grid]`` section."""
-    if num == 1:
-        return {"value": 0.5 * (start + stop)}
-    return {"start": start, "stop": stop, "num": num}
-
-
-def fig6_axes(size: int) -> dict:
-    """Fig 6 slice: ``size`` x ``size`` states in (x0 [m], xd0 [m/s]) at z0 = zf, zd0 = 0."""
-    return {
-        "x0": axis_spec(*X0_RANGE, size),
-        "z0": {"value": Z_FINAL},
-        "xd0": axis_spec(*XD0_RANGE, size),
-        "zd0": {"value": 0.0},
-    }
-
-
-def grid4d_axes(shape) -> dict:
-    """4D grid with zd0 != 0 and z0 != zf; ``shape`` = points along (x0, z0, xd0, zd0)."""
-    ranges = (X0_RANGE, Z0_RANGE, XD0_RANGE, ZD0_RANGE)
-    return {name: axis_spec(*r, n) for name, r, n in zip(AXES, ranges, shape)}
-
-
-def _toml_value(spec: dict) -> str:
-    items = ", ".join(f"{k} = {v!r}" for k, v in spec.items())
-    return "{ " + items + " }"
-
-
 def config_text(axes: dict, controller: str, args) -> str:
     """TOML text of a one-controller sweep over ``axes`` with the benchmark's settings."""
-    grid = "\n".join(f"{name} = {_toml_value(axes[name])}" for name in AXES)
-    return (
-        f"[model]\ng = {G!r}\nz_final = {Z_FINAL!r}\n\n"
-        f'[controllers]\nnames = ["{controller}"]\nallow_pulling = false\n\n'
-        f"[grid]\n{grid}\n\n"
-        f"[solver]\nrtol = {args.rtol!r}\natol = {args.atol!r}\nt_max = {args.t_max!r}\n"
-        + "".join(f"{key} = {value}\n" for key, value in solver_sizes(args).items())
-    )
+    solver = {"rtol": args.rtol, "atol": args.atol, "t_max": args.t_max, **solver_sizes(args)}
+    return builders.sweep_text(axes, [controller], allow_pulling=False, solver=solver)
 
 
 def solver_sizes(args) -> dict:
@@ -399,12 +203,12 @@ def solver_sizes(args) -> dict:
         "in_step_samples": args.in_step_samples,
     }
     keys = {key: value for key, value in sizes.items() if value is not None}
-    keys["precision"] = f'"{args.precision}"'
+    keys["precision"] = args.precision
     return keys
 
 
 def problem_axes(name: str, args) -> dict:
-    return fig6_axes(args.fig6_size) if name == "fig6" else grid4d_axes(args.grid4d_shape)
+    return builders.problem_axes(name, fig6_size=args.fig6_size, grid4d_shape=args.grid4d_shape)
 
 
 # ---------------------------------------------------------------------------------------
@@ -442,7 +246,7 @@ def timed_sweep(axes: dict, controller: str, args, workdir: Path, tag: str) -> d
 def sweep_warmup(controller: str, args, workdir: Path) -> float:
     """Seconds of a sweep over a tiny grid (the same compiled lane program as any grid):
     the compile."""
-    return timed_sweep(WARMUP_AXES, controller, args, workdir, "warmup")["run_s"]
+    return timed_sweep(builders.WARMUP_AXES, controller, args, workdir, "warmup")["run_s"]
 
 
 def timed_scipy(states: np.ndarray, controller: str, settings, args) -> dict:
@@ -466,7 +270,13 @@ def timed_scipy(states: np.ndarray, controller: str, settings, args) -> dict:
 
 
 def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
-    """The naive single vmap on all ``states`` (N, 4): compile and run timed apart."""
+    """The naive single vmap on all ``states`` (N, 4), in float64: compile and run timed
+    apart."""
+    with jax.enable_x64(True):
+        return _timed_naive(states, controller, settings)
+
+
+def _timed_naive(states: np.ndarray, controller: str, settings) -> dict:
     run = make_naive_vmap(controller, settings)
     batch = jnp.asarray(states)
     g, zf = jnp.asarray(G), jnp.asarray(Z_FINAL)
@@ -486,21 +296,13 @@ def timed_naive(states: np.ndarray, controller: str, settings) -> dict:
     )
 
 
-def timed_numba(states: np.ndarray, controller: str, settings) -> dict:
-    """The numba per-state loop (``experiments/numba_baseline.py``) on all ``states``, on
-    every core; its compile is paid beforehand (:func:`compile_baseline`)."""
-    started = time.perf_counter()
-    outcome, steps = run_baseline(
-        states,
-        controller,
-        G,
-        Z_FINAL,
-        rtol=settings.rtol,
-        atol=settings.atol,
-        t_max=settings.t_max,
-        max_steps=settings.max_steps,
+def timed_numba(peer, states: np.ndarray, controller: str, settings) -> dict:
+    """The numba peer on all ``states``, on every core; its compile is paid beforehand
+    (:func:`experiments.builders.compile_peer`)."""
+    seconds, (outcome, steps) = builders.timed(
+        builders.run_peer, peer, states, controller, settings
     )
-    return method_figures(len(states), time.perf_counter() - started, np.mean(steps), outcome)
+    return method_figures(len(states), seconds, np.mean(steps), outcome)
 
 
 # ---------------------------------------------------------------------------------------
@@ -555,7 +357,7 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
     sweep["best_run_s"] = min([sweep["run_s"], *reruns])
     sweep["best_states_per_s"] = sweep["states"] / sweep["best_run_s"]
     sweep["compile_s"] = warmups[controller]
-    sweep["memory"] = memory_mib()
+    sweep["memory"] = builders.memory_mib()
     config = sweep.pop("config")
     states = config.grid.states(0, config.grid.size)
     rng = np.random.default_rng(args.seed)
@@ -563,18 +365,18 @@ def bench_one(problem: str, controller: str, args, workdir: Path, warmups: dict)
         rng.choice(len(states), size=min(args.scipy_states, len(states)), replace=False)
     )
     scipy_run = timed_scipy(states[subset], controller, config.settings, args)
-    scipy_run["memory"] = memory_mib()
+    scipy_run["memory"] = builders.memory_mib()
     naive = None
     if not args.no_naive:
         naive = timed_naive(states, controller, config.settings)
-        naive["memory"] = memory_mib()
+        naive["memory"] = builders.memory_mib()
     numba = None
-    if not args.no_numba and controller in NUMBA_CONTROLLERS:
+    if not args.no_numba and controller in builders.LAWS:
         if "numba" not in warmups:
-            warmups["numba"] = compile_baseline()
-        numba = timed_numba(states, controller, config.settings)
+            warmups["numba"] = builders.compile_peer(args.peer_module)
+        numba = timed_numba(args.peer_module, states, controller, config.settings)
         numba["compile_s"] = warmups["numba"]
-        numba["memory"] = memory_mib()
+        numba["memory"] = builders.memory_mib()
     ratios = {"sweep_over_scipy": sweep["states_per_s"] / scipy_run["states_per_s"]}
     if naive is not None:
         ratios["sweep_over_naive"] = sweep["states_per_s"] / naive["states_per_s"]
@@ -609,10 +411,11 @@ def bench_scaling(args, workdir: Path, warmups: dict) -> list:
     )
     for target in args.scaling_sizes:
         side = max(2, math.ceil(math.sqrt(target)))
-        run = timed_sweep(fig6_axes(side), controller, args, workdir, f"scaling{side}")
+        axes = builders.fig6_axes(side)
+        run = timed_sweep(axes, controller, args, workdir, f"scaling{side}")
         run.pop("config")
         run.pop("outcome")
-        run.update(side=side, memory=memory_mib(), compile_s=warmups[controller])
+        run.update(side=side, memory=builders.memory_mib(), compile_s=warmups[controller])
         rows.append(run)
         print(
             f"{run['states']:>9} {f'{side}x{side}':>11} {run['run_s']:>9.2f}"
@@ -633,12 +436,16 @@ def _fmt(value, spec):
 
 def print_header(header: dict, args) -> None:
     v = header["versions"]
-    print(f"# bench_throughput {header['date']}")
+    print(f"# python -m experiments throughput, {header['date']}")
     print(f"# machine: {header['platform']}, {header['cpu_count']} CPUs, {header['cpu_model']}")
     print(
         f"# python {header['python']}, jax {v['jax']} ({header['jax_backend']}, "
         f"{header['jax_devices']} device(s)), jaxlib {v['jaxlib']}, diffrax {v['diffrax']}, "
-        f"numpy {v['numpy']}, scipy {v['scipy']}, vhip_jax {v['vhip_jax']}"
+        f"numpy {v['numpy']}, scipy {v['scipy']}, numba {v['numba']}, vhip_jax {v['vhip_jax']}"
+    )
+    print(
+        f"# XLA_FLAGS {header['xla_flags']!r}; "
+        f"numba peer {args.peer or 'experiments/numba_peer.py'}"
     )
     sizes = ", ".join(f"{k} {v}" for k, v in solver_sizes(args).items()) or "config defaults"
     print(
@@ -660,7 +467,7 @@ def print_result(r: dict) -> None:
         "sweep": "1 sweep",
         "scipy": "2 scipy RK45",
         "naive": "3 naive vmap",
-        "numba": "4 numba loop",
+        "numba": "4 numba peer",
     }
     for key, label in labels.items():
         m = r["methods"][key]
@@ -695,7 +502,7 @@ def print_result(r: dict) -> None:
         m = r["methods"][key]
         if m is not None:
             print(f"outcomes {key}: {outcome_counts(m['outcome'])}")
-    sys.stdout.flush()
+    print(end="", flush=True)
 
 
 def to_json(value):
@@ -713,9 +520,9 @@ def to_json(value):
     return value
 
 
-def parse_args(argv=None) -> argparse.Namespace:
+def parse_args(argv=None, prog=None) -> argparse.Namespace:
     """Command-line options, with the tolerances the config would give the precision."""
-    args = build_parser().parse_args(argv)
+    args = build_parser(prog).parse_args(argv)
     defaults = SolverSettings()
     rtol, atol = (
         FLOAT32_TOLERANCES if args.precision == "float32" else (defaults.rtol, defaults.atol)
@@ -725,23 +532,18 @@ def parse_args(argv=None) -> argparse.Namespace:
     return args
 
 
-def main(argv=None) -> dict:
-    """Run the benchmark; prints a report and returns every figure (JSON-ready)."""
-    args = parse_args(argv)
-    header = machine_header()
-    print_header(header, args)
-    if args.refine:
-        import refine_benchmark
+def main(argv=None, prog=None) -> int:
+    """Run the benchmark and print its report."""
+    run(argv, prog)
+    return 0
 
-        if not any(args.refine_grid4d):
-            args.refine_grid4d = None
-        records = refine_benchmark.run(args, (compile_baseline, timed_numba))
-        report = to_json({"header": header, "refine": records})
-        if args.json is not None:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=2))
-            print(f"\nwrote {args.json}")
-        return report
+
+def run(argv=None, prog=None) -> dict:
+    """Run the benchmark; prints a report and returns every figure (JSON-ready)."""
+    args = parse_args(argv, prog)
+    header = builders.machine_header()
+    print_header(header, args)
+    args.peer_module = None if args.no_numba else builders.load_peer(args.peer)
     warmups = {}
     results = []
     with tempfile.TemporaryDirectory(prefix="vhip_bench_") as tmp:
@@ -753,11 +555,15 @@ def main(argv=None) -> dict:
     report = to_json(
         {
             "header": header,
-            "arguments": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+            "arguments": {
+                k: (str(v) if isinstance(v, Path) else v)
+                for k, v in vars(args).items()
+                if k != "peer_module"
+            },
             "sweep_warmup_s": warmups,
             "results": results,
             "scaling": scaling,
-            "final_memory": memory_mib(),
+            "final_memory": builders.memory_mib(),
         }
     )
     if args.json is not None:
@@ -765,7 +571,3 @@ def main(argv=None) -> dict:
         args.json.write_text(json.dumps(report, indent=2))
         print(f"\nwrote {args.json}")
     return report
-
-
-if __name__ == "__main__":
-    main()

@@ -1,8 +1,9 @@
-"""Per-trajectory parity: the full sweep against the shared compiled peer, in one run.
+"""Per-trajectory parity: the full sweep against the numba peer, in one run.
 
-The peer is ``tools/numba_peer.py`` of the team's shared folder (a numba per-state Tsit5
-loop with PI step control, ``prange`` over the cores): what a performance-minded user would
-write instead. It is loaded from its path (``--peer``), not copied.
+The peer is ``experiments/numba_peer.py`` (a numba per-state Tsit5 loop with PI step
+control, ``prange`` over the cores): what a performance-minded user would write instead.
+``--peer PATH`` times another file with the same ``solve_all``, e.g. the team's shared
+``tools/numba_peer.py``.
 
 For a 4D grid (default 40 x 10 x 50 x 50 = 1e6 states, ``x0`` in [-0.5, 0.5] m, ``z0`` in
 [0.8, 1.2] m, ``xd0`` in [-1.5, 1.5] m/s, ``zd0`` in [-0.3, 0.3] m/s) and both laws:
@@ -15,49 +16,45 @@ For a 4D grid (default 40 x 10 x 50 x 50 = 1e6 states, ``x0`` in [-0.5, 0.5] m, 
 
 It prints both times, the ratio ``peer / sweep`` (above 1: the sweep is faster) and the
 balance agreement. ``--repeats N`` times each side N times, alternating, and reports the
-best of each as well as the medians (the machine is shared and noisy).
+best of each as well as the medians (the machine is shared and noisy). One XLA device per
+core, as ``vhip-roa sweep``::
 
-Run with one XLA device per core, as ``vhip-roa sweep`` does::
-
-    python experiments/parity_benchmark.py --shape 40 10 50 50 --repeats 2
+    python -m experiments parity --shape 40 10 50 50 --repeats 2
 """
 
 import argparse
-import importlib.util
 import os
 import statistics
-import sys
 import tempfile
-import time
+import tomllib
 from pathlib import Path
 
+import h5py
 import numpy as np
 
-SHARED_PEER = Path(__file__).resolve().parents[2] / "shared" / "tools" / "numba_peer.py"
+from experiments import builders
+from vhip_jax import Outcome, parse_config, run_sweep
 
 
-def one_device_per_core() -> None:
-    """One XLA device per core, as ``vhip-roa sweep`` does; before JAX is imported, and
-    unless ``XLA_FLAGS`` sets the count already."""
-    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        flag = f"--xla_force_host_platform_device_count={len(os.sched_getaffinity(0))}"
-        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + flag).strip()
+def solver_keys(items) -> dict:
+    """``["in_step_samples=0", ...]`` -> ``{"in_step_samples": 0}`` (values are TOML)."""
+    keys = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--solver {item!r}: give KEY=VALUE, e.g. in_step_samples=0")
+        keys[key.strip()] = tomllib.loads(f"value = {value}")["value"]
+    return keys
 
 
-def _load_peer(path: Path):
-    spec = importlib.util.spec_from_file_location("numba_peer", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def main(argv=None) -> None:
+def main(argv=None, prog=None) -> int:
     parser = argparse.ArgumentParser(
+        prog=prog,
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--shape", nargs=4, type=int, default=[40, 10, 50, 50])
-    parser.add_argument("--peer", type=Path, default=SHARED_PEER, help="the peer's .py file")
+    builders.add_peer_option(parser)
     parser.add_argument("--repeats", type=int, default=1, help="timed runs of each side")
     parser.add_argument("--seed", type=int, default=None, help="jitter the grid (hidden grid)")
     parser.add_argument(
@@ -68,36 +65,28 @@ def main(argv=None) -> None:
         help="[solver] keys of the sweep, e.g. in_step_samples=0 (TOML values)",
     )
     args = parser.parse_args(argv)
-    if not args.peer.is_file():
-        parser.error(f"no peer at {args.peer}: give its path with --peer")
-
-    import h5py
-    from refine_benchmark import LAWS, G, Z_FINAL, TINY_AXES, config_text, grid4d_axes
-
-    from vhip_jax import Outcome, parse_config, run_sweep
-
-    peer = _load_peer(args.peer)
-    axes = grid4d_axes(args.shape)
+    peer = builders.load_peer(args.peer)
+    laws = builders.LAWS
+    axes = builders.grid4d_axes(args.shape)
     if args.seed is not None:
         # Shifted ranges, so that no tuning to one grid counts.
         rng = np.random.default_rng(args.seed)
         axes = {
             n: (lo + rng.uniform(-0.05, 0.05) * (hi - lo), hi, k) for n, (lo, hi, k) in axes.items()
         }
-    solver = "".join(f"{item}\n" for item in args.solver)
+    solver = solver_keys(args.solver)
 
     def sweep_config(grid_axes):
-        text = config_text(grid_axes, None) + (f"\n[solver]\n{solver}" if solver else "")
-        return parse_config(text)
+        return parse_config(builders.sweep_text(grid_axes, laws, solver=solver))
 
     def timed_run(grid_axes, workdir, tag):
         """Wall time [s] of one sweep, the file written, and its outcomes per law."""
         path = workdir / f"{tag}.h5"
-        started = time.perf_counter()
-        run_sweep(sweep_config(grid_axes), path, force=True, progress=False)
-        seconds = time.perf_counter() - started
+        seconds, _ = builders.timed(
+            run_sweep, sweep_config(grid_axes), path, force=True, progress=False
+        )
         with h5py.File(path, "r") as f:
-            outcome = {law: f[law]["outcome"][()].reshape(-1) for law in LAWS}
+            outcome = {law: f[law]["outcome"][()].reshape(-1) for law in laws}
         path.unlink()
         return seconds, outcome
 
@@ -105,36 +94,25 @@ def main(argv=None) -> None:
     settings = config.settings
     states = np.ascontiguousarray(config.grid.states(0, config.grid.size))
     print(
-        f"grid {' x '.join(map(str, args.shape))} = {len(states):,} states, laws {LAWS}, "
+        f"grid {' x '.join(map(str, args.shape))} = {len(states):,} states, laws {laws}, "
         f"in_step_samples {settings.in_step_samples}, rtol {settings.rtol}, "
-        f"devices from XLA_FLAGS {os.environ.get('XLA_FLAGS', '')!r}",
+        f"devices from XLA_FLAGS {os.environ.get('XLA_FLAGS', '')!r}, "
+        f"peer {args.peer or 'experiments/numba_peer.py'}",
         flush=True,
     )
 
     def run_peer():
-        started = time.perf_counter()
-        codes = {
-            law: peer.solve_all(
-                states,
-                G,
-                Z_FINAL,
-                law == "clipped",
-                settings.rtol,
-                settings.atol,
-                settings.t_max,
-                settings.max_steps,
-            )[0]
-            for law in LAWS
-        }
-        return time.perf_counter() - started, codes
+        return builders.timed(
+            lambda: {law: builders.run_peer(peer, states, law, settings)[0] for law in laws}
+        )
 
-    peer.solve_all(states[:64], G, Z_FINAL, False, 1e-6, 1e-8, 200.0, 20000)  # compile
+    builders.compile_peer(peer)
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
-        timed_run(TINY_AXES, workdir, "warmup")  # compile (or load) the programs
+        timed_run(builders.TINY_AXES, workdir, "warmup")  # compile (or load) the programs
         sweep_s, peer_s, fixed_s = [], [], []
         for _ in range(args.repeats):
-            fixed_s.append(timed_run(TINY_AXES, workdir, "tiny")[0])
+            fixed_s.append(timed_run(builders.TINY_AXES, workdir, "tiny")[0])
             seconds, sweep = timed_run(axes, workdir, "full")
             sweep_s.append(seconds - fixed_s[-1])
             seconds, codes = run_peer()
@@ -145,9 +123,9 @@ def main(argv=None) -> None:
                 f"peer {peer_s[-1]:.2f} s: {ratio:.2f}x",
                 flush=True,
             )
-    for law in LAWS:
+    for law in laws:
         mine = sweep[law] == Outcome.BALANCED
-        theirs = codes[law] == 0
+        theirs = codes[law] == Outcome.BALANCED
         print(
             f"  {law}: balanced {mine.sum():,} (sweep) / {theirs.sum():,} (peer), "
             f"agreement {np.mean(mine == theirs):.6%}"
@@ -157,9 +135,4 @@ def main(argv=None) -> None:
         f"{min(peer_s) / min(sweep_s):.2f}x; median ratio "
         f"{statistics.median(p / s for p, s in zip(peer_s, sweep_s)):.2f}x"
     )
-
-
-if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).parent))
-    one_device_per_core()
-    main()
+    return 0

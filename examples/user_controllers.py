@@ -1,6 +1,6 @@
 """Controllers defined outside vhip_jax, loaded as plug-ins by import path.
 
-With this folder on the Python path (``PYTHONPATH=experiments/plugins``), a config names
+With this folder on the Python path (``PYTHONPATH=examples``), a config names
 them as ``"user_controllers:pd_height"`` (a factory taking the gains from
 ``[controllers.options."user_controllers:pd_height"]``) and
 ``"user_controllers:orbital_energy_copy"`` (a ``Controller``) and

@@ -1,73 +1,44 @@
-"""The boundary-adaptive sweep against the full sweep and the numba baseline on the full grid.
+"""The boundary-adaptive sweep against the full sweep and the numba peer on the full grid.
 
-Run through ``python experiments/bench_throughput.py --refine`` (which sets one XLA device
-per core first). For each grid, both laws (``orbital_energy`` and ``clipped``) in one sweep:
+For each grid, both laws (``orbital_energy`` and ``clipped``) in one sweep, with one XLA
+device per core:
 
 1. ``adaptive``: :func:`vhip_jax.run_sweep` with ``[refine]`` (the file written, as a user
    gets it), warm: after a tiny refined sweep that pays the compile, whose wall time (the
    fixed costs of any sweep) is subtracted;
-2. ``full``: the same sweep without ``[refine]`` (skipped where ``--refine-skip-full``
-   names the grid), its tiny sweep's time subtracted alike;
-3. ``numba``: ``experiments/numba_baseline.py`` on every state of the grid, both laws, its
-   compile paid beforehand.
+2. ``full``: the same sweep without ``[refine]`` (skipped where ``--skip-full`` names the
+   grid), its tiny sweep's time subtracted alike;
+3. ``numba``: the numba peer (``experiments/numba_peer.py``, or ``--peer PATH``) on every
+   state of the grid, both laws, its compile paid beforehand.
 
 It prints the wall times, the integrated share, the ratios, and the outcome differences of
-the adaptive map from the full sweep (or, where skipped, from numba) by outcome pair, with
-the balanced differences.
+the adaptive map from the full sweep (or, where skipped, from the peer) by outcome pair,
+with the balanced differences::
+
+    python -m experiments refine [--sizes 1001 2001 4001] [--grid4d 100 10 100 10]
 """
 
+import argparse
 import collections
+import json
 import tempfile
-import time
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from vhip_jax import Outcome, parse_config, run_sweep
+from experiments import builders
+from vhip_jax import Outcome, SolverSettings, parse_config, run_sweep
 
-LAWS = ("orbital_energy", "clipped")
-G, Z_FINAL = 9.8, 1.0  # [m/s^2], [m]
-TINY_AXES = {"x0": (-0.5, 0.5, 9), "z0": (1.0,), "xd0": (-1.5, 1.5, 9), "zd0": (0.0,)}
-
-
-def fig6_axes(size: int) -> dict:
-    """A Fig 6 slice of ``size`` x ``size`` states: x0 [m], xd0 [m/s] at z0 = zf, zd0 = 0."""
-    return {"x0": (-0.5, 0.5, size), "z0": (Z_FINAL,), "xd0": (-1.5, 1.5, size), "zd0": (0.0,)}
-
-
-def grid4d_axes(shape) -> dict:
-    """A 4D grid with z0 != zf and zd0 != 0; ``shape`` = points along x0, z0, xd0, zd0."""
-    ranges = ((-0.5, 0.5), (0.8, 1.2), (-1.5, 1.5), (-0.3, 0.3))
-    return {n: (*r, k) for n, r, k in zip(("x0", "z0", "xd0", "zd0"), ranges, shape)}
-
-
-def _axis_text(spec) -> str:
-    if len(spec) == 1:
-        return f"{{ value = {spec[0]!r} }}"
-    return f"{{ start = {spec[0]!r}, stop = {spec[1]!r}, num = {spec[2]} }}"
-
-
-def config_text(axes: dict, refine: dict | None) -> str:
-    """A two-law sweep over ``axes``, with a ``[refine]`` section when given."""
-    lines = [
-        f"[model]\ng = {G!r}\nz_final = {Z_FINAL!r}",
-        "[controllers]\nnames = [" + ", ".join(f'"{law}"' for law in LAWS) + "]",
-        "[grid]\n" + "\n".join(f"{n} = {_axis_text(s)}" for n, s in axes.items()),
-    ]
-    if refine is not None:
-        lines.append("[refine]\n" + "\n".join(f"{k} = {v!r}" for k, v in refine.items()))
-    return "\n\n".join(lines) + "\n"
+LAWS = builders.LAWS
 
 
 def timed_run(axes: dict, refine, workdir: Path, tag: str) -> tuple[float, dict]:
     """Wall time [s] of one sweep (file written) and, per law, its outcome codes and (for
     an adaptive sweep) the integrated mask, flattened in grid order."""
-    config = parse_config(config_text(axes, refine))
+    config = parse_config(builders.sweep_text(axes, LAWS, refine=refine))
     path = workdir / f"{tag}.h5"
-    started = time.perf_counter()
-    run_sweep(config, path, force=True, progress=False)
-    seconds = time.perf_counter() - started
+    seconds, _ = builders.timed(run_sweep, config, path, force=True, progress=False)
     arrays = {}
     with h5py.File(path, "r") as f:
         for law in LAWS:
@@ -97,28 +68,27 @@ def differences(mine: np.ndarray, reference: np.ndarray) -> dict:
     }
 
 
-def timed_numba(axes: dict, settings, timed_law) -> tuple[float, dict]:
-    """The numba baseline on every state of the grid, both laws (``timed_law``: the
-    throughput benchmark's ``timed_numba``): seconds and outcomes."""
-    grid = parse_config(config_text(axes, None)).grid
-    states = grid.states(0, grid.size)
-    runs = {law: timed_law(states, law, settings) for law in LAWS}
-    return sum(r["run_s"] for r in runs.values()), {law: r["outcome"] for law, r in runs.items()}
+def timed_numba(peer, axes: dict, settings) -> tuple[float, dict]:
+    """The numba peer on every state of the grid, both laws: seconds and outcomes."""
+    states = builders.states_of(axes)
+    seconds, codes = builders.timed(
+        lambda: {law: builders.run_peer(peer, states, law, settings)[0] for law in LAWS}
+    )
+    return seconds, codes
 
 
-def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, baseline, workdir) -> dict:
-    """One grid: adaptive, full (optional) and numba, with their comparison."""
-    compile_baseline, timed_law = baseline
-    settings = parse_config(config_text(axes, None)).settings
+def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, peer, workdir) -> dict:
+    """One grid: adaptive, full (optional) and the peer, with their comparison."""
+    settings = parse_config(builders.sweep_text(axes, LAWS)).settings
     # Warm: the tiny sweeps pay the compile (first run) and then give the fixed costs.
     for kind in (refine, None):
-        timed_run(TINY_AXES, kind, workdir, "warmup")
-    fixed_adaptive, _ = timed_run(TINY_AXES, refine, workdir, "tiny_adaptive")
-    fixed_full, _ = timed_run(TINY_AXES, None, workdir, "tiny_full")
+        timed_run(builders.TINY_AXES, kind, workdir, "warmup")
+    fixed_adaptive, _ = timed_run(builders.TINY_AXES, refine, workdir, "tiny_adaptive")
+    fixed_full, _ = timed_run(builders.TINY_AXES, None, workdir, "tiny_full")
     adaptive_s, adaptive = timed_run(axes, refine, workdir, f"{name}_adaptive")
     record = {
         "grid": name,
-        "states": int(np.prod([s[2] if len(s) == 3 else 1 for s in axes.values()])),
+        "states": int(np.prod([s[2] if isinstance(s, tuple) else 1 for s in axes.values()])),
         "refine": refine,
         "adaptive_s": adaptive_s - fixed_adaptive,
         "adaptive_fixed_s": fixed_adaptive,
@@ -132,8 +102,8 @@ def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, baseline, wo
         record["full_fixed_s"] = fixed_full
         record["full_file_mib"] = full["file_mib"]
         reference_name = "full"
-    compile_baseline()
-    numba_s, numba = timed_numba(axes, settings, timed_law)
+    builders.compile_peer(peer)
+    numba_s, numba = timed_numba(peer, axes, settings)
     record["numba_s"] = numba_s
     record["adaptive_over_numba"] = numba_s / record["adaptive_s"]
     if run_full:
@@ -172,20 +142,80 @@ def print_record(r: dict) -> None:
         print(f"  (numba against full, {law}: {d['differ']} differ, {d['pairs'] or ''})")
 
 
-def run(args, baseline) -> list:
-    """Every grid of ``args`` (``--refine-sizes``, ``--refine-grid4d``): the records.
-    ``baseline``: ``(compile_baseline, timed_numba)`` of the throughput benchmark."""
-    refine = {"coarse": args.refine_coarse, "audit": args.refine_audit, "audit_rounds": 3}
-    grids = [(f"fig6_{n}", fig6_axes(n)) for n in args.refine_sizes]
-    if args.refine_grid4d:
+def build_parser(prog=None) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "--sizes",
+        type=int,
+        nargs="*",
+        default=[1001, 2001, 4001],
+        metavar="N",
+        help="Fig 6 slices of N x N states",
+    )
+    parser.add_argument(
+        "--grid4d",
+        type=int,
+        nargs=4,
+        default=[100, 10, 100, 10],
+        metavar=("NX", "NZ", "NXD", "NZD"),
+        help="a 4D grid (0 0 0 0: none)",
+    )
+    parser.add_argument(
+        "--skip-full",
+        nargs="*",
+        default=["fig6_4001"],
+        metavar="GRID",
+        help="grids (fig6_N, grid4d_AxBxCxD) without the full sweep: compared with the peer",
+    )
+    parser.add_argument("--coarse", type=int, default=16, help="[refine] coarse")
+    parser.add_argument("--audit", type=float, default=0.002, help="[refine] audit")
+    builders.add_peer_option(parser)
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write every figure to this JSON file",
+    )
+    return parser
+
+
+def run(args) -> list:
+    """Every grid of ``args`` (``--sizes``, ``--grid4d``): the records."""
+    refine = {"coarse": args.coarse, "audit": args.audit, "audit_rounds": 3}
+    grids = [(f"fig6_{n}", builders.fig6_axes(n)) for n in args.sizes]
+    if any(args.grid4d):
         grids.append(
-            ("grid4d_" + "x".join(map(str, args.refine_grid4d)), grid4d_axes(args.refine_grid4d))
+            ("grid4d_" + "x".join(map(str, args.grid4d)), builders.grid4d_axes(args.grid4d))
         )
+    peer = builders.load_peer(args.peer)
     records = []
     with tempfile.TemporaryDirectory(prefix="vhip_refine_") as tmp:
         for name, axes in grids:
-            run_full = name not in args.refine_skip_full
-            record = bench_grid(name, axes, refine, run_full, baseline, Path(tmp))
+            run_full = name not in args.skip_full
+            record = bench_grid(name, axes, refine, run_full, peer, Path(tmp))
             print_record(record)
             records.append(record)
     return records
+
+
+def main(argv=None, prog=None) -> int:
+    args = build_parser(prog).parse_args(argv)
+    header = builders.machine_header()
+    print(
+        f"# python -m experiments refine, {header['date']}, {header['cpu_count']} CPUs, "
+        f"{header['cpu_model']}, {header['jax_devices']} XLA device(s), rtol "
+        f"{SolverSettings().rtol:g}"
+    )
+    records = run(args)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(
+            json.dumps({"header": header, "refine": records}, indent=2, default=str)
+        )
+        print(f"\nwrote {args.json}")
+    return 0
