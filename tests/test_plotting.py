@@ -1,18 +1,22 @@
 """``vhip-roa plot`` and ``vhip-roa plot-trajectory``: figures are drawn, errors are clear."""
 
+import argparse
+
 import matplotlib.image
-import matplotlib.pyplot
 import numpy as np
 import pytest
 from matplotlib.collections import QuadMesh
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 import vhip_jax
 from helpers import G, config_text, small_config
-from vhip_jax.cli import main
+from vhip_jax.cli import main, plot_commands
 from vhip_jax.cli.types import parse_fix
+from vhip_jax.core.grid_slice import FixedShownAxisError, UnfixedAxisError
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES
 from vhip_jax.plotting import (
+    closed_form_comparison,
     fig5_figure,
     fig6_figure,
     fig6_foot,
@@ -121,9 +125,59 @@ def test_plot_result_takes_parsed_values(result_path, tmp_path):
     fixed = {"xd0": 0.6, "zd0": 0.0}
     assert plot_result(result, "slice", out, controller="clipped", fixed=fixed, axes=("x0", "z0"))
     assert_drawn(out)
-    with pytest.raises(vhip_jax.UsageError, match="--axes applies to --figure slice only"):
+    with pytest.raises(vhip_jax.UsageError, match="option axes applies to figure slice only"):
         plot_result(result, "fig6", tmp_path / "fig6.png", axes=("x0", "xd0"))
     assert not (tmp_path / "fig6.png").exists()
+
+
+def test_library_errors_name_no_flags_and_the_command_line_words_them(
+    result_path, tmp_path, capsys
+):
+    result = vhip_jax.read_result_file(result_path)
+    out = tmp_path / "slice.png"
+    # xd0 (11 values) is neither shown nor fixed, and x0 is shown and fixed.
+    with pytest.raises(UnfixedAxisError) as unfixed:
+        roa_figures.plot_result(result, "slice", out, axes=("x0", "z0"))
+    with pytest.raises(FixedShownAxisError) as fixed:
+        roa_figures.plot_result(result, "slice", out, fixed={"x0": 0.0})
+    with pytest.raises(vhip_jax.UsageError) as family:
+        roa_figures.draw_figure("foot", [result], out)
+    for error in (unfixed, fixed, family):
+        assert "--" not in str(error.value), str(error.value)
+    assert (unfixed.value.axis, unfixed.value.count) == ("xd0", 11)
+    assert "fixed={'xd0': VALUE}" in str(unfixed.value)
+    assert not out.exists()
+    for extra, message in (
+        (["--axes", "x0,z0"], "xd0 has 11 values in "),
+        (["--axes", "x0,z0"], ": choose one with --fix xd0=VALUE"),
+        (["--fix", "x0=0"], "--fix x0: x0 is an axis of this figure, it cannot be fixed"),
+    ):
+        assert main(["plot", str(result_path), "--figure", "slice", "-o", str(out), *extra]) == 2
+        assert message in capsys.readouterr().err
+    argv = ["plot", str(result_path), "-o", str(out), "--figure"]
+    assert main([*argv, "foot"]) == 2
+    assert "--figure foot needs two or more result files (one per foot), got 1" in (
+        capsys.readouterr().err
+    )
+    assert (
+        main(["plot", str(result_path), str(result_path), "-o", str(out), "--figure", "fig6"]) == 2
+    )
+    assert "--figure fig6 draws one result file, got 2" in capsys.readouterr().err
+    assert main([*argv, "fig5", "--axes", "x0,z0"]) == 2
+    assert "--axes applies to --figure slice only, not fig5" in capsys.readouterr().err
+
+
+def test_the_command_line_takes_its_figures_from_the_registry():
+    commands = argparse.ArgumentParser().add_subparsers()
+    plot_commands.add_commands(commands)
+    (figure,) = [action for action in commands.choices["plot"]._actions if action.dest == "figure"]
+    assert figure.choices == list(roa_figures.FIGURES)
+    for kind in roa_figures.FIGURES.values():
+        assert f"{kind.name}: {kind.description}" in figure.help
+        assert kind.takes("controller")
+    assert roa_figures.figures_taking("axes") == ["slice"]
+    assert roa_figures.figures_taking("fixed") == ["fig6", "fig5", "slice"]
+    assert [k.name for k in roa_figures.FIGURES.values() if k.family] == ["limits", "foot"]
 
 
 def test_plot_writes_pdf(result_path, tmp_path):
@@ -278,7 +332,7 @@ def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path)
         [[False, True, False, False]],
         [[True, False, False, False]],
     ]
-    fig, ax = matplotlib.pyplot.subplots()
+    ax = Figure().subplots()
     handles = draw_region_classes(
         ax, np.arange(1.0), np.arange(4.0), {"a": a, "b": b}, {"a": "tab:orange", "b": "tab:blue"}
     )
@@ -289,7 +343,6 @@ def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path)
         "simulated: balanced by a and b (1 state)",
         "simulated: balanced by a, not by b (1 state)",
     ]
-    matplotlib.pyplot.close(fig)
 
 
 def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path, tmp_path, drawn):
@@ -332,7 +385,14 @@ def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path,
     assert len(fills) == 3 and len(set(fills)) == 3
 
 
-def test_fig5_has_a_panel_of_z0_slices(result_path, tmp_path, drawn):
+def test_fig5_has_a_panel_of_z0_slices(result_path, tmp_path, drawn, monkeypatch):
+    marked = []  # the disagreements of each z0 slice, by the function every figure uses
+
+    def draw_disagreement(ax, *args, **kwargs):
+        marked.append(closed_form_comparison.draw_disagreement(ax, *args, **kwargs))
+        return marked[-1]
+
+    monkeypatch.setattr(fig5_figure, "draw_disagreement", draw_disagreement)
     result = vhip_jax.read_result_file(result_path)
     roa_figures.plot_result(result, "fig5", tmp_path / "fig5.png", controller="clipped")
     (fig,) = drawn
@@ -349,6 +409,7 @@ def test_fig5_has_a_panel_of_z0_slices(result_path, tmp_path, drawn):
     for k, (line, guide) in enumerate(zip(solid, dashed)):
         disagree = int((balanced[:, k] != closed[:, k]).sum())
         assert f"$z_0$ = {z0[k]:.3g} m ({disagree} state" in " | ".join(labels)
+        assert marked[k] == disagree
         # The simulated boundary lies between a failing and a balanced grid value of xd0.
         for i, y in enumerate(line.get_ydata()):
             if not np.isfinite(y) or x0[i] == 0:

@@ -47,9 +47,22 @@ def use_compilation_cache() -> None:
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 
 
+def draw_into_files() -> None:
+    """Select matplotlib's Agg backend, which draws into files only: every figure of the
+    command line is a file, and none may open a window. Set through ``MPLBACKEND`` while
+    matplotlib is not imported yet (so that commands that draw nothing never import it),
+    else by ``matplotlib.use``. The library itself never chooses a backend."""
+    matplotlib = sys.modules.get("matplotlib")
+    if matplotlib is None:
+        os.environ["MPLBACKEND"] = "Agg"
+    else:
+        matplotlib.use("Agg")
+
+
 def main(argv=None) -> int:
     use_one_device_per_core()
     use_compilation_cache()
+    draw_into_files()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:

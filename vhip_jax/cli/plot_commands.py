@@ -16,63 +16,79 @@ from vhip_jax.cli.types import (
 )
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.core.errors import UsageError
+from vhip_jax.core.grid_slice import FixedShownAxisError, UnfixedAxisError
+from vhip_jax.plotting.roa_figures import FIGURES, figures_taking
 
-FIGURE_HELP = (
-    "fig6: the (x0, xd0) plane at zd0 = 0, z0 = z_final with every closed form (the LIP line "
-    "(15), (25), (7)) and every simulated controller; fig5: 3D slice at zd0 = 0 (axes x0, "
-    "xd0, z0) of one controller (the orbital energy one by default, as in the paper); "
-    "slice: outcome codes of one controller on any 2D slice; limits: several files of one "
-    "limit family (configs/limits/), their nested balanced regions and the share of the "
-    "closed-form region each keeps; foot: several files of one foot family (configs/foot/), "
-    "the balanced share of the plane against foot length (heel + toe) and what height "
-    "variation adds to the LIP's capture band (a file with a foot gets the band, (25) shifted "
-    "and the foot in its fig6)"
-)
-FIGURES = ("fig6", "fig5", "slice", "limits", "foot")
+#: The flag that gives each option of a figure (``vhip_jax.plotting.roa_figures.OPTIONS``).
+OPTION_FLAGS = {
+    "controller": "--controller",
+    "fixed": "--fix",
+    "axes": "--axes",
+    "show_simulated": "--show-simulated",
+}
+
+
+def names_text(names, last: str = "or") -> str:
+    """``["a", "b", "c"]`` -> ``"a, b or c"``."""
+    names = list(names)
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} {last} {names[-1]}"
+
+
+def figure_help() -> str:
+    """What each figure draws, from the registry."""
+    return "; ".join(f"{kind.name}: {kind.description}" for kind in FIGURES.values())
+
+
+def option_refusal(option: str, figure: str) -> str:
+    """Why the flag of ``option`` was refused for ``--figure figure``."""
+    flag, takers = OPTION_FLAGS[option], figures_taking(option)
+    if len(takers) == 1:
+        return f"{flag} applies to --figure {takers[0]} only, not {figure}"
+    return f"{flag} does not apply to --figure {figure} (only to {names_text(takers)})"
+
+
+def check_figure_arguments(figure: str, options: dict, count: int) -> None:
+    """Refuse an option given that ``figure`` does not take, or a count of result files it
+    does not draw."""
+    kind = FIGURES[figure]
+    for option, value in options.items():
+        if value and not kind.takes(option):
+            raise UsageError(option_refusal(option, figure))
+    if kind.family is None and count != 1:
+        raise UsageError(f"--figure {figure} draws one result file, got {count}")
+    if kind.family is not None and count < 2:
+        raise UsageError(
+            f"--figure {figure} needs two or more result files ({kind.family}), got {count}"
+        )
 
 
 def cmd_plot(args) -> int:
-    """Draw one figure of a result file."""
-    from vhip_jax.plotting.roa_figures import plot_result
+    """Draw one figure of one result file or of a family of them."""
+    from vhip_jax.plotting.roa_figures import draw_figure
     from vhip_jax.plotting.style import check_output_path
-    from vhip_jax.sweep.result_file import read_result_file
+    from vhip_jax.sweep.result_reader import read_result_file
 
     output = check_output_path(args.output)
-    fixed = parse_fix(args.fix)
-    axes = parse_axes(args.axes) if args.axes else None
-    for flag, given in (("--axes", axes is not None), ("--show-simulated", args.show_simulated)):
-        if given and args.figure != "slice":
-            raise UsageError(f"{flag} applies to --figure slice only, not {args.figure}")
-    if args.figure == "limits":
-        from vhip_jax.plotting.limits_figure import plot_limits
-
-        if fixed:
-            raise UsageError("--fix does not apply to --figure limits")
-        results = [read_result_file(path) for path in args.result]
-        path = plot_limits(results, output, controller=args.controller or "orbital_energy")
-        print(f"wrote {path}")
-        return 0
-    if args.figure == "foot":
-        from vhip_jax.plotting.foot_figure import plot_foot_family
-
-        if fixed:
-            raise UsageError("--fix does not apply to --figure foot")
-        results = [read_result_file(path) for path in args.result]
-        path = plot_foot_family(results, output, controllers=args.controller)
-        print(f"wrote {path}")
-        return 0
-    if len(args.result) != 1:
-        raise UsageError(f"--figure {args.figure} draws one result file, got {len(args.result)}")
-    result = read_result_file(args.result[0])
-    path = plot_result(
-        result,
-        args.figure,
-        output,
-        controller=args.controller,
-        fixed=fixed,
-        axes=axes,
-        show_simulated=args.show_simulated,
-    )
+    options = {
+        "controller": args.controller,
+        "fixed": parse_fix(args.fix),
+        "axes": parse_axes(args.axes) if args.axes else None,
+        "show_simulated": args.show_simulated,
+    }
+    check_figure_arguments(args.figure, options, len(args.result))
+    results = [read_result_file(path) for path in args.result]
+    taken = {k: v for k, v in options.items() if FIGURES[args.figure].takes(k)}
+    try:
+        path = draw_figure(args.figure, results, output, **taken)
+    except UnfixedAxisError as error:
+        raise UsageError(
+            f"{error.axis} has {error.count} values in {str(error.path)!r}: "
+            f"choose one with --fix {error.axis}=VALUE"
+        ) from None
+    except FixedShownAxisError as error:
+        raise UsageError(
+            f"--fix {error.axis}: {error.axis} is an axis of this figure, it cannot be fixed"
+        ) from None
     print(f"wrote {path}")
     return 0
 
@@ -98,12 +114,16 @@ def cmd_plot_trajectory(args) -> int:
 
 def add_commands(subparsers) -> None:
     """Add plot and plot-trajectory to the ``vhip-roa`` subparsers."""
+    families = [kind.name for kind in FIGURES.values() if kind.family is not None]
+    every = [kind.name for kind in FIGURES.values() if kind.every_controller]
+    one = [kind.name for kind in FIGURES.values() if not kind.every_controller]
     plot = subparsers.add_parser(
         "plot",
-        help="draw a figure (fig6, fig5 or any 2D slice) of a result file",
+        help="draw a figure (fig6, fig5, any 2D slice, or a family's) of result files",
         description=(
-            "Draw a region-of-attraction figure of a result file from 'vhip-roa sweep': "
-            + FIGURE_HELP
+            "Draw a region-of-attraction figure of a result file from 'vhip-roa sweep', or "
+            "of a family of them: "
+            + figure_help()
             + ". Axes not shown sit at the grid value nearest the requested one, stated in "
             "the title. Simulated maps are drawn as stored; closed forms are outlines beside "
             "them, and x markers show where the two disagree."
@@ -113,34 +133,38 @@ def add_commands(subparsers) -> None:
         "result",
         type=Path,
         nargs="+",
-        help="result .h5 file from 'vhip-roa sweep' (several for --figure limits and foot)",
+        help="result .h5 file from 'vhip-roa sweep' (several for --figure "
+        f"{names_text(families, 'and')})",
     )
-    plot.add_argument("--figure", required=True, choices=FIGURES, help=FIGURE_HELP)
+    plot.add_argument("--figure", required=True, choices=list(FIGURES), help=figure_help())
     plot.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     plot.add_argument(
         "--controller",
-        help="fig6 and foot: draw only this controller (default: all in the file, or in "
-        "every file); fig5, slice and limits: the controller to draw (default: "
-        "orbital_energy if present, else the first)",
+        help=f"{names_text(every, 'and')}: draw only this controller (default: all in the "
+        f"file, or in every file); {names_text(one, 'and')}: the controller to draw "
+        "(default: orbital_energy if present, else the first)",
     )
     plot.add_argument(
         "--fix",
         action="append",
         default=[],
         metavar="AXIS=VALUE",
-        help="value of an axis not shown, e.g. --fix z0=1.0 --fix zd0=0.0 (repeatable; "
-        "nearest grid value; defaults z0 = z_final and zd0 = 0)",
+        help=f"{names_text(figures_taking('fixed'))}: value of an axis not shown, e.g. --fix "
+        "z0=1.0 --fix zd0=0.0 (repeatable; nearest grid value; defaults z0 = z_final and "
+        "zd0 = 0)",
     )
     plot.add_argument(
         "--axes",
         metavar="H,V",
-        help="slice only: horizontal and vertical axes, out of x0, z0, xd0, zd0 (default x0,xd0)",
+        help=f"{names_text(figures_taking('axes'))} only: horizontal and vertical axes, out "
+        "of x0, z0, xd0, zd0 (default x0,xd0)",
     )
     plot.add_argument(
         "--show-simulated",
         action="store_true",
-        help="slice only: mark the integrated states with small dots (a boundary-adaptive "
-        "sweep, [refine], infers the others' outcomes, drawn like the integrated ones)",
+        help=f"{names_text(figures_taking('show_simulated'))} only: mark the integrated "
+        "states with small dots (a boundary-adaptive sweep, [refine], infers the others' "
+        "outcomes, drawn like the integrated ones)",
     )
     plot.set_defaults(run=cmd_plot)
 

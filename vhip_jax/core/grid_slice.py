@@ -8,6 +8,36 @@ from vhip_jax.core.errors import ResultFileError, UsageError
 from vhip_jax.core.grid import AXIS_NAMES, AXIS_SYMBOLS, AXIS_UNITS
 
 
+class UnfixedAxisError(UsageError):
+    """A figure leaves out an axis that has several grid values, and no value was given
+    for it.
+
+    Attributes:
+        axis: the axis name.
+        count: how many grid values it has.
+        path: the result file.
+    """
+
+    def __init__(self, axis: str, count: int, path):
+        self.axis, self.count, self.path = axis, count, path
+        super().__init__(
+            f"{axis} has {count} values in {str(path)!r}: choose the one to draw, "
+            f"e.g. fixed={{{axis!r}: VALUE}}"
+        )
+
+
+class FixedShownAxisError(UsageError):
+    """A value was given for an axis that the figure shows.
+
+    Attributes:
+        axis: the axis name.
+    """
+
+    def __init__(self, axis: str):
+        self.axis = axis
+        super().__init__(f"{axis} is an axis of this figure, it cannot be fixed")
+
+
 @dataclasses.dataclass(frozen=True)
 class Slice:
     """Where a figure cuts the 4D grid.
@@ -53,11 +83,15 @@ def resolve_slice(result, axes, fixed: dict, defaults: dict) -> Slice:
     """The slice with ``axes`` varying and every other axis at its nearest grid value.
 
     Args:
-        result: a :class:`vhip_jax.results_file.SweepResult`.
+        result: a :class:`vhip_jax.SweepResult`.
         axes: names of the axes that vary (each needs at least two grid values).
-        fixed: requested values of other axes (from ``--fix``).
+        fixed: requested values [m or m/s] of other axes, by name.
         defaults: values used for axes not in ``fixed``; an axis in neither must have a
             single grid value.
+
+    Raises:
+        FixedShownAxisError: an axis of ``axes`` is in ``fixed``.
+        UnfixedAxisError: an axis left out has several values and is in neither dict.
     """
     grid_axes = result.grid.axes
     for name in axes:
@@ -68,7 +102,7 @@ def resolve_slice(result, axes, fixed: dict, defaults: dict) -> Slice:
             )
     for name in fixed:
         if name in axes:
-            raise UsageError(f"--fix {name}: {name} is an axis of this figure, it cannot be fixed")
+            raise FixedShownAxisError(name)
     indices, values = {}, {}
     for name in AXIS_NAMES:
         if name in axes:
@@ -76,10 +110,7 @@ def resolve_slice(result, axes, fixed: dict, defaults: dict) -> Slice:
         axis = grid_axes[name]
         wanted = fixed.get(name, defaults.get(name))
         if wanted is None and len(axis) > 1:
-            raise UsageError(
-                f"{name} has {len(axis)} values in {str(result.path)!r}: "
-                f"choose one with --fix {name}=VALUE"
-            )
+            raise UnfixedAxisError(name, len(axis), result.path)
         index = 0 if wanted is None else nearest_index(axis, name, wanted)
         indices[name], values[name] = index, float(axis[index])
     return Slice(tuple(axes), indices, values)

@@ -21,7 +21,8 @@ def compared_with_line(result, name) -> bool:
 def draw_disagreement(ax, x, y, simulated, closed_form, color, computed=True):
     """``x`` markers where the simulated and closed-form regions differ, among the
     ``computed`` states (a sweep still running has not computed them all); returns the
-    count."""
+    count. Every plane figure marks its disagreements with this (Fig 6, its foot and
+    limits variants, and the ``z0`` slices of Fig 5)."""
     differ = np.asarray(simulated, bool) != np.asarray(closed_form, bool)
     i, j = np.nonzero(differ & np.asarray(computed, bool))
     if len(i):

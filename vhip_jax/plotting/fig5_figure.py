@@ -5,10 +5,13 @@ slices of the ``(x0, xd0)`` plane."""
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from vhip_jax.closed_forms import REGION
+from vhip_jax.plotting.closed_form_comparison import draw_disagreement
 from vhip_jax.plotting.plane_drawing import (
     completeness_note,
     default_controller,
@@ -26,9 +29,6 @@ from vhip_jax.plotting.style import (
     save_figure,
     states_text,
 )
-
-import matplotlib  # noqa: E402  (after style, which selects the backend)
-import matplotlib.pyplot as plt  # noqa: E402
 
 #: How many ``z0`` values the 2D panel of Fig 5 shows (at most).
 Z0_SLICES = 5
@@ -51,7 +51,7 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     cut = resolve_slice(result, ("x0", "xd0", "z0"), fixed or {}, {"zd0": 0.0})
     axes = result.grid.axes
     balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
-    fig = plt.figure(figsize=(15, 7.4), layout="constrained")
+    fig = Figure(figsize=(15, 7.4), layout="constrained")
     grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1))
     ax = fig.add_subplot(grid[0], projection="3d", computed_zorder=False)
     handles = _draw_simulated_surface(ax, axes, balanced, name, line_color(result, name))
@@ -106,7 +106,7 @@ def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
     compared = form is not None and form.kind == REGION
     computed = cut.take(data.computed)
     indices = z0_slice_indices(z0)
-    colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, len(indices)))
+    colors = colormaps["viridis"](np.linspace(0.0, 0.85, len(indices)))
     handles = []
     for color, k in zip(colors, indices):
         ax.plot(x0, boundary[:, k], "-", marker="o", markersize=2.5, color=color, linewidth=1.4)
@@ -120,10 +120,10 @@ def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
                 ax.plot(x0, ratio * x0, "--", color=color, linewidth=1.2)
             else:
                 draw_level(ax, x0, xd0, closed[:, :, k], 0.5, color, "--")
-            i, j = np.nonzero((balanced[:, :, k] != closed[:, :, k]) & computed[:, :, k])
-            if len(i):
-                ax.plot(x0[i], xd0[j], "x", color=color, markersize=6, markeredgewidth=1.5)
-            label += f" ({states_text(len(i))} disagree)"
+            count = draw_disagreement(
+                ax, x0, xd0, balanced[:, :, k], closed[:, :, k], color, computed[:, :, k]
+            )
+            label += f" ({states_text(count)} disagree)"
         handles.append(Line2D([], [], color=color, linewidth=2.5, label=label))
     handles.append(
         Line2D([], [], color="0.2", marker="o", markersize=2.5, label=f"{name}, simulated boundary")

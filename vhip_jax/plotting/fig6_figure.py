@@ -3,6 +3,8 @@ of a file as non-overlapping classes of cells, with every closed form of the fil
 
 from pathlib import Path
 
+from matplotlib.figure import Figure
+
 from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
 from vhip_jax.plotting.fig6_foot import plot_fig6_foot
 from vhip_jax.plotting.limits_panels import plot_fig6_limits
@@ -14,8 +16,6 @@ from vhip_jax.plotting.plane_drawing import (
 )
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import check_output_path, save_figure
-
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 
 def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
@@ -48,7 +48,8 @@ def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
     if not result.foot.is_point:
         return plot_fig6_foot(result, output, names, cut)
     x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig, ax = plt.subplots(figsize=(8.6, 6.6), layout="constrained")
+    fig = Figure(figsize=(8.6, 6.6), layout="constrained")
+    ax = fig.subplots()
     handles = draw_simulated_regions(ax, x, y, cut, result, names)
     for form_name, form in result.closed_forms.items():
         if draw_closed_form(ax, x, y, form, cut.take(result.closed_form[form_name])):

@@ -9,6 +9,7 @@ A point-foot file keeps the paper's Fig 6 (:mod:`vhip_jax.plotting.fig6_figure`)
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from vhip_jax.analysis.foot_regions import capture_band_mask
@@ -20,8 +21,6 @@ from vhip_jax.plotting.plane_drawing import (
     finish_plane,
 )
 from vhip_jax.plotting.style import save_figure, states_text
-
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 #: The closed form drawn by its edges, the foot's.
 BAND = "capture_band"
@@ -36,7 +35,8 @@ def plot_fig6_foot(result, output, names, cut) -> Path:
     those the drawn controllers are compared with (each with its count of states in the
     plane), and ``x`` markers where a controller and its closed form disagree."""
     x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig, ax = plt.subplots(figsize=(9.0, 9.4), layout="constrained")
+    fig = Figure(figsize=(9.0, 9.4), layout="constrained")
+    ax = fig.subplots()
     handles = draw_simulated_regions(ax, x, y, cut, result, names)
     handles += draw_band_edges(ax, x, result, cut)
     for form_name in foot_plane_forms(result, names):

@@ -12,6 +12,7 @@ the plane. The right one draws those sets on the plane of the largest foot, for
 
 from pathlib import Path
 
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from vhip_jax.analysis.foot_regions import (
@@ -24,8 +25,6 @@ from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.fig6_foot import draw_band_edges
 from vhip_jax.plotting.plane_drawing import draw_cells, dress_plane, line_color, model_text
 from vhip_jax.plotting.style import check_output_path, save_figure, states_text
-
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 #: What the files of a foot family share (root attributes).
 SHARED_ATTRIBUTES = ("g", "z_final", "allow_pulling")
@@ -40,17 +39,20 @@ def check_foot_family(results) -> None:
     """Refuse files that are not one foot family: fewer than two, one foot for all, or a
     difference besides the foot (gravity, final height, pulling, limits)."""
     if len(results) < 2:
-        raise UsageError("--figure foot needs two or more result files (one per foot)")
+        raise UsageError("a foot family needs two or more result files (one per foot)")
     differ = [k for k in SHARED_ATTRIBUTES if len({str(r.attrs.get(k)) for r in results}) > 1]
     if len({r.limits for r in results}) > 1:
         differ.append("limits")
     if differ:
         raise UsageError(
-            "--figure foot needs files that differ in the foot only; these also differ in: "
+            "a foot family needs files that differ in the foot only; these also differ in: "
             + ", ".join(differ)
         )
     if len({r.foot for r in results}) < 2:
-        raise UsageError(f"--figure foot: every file has the same {results[0].foot.describe()}")
+        raise UsageError(
+            f"a foot family needs files of different feet: every file has the same "
+            f"{results[0].foot.describe()}"
+        )
 
 
 def family_controllers(results, requested=None) -> list:
@@ -77,11 +79,10 @@ def plot_foot_family(results, output, *, controllers=None) -> Path:
     planes = [plane_at(r) for r in results]
     lengths = [100 * r.foot.length for r in results]  # [cm]
     varying = [n for n in names if n != BAND_CONTROLLER]
-    fig, axes = plt.subplots(
+    fig = Figure(figsize=(18.0, 7.4) if varying else (7.0, 6.0), layout="constrained")
+    axes = fig.subplots(
         1,
         3 if varying else 1,
-        figsize=(18.0, 7.4) if varying else (7.0, 6.0),
-        layout="constrained",
         squeeze=False,
         gridspec_kw={"width_ratios": [1, 1, 1.15]} if varying else None,
     )

@@ -1,4 +1,6 @@
-"""Region-of-attraction figures of a result file, by name (``vhip-roa plot --figure``).
+"""The region-of-attraction figures of result files, by name: one registry that says what
+each figure draws, which options apply to it and how many result files it takes
+(``vhip-roa plot --figure`` takes its choices, its help and its checks from it).
 
 - ``fig6``: the ``(x0, xd0)`` plane at ``zd0 = 0``, ``z0 = zf`` (the paper's Fig 6,
   :func:`vhip_jax.plotting.fig6_figure.plot_fig6`); a file swept under ``[limits]`` gets one
@@ -9,24 +11,193 @@
   data on a few ``z0`` slices beside it (:mod:`vhip_jax.plotting.fig5_figure`).
 - ``slice``: any 2D slice of a 4D result, outcome codes as categories
   (:mod:`vhip_jax.plotting.slice_figure`).
+- ``limits``: a family of files under different limits (:mod:`vhip_jax.plotting.limits_figure`).
+- ``foot``: a family of files on different feet (:mod:`vhip_jax.plotting.foot_figure`).
 
 Simulated maps are drawn as they are stored; the closed forms (drawn as their registry
 entries say: a region's boundary, or a line) only appear beside them. What the plane
 figures share is in :mod:`vhip_jax.plotting.plane_drawing`.
+
+Each figure's module is imported when the figure is drawn, so that reading the registry
+does not import matplotlib.
 """
 
-from vhip_jax.core.errors import UsageError
-from vhip_jax.plotting.fig5_figure import plot_fig5
-from vhip_jax.plotting.fig6_figure import plot_fig6
-from vhip_jax.plotting.slice_figure import plot_slice
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
 
-FIGURES = ("fig6", "fig5", "slice")
+from vhip_jax.core.errors import UsageError
+
+#: The options of :func:`draw_figure`, in the order a refusal names them.
+OPTIONS = ("controller", "fixed", "axes", "show_simulated")
+
+
+@dataclasses.dataclass(frozen=True)
+class FigureKind:
+    """One figure of result files, by name.
+
+    Attributes:
+        name: the figure's name (``vhip-roa plot --figure NAME``).
+        description: what it draws, in a sentence.
+        options: the options of :data:`OPTIONS` that apply to it.
+        family: ``None`` for a figure of one result file; for a figure of a family of
+            files (two or more), what each file is, e.g. ``"one per foot"``.
+        every_controller: whether it draws every controller (of its file, or of every
+            file) unless told one; otherwise it draws one, ``orbital_energy`` by default.
+        draw: ``draw(results, output, **options) -> Path``: writes the figure of
+            ``results`` (a list of :class:`vhip_jax.SweepResult`) to ``output``.
+    """
+
+    name: str
+    description: str
+    options: tuple
+    family: str | None
+    every_controller: bool
+    draw: Callable = dataclasses.field(repr=False)
+
+    def takes(self, option: str) -> bool:
+        """Whether ``option`` (one of :data:`OPTIONS`) applies to this figure."""
+        return option in self.options
+
+
+def _draw_fig6(results, output, *, controller=None, fixed=None) -> Path:
+    from vhip_jax.plotting.fig6_figure import plot_fig6
+
+    return plot_fig6(results[0], output, controllers=controller, fixed=fixed)
+
+
+def _draw_fig5(results, output, *, controller=None, fixed=None) -> Path:
+    from vhip_jax.plotting.fig5_figure import plot_fig5
+
+    return plot_fig5(results[0], output, controller=controller, fixed=fixed)
+
+
+def _draw_slice(
+    results, output, *, controller=None, fixed=None, axes=None, show_simulated=False
+) -> Path:
+    from vhip_jax.plotting.slice_figure import plot_slice
+
+    return plot_slice(
+        results[0],
+        output,
+        controller=controller,
+        axes=axes or ("x0", "xd0"),
+        fixed=fixed,
+        show_simulated=show_simulated,
+    )
+
+
+def _draw_limits(results, output, *, controller=None) -> Path:
+    from vhip_jax.plotting.limits_figure import plot_limits
+
+    return plot_limits(results, output, controller=controller or "orbital_energy")
+
+
+def _draw_foot(results, output, *, controller=None) -> Path:
+    from vhip_jax.plotting.foot_figure import plot_foot_family
+
+    return plot_foot_family(results, output, controllers=controller)
+
+
+#: Every figure, by name, in the order the help lists them.
+FIGURES = {
+    kind.name: kind
+    for kind in (
+        FigureKind(
+            "fig6",
+            "the (x0, xd0) plane at zd0 = 0, z0 = z_final with every closed form (the LIP "
+            "line (15), (25), (7)) and every simulated controller (a file with a foot gets "
+            "the capture band, (25) shifted and the foot; a file swept under [limits], one "
+            "panel per controller)",
+            ("controller", "fixed"),
+            None,
+            True,
+            _draw_fig6,
+        ),
+        FigureKind(
+            "fig5",
+            "3D slice at zd0 = 0 (axes x0, xd0, z0) of one controller (the orbital energy "
+            "one by default, as in the paper)",
+            ("controller", "fixed"),
+            None,
+            False,
+            _draw_fig5,
+        ),
+        FigureKind(
+            "slice",
+            "outcome codes of one controller on any 2D slice",
+            ("controller", "fixed", "axes", "show_simulated"),
+            None,
+            False,
+            _draw_slice,
+        ),
+        FigureKind(
+            "limits",
+            "several files of one limit family (configs/limits/), their nested balanced "
+            "regions and the share of the closed-form region each keeps",
+            ("controller",),
+            "one per limit value",
+            False,
+            _draw_limits,
+        ),
+        FigureKind(
+            "foot",
+            "several files of one foot family (configs/foot/), the balanced share of the "
+            "plane against foot length (heel + toe) and what height variation adds to the "
+            "LIP's capture band",
+            ("controller",),
+            "one per foot",
+            True,
+            _draw_foot,
+        ),
+    )
+}
+
+
+def figure_kind(name: str) -> FigureKind:
+    """The figure called ``name``; refused with the names there are."""
+    if name not in FIGURES:
+        raise UsageError(f"unknown figure {name!r}; figures: {', '.join(FIGURES)}")
+    return FIGURES[name]
+
+
+def figures_taking(option: str) -> list:
+    """Names of the figures that ``option`` (one of :data:`OPTIONS`) applies to."""
+    return [name for name, kind in FIGURES.items() if kind.takes(option)]
+
+
+def draw_figure(name: str, results, output, **options) -> Path:
+    """Draw figure ``name`` of ``results`` (a list of :class:`vhip_jax.SweepResult`) to
+    ``output`` (``.png`` or ``.pdf``); returns its path.
+
+    Args:
+        options: any of :data:`OPTIONS` (see :func:`plot_result`); one given (not None,
+            False or empty) that does not apply to the figure is refused, as is a count of
+            files the figure does not take.
+    """
+    kind = figure_kind(name)
+    for option, value in options.items():
+        if option not in OPTIONS:
+            raise TypeError(f"draw_figure() got an unexpected option {option!r}")
+        if value and not kind.takes(option):
+            takers = " and ".join(figures_taking(option))
+            raise UsageError(f"the option {option} applies to figure {takers} only, not {name}")
+    results = list(results)
+    if kind.family is None and len(results) != 1:
+        raise UsageError(f"figure {name} draws one result file, got {len(results)}")
+    if kind.family is not None and len(results) < 2:
+        raise UsageError(
+            f"figure {name} draws two or more result files ({kind.family}), got {len(results)}"
+        )
+    taken = {option: value for option, value in options.items() if kind.takes(option)}
+    return kind.draw(results, output, **taken)
 
 
 def plot_result(
     result, figure: str, output, *, controller=None, fixed=None, axes=None, show_simulated=False
-):
-    """Draw ``figure`` (one of ``FIGURES``) of a :class:`vhip_jax.SweepResult` to ``output``.
+) -> Path:
+    """Draw ``figure`` (a figure of one file in ``FIGURES``) of a
+    :class:`vhip_jax.SweepResult` to ``output``.
 
     Args:
         controller: fig6: a name or names to draw (default all); fig5 and slice: the
@@ -37,21 +208,12 @@ def plot_result(
         show_simulated: slice only: mark the integrated states (of a boundary-adaptive
             sweep, whose other outcomes were inferred) with small dots.
     """
-    if figure not in FIGURES:
-        raise UsageError(f"unknown figure {figure!r}; figures: {', '.join(FIGURES)}")
-    if axes is not None and figure != "slice":
-        raise UsageError(f"--axes applies to --figure slice only, not {figure}")
-    if show_simulated and figure != "slice":
-        raise UsageError(f"--show-simulated applies to --figure slice only, not {figure}")
-    if figure == "fig6":
-        return plot_fig6(result, output, controllers=controller, fixed=fixed)
-    if figure == "fig5":
-        return plot_fig5(result, output, controller=controller, fixed=fixed)
-    return plot_slice(
-        result,
+    return draw_figure(
+        figure,
+        [result],
         output,
         controller=controller,
-        axes=axes or ("x0", "xd0"),
         fixed=fixed,
+        axes=axes,
         show_simulated=show_simulated,
     )

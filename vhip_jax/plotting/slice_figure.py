@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -19,8 +20,6 @@ from vhip_jax.plotting.plane_drawing import (
 )
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import OUTCOME_COLORS, axis_label, check_output_path, save_figure
-
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 
 #: The marker of the integrated states (``show_simulated``): white with a black edge, seen
@@ -51,7 +50,8 @@ def plot_slice(
     cut = resolve_slice(result, tuple(axes), fixed or {}, defaults)
     x, y = (result.grid.axes[n] for n in cut.axes)
     codes = cut.take(result.controller(name)["outcome"]).astype(int)
-    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
+    fig = Figure(figsize=(7.5, 6.2), layout="constrained")
+    ax = fig.subplots()
     categories = list(OUTCOME_COLORS)
     cmap = ListedColormap([OUTCOME_COLORS[c] for c in categories])
     norm = BoundaryNorm(np.arange(min(categories) - 0.5, max(categories) + 1.5), cmap.N)

@@ -1,16 +1,15 @@
-"""How figures look: colours, labels, output files."""
+"""How figures look: colours, labels, output files.
+
+The figures are :class:`matplotlib.figure.Figure` objects made without pyplot: drawing one
+needs no backend and leaves the user's choice of backend alone (the ``vhip-roa`` command
+selects Agg for itself, :func:`vhip_jax.cli.draw_into_files`).
+"""
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-
-from vhip_jax.core.errors import UsageError  # noqa: E402
-from vhip_jax.plotting.outcome_colors import OUTCOME_COLORS  # noqa: E402, F401  (re-exported)
-from vhip_jax.core.grid import AXIS_SYMBOLS, AXIS_UNITS  # noqa: E402, F401  (re-exported)
+from vhip_jax.core.errors import UsageError
+from vhip_jax.core.grid import AXIS_SYMBOLS, AXIS_UNITS  # noqa: F401  (re-exported)
+from vhip_jax.plotting.outcome_colors import OUTCOME_COLORS  # noqa: F401  (re-exported)
 
 OUTPUT_SUFFIXES = (".png", ".pdf")
 DPI = 150
@@ -36,11 +35,15 @@ def check_output_path(path) -> Path:
 
 
 def save_figure(fig, output) -> Path:
-    """Write ``fig`` to ``output`` (``.png`` or ``.pdf``, parent folders created) and close it."""
+    """Write ``fig`` to ``output`` (``.png`` or ``.pdf``, parent folders created); a figure
+    that pyplot made is closed, so that pyplot forgets it."""
     output = check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(output, dpi=DPI)
-    plt.close(fig)
+    if fig.canvas.manager is not None:  # made by pyplot, which holds it until closed
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return output
 
 

@@ -5,11 +5,10 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.plotting.style import LINE_COLORS, check_output_path, cycled, save_figure
-
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
 
 
 def run_label(run) -> str:
@@ -34,9 +33,8 @@ def plot_trajectories(
     """
     output = check_output_path(output)
     names = list(dict.fromkeys(run.controller for run in runs))
-    fig, rows = plt.subplots(
-        len(runs), 3, figsize=(12, 3.0 * len(runs) + 0.6), layout="constrained", squeeze=False
-    )
+    fig = Figure(figsize=(12, 3.0 * len(runs) + 0.6), layout="constrained")
+    rows = fig.subplots(len(runs), 3, squeeze=False)
     for row, run in zip(rows, runs):
         _draw_trajectory_row(row, run, g, z_final, cycled(LINE_COLORS, names.index(run.controller)))
     pulling = ", pulling allowed (u < 0 applied)" if allow_pulling else ""
