@@ -1,5 +1,6 @@
-"""Importing the figures and the workflows leaves matplotlib's backend as the user set it;
-only the command line selects one (Agg), and building its parser imports no matplotlib."""
+"""Importing the figures and the workflows leaves matplotlib's backend as the user set it and
+imports no pyplot; only the command line selects a backend (Agg), and building its parser
+imports no matplotlib."""
 
 import json
 import os
@@ -11,7 +12,7 @@ import pytest
 #: Imports every module of the plotting and workflows packages after matplotlib, and
 #: prints the backend entry of rcParams before and after (read without resolving it).
 IMPORT_EVERYTHING = """
-import importlib, json, pkgutil
+import importlib, json, pkgutil, sys
 import matplotlib
 from matplotlib import rcsetup
 
@@ -24,7 +25,9 @@ import vhip_jax.plotting, vhip_jax.workflows
 for package in (vhip_jax.plotting, vhip_jax.workflows):
     for module in pkgutil.iter_modules(package.__path__, package.__name__ + "."):
         importlib.import_module(module.name)
-print(json.dumps({"before": before, "after": backend(), "chosen": matplotlib.get_backend()}))
+pyplot = "matplotlib.pyplot" in sys.modules
+print(json.dumps({"before": before, "after": backend(), "pyplot": pyplot,
+                  "chosen": matplotlib.get_backend()}))
 """
 
 
@@ -42,6 +45,7 @@ def run_python(code: str, **environment) -> str:
 def test_importing_the_figures_chooses_no_backend():
     seen = json.loads(run_python(IMPORT_EVERYTHING))
     assert seen["before"] == seen["after"] == "<auto>"  # still matplotlib's to resolve
+    assert not seen["pyplot"]  # figures are matplotlib.figure.Figure, made without pyplot
 
 
 @pytest.mark.parametrize("backend", ["svg", "pdf"])

@@ -13,6 +13,8 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -21,9 +23,6 @@ from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.plane_drawing import draw_cells, draw_closed_form, model_text
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
-
-import matplotlib  # noqa: E402  (after style, which selects the backend)
-import matplotlib.pyplot as plt  # noqa: E402
 
 #: Limit keys a family may vary, with their axis label.
 LIMIT_KEYS = {
@@ -43,7 +42,7 @@ def varying_limit(results) -> str:
     if len(varying) != 1:
         what = ", ".join(varying) or "none"
         raise UsageError(
-            f"--figure limits needs files that differ in one limit only; these differ in: {what}"
+            f"a limit family needs files that differ in one limit only; these differ in: {what}"
         )
     return varying[0]
 
@@ -53,7 +52,7 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
     for ``controller``; writes ``output`` (``.png`` or ``.pdf``)."""
     output = check_output_path(output)
     if len(results) < 2:
-        raise UsageError("--figure limits needs two or more result files (one per limit value)")
+        raise UsageError("a limit family needs two or more result files (one per limit value)")
     key = varying_limit(results)
     values = [getattr(r.limits, key) for r in results]
     # Loosest first (None: no limit), so that tighter regions are drawn on top.
@@ -63,10 +62,9 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
             -math.inf if values[i] is None else (values[i] if "min" in key else -values[i])
         ),
     )
-    fig, (ax, curve) = plt.subplots(
-        1, 2, figsize=(13, 5.8), layout="constrained", gridspec_kw={"width_ratios": [1.25, 1]}
-    )
-    colors = matplotlib.colormaps["viridis"](np.linspace(0.15, 0.9, len(results)))
+    fig = Figure(figsize=(13, 5.8), layout="constrained")
+    ax, curve = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1]})
+    colors = colormaps["viridis"](np.linspace(0.15, 0.9, len(results)))
     handles = []
     reference = results[loosest_first[0]]
     for color, i in zip(colors, loosest_first):

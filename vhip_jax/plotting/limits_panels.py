@@ -8,6 +8,7 @@ The file's limits are :attr:`vhip_jax.SweepResult.limits`.
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from vhip_jax.closed_forms import REGION
@@ -28,8 +29,6 @@ from vhip_jax.plotting.plane_drawing import (
 )
 from vhip_jax.plotting.style import save_figure, states_text
 
-import matplotlib.pyplot as plt  # noqa: E402  (after style, which selects the backend)
-
 #: Fill of the states that the limits remove from a closed-form region (Fig 6 of a file
 #: swept under ``[limits]``).
 LIMITS_REMOVED_COLOR = "#d4d4d4"
@@ -44,14 +43,8 @@ def plot_fig6_limits(result, output, names, cut) -> Path:
     only the disagreements that the limits do not explain are ``x`` markers.
     """
     x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig, axes = plt.subplots(
-        1,
-        len(names),
-        figsize=(0.4 + 5.0 * len(names), 6.6),
-        layout="constrained",
-        sharey=True,
-        squeeze=False,
-    )
+    fig = Figure(figsize=(0.4 + 5.0 * len(names), 6.6), layout="constrained")
+    axes = fig.subplots(1, len(names), sharey=True, squeeze=False)
     for ax, name in zip(axes[0], names):
         handles = _draw_limits_panel(ax, x, y, cut, result, name)
         dress_plane(ax, x, y)

@@ -35,15 +35,11 @@ def check_output_path(path) -> Path:
 
 
 def save_figure(fig, output) -> Path:
-    """Write ``fig`` to ``output`` (``.png`` or ``.pdf``, parent folders created); a figure
-    that pyplot made is closed, so that pyplot forgets it."""
+    """Write ``fig`` (a :class:`matplotlib.figure.Figure`, which pyplot does not hold, so
+    nothing is left to close) to ``output`` (``.png`` or ``.pdf``, parent folders created)."""
     output = check_output_path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(output, dpi=DPI)
-    if fig.canvas.manager is not None:  # made by pyplot, which holds it until closed
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
     return output
 
 
