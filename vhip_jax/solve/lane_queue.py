@@ -4,11 +4,12 @@ Under ``vmap``, one ``diffeqsolve`` over a batch runs until its slowest trajecto
 decided: on the Fig 6 slice half of the lane-steps of 512-state batches were idle. Here
 the loop over solver steps is written at batch level. Each lane integrates one trajectory
 with diffrax's own parts (the solver's ``step``, the PID controller's ``init`` and
-``adapt_step_size``, the clipping of the last step to ``t_max`` as in ``diffeqsolve``),
-and a lane whose trajectory is decided takes the next state of the queue. Refills come
-every ``refill_every`` steps and start at most ``refill_lanes`` lanes, so that their cost
-(the initial step-size heuristic and the first vector-field evaluations) stays a small
-fraction of the stepping; a finished lane idles until a refill has room for it (at most
+``adapt_step_size``, the clipping of the last step to ``t_max`` as in ``diffeqsolve``;
+the controller's private state goes through :mod:`vhip_jax.solve.solver_adapter`), and a
+lane whose trajectory is decided takes the next state of the queue. Refills come every
+``refill_every`` steps and start at most ``refill_lanes`` lanes, so that their cost (the
+initial step-size heuristic and the first vector-field evaluations) stays a small fraction
+of the stepping; a finished lane idles until a refill has room for it (at most
 ``refill_every`` steps while fewer than ``refill_lanes`` lanes end between two refills).
 
 A trajectory's steps are those of ``diffeqsolve`` with the same solver, step-size
@@ -18,10 +19,7 @@ controller and stopping event (``tests/test_lane_queue.py`` compares the two).
 import functools
 from typing import NamedTuple
 
-import vhip_jax.float64  # noqa: F401  (before any array is made)
-
 import diffrax
-import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
 
@@ -39,6 +37,7 @@ from vhip_jax.solve.problem import (
 )
 from vhip_jax.solve.in_step import reduce_extremum, scan_step
 from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.solver_adapter import pid_adapt, pid_start, previous_float
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
 
@@ -106,9 +105,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
     args = trajectory_args(controller, state0, g, z_final, settings.foot)
     y0 = augmented_state(state0, args.cop_initial)
     t0 = jnp.zeros_like(state0[0])
-    t_next, (error_1, error_2, _) = parts.pid.init(
-        term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
-    )
+    t_next, error_history = pid_start(parts.pid, term, t0, settings.t_max, y0, args, solver)
     t_next = jnp.minimum(t_next, jnp.asarray(settings.t_max, t0.dtype))  # as diffeqsolve
     measured = parts.measure(y0, args)[1]
     return _Lane(
@@ -118,7 +115,7 @@ def _start_lane(state0, g, z_final, controller, parts: _Parts, settings) -> _Lan
         t=t0,
         t_next=t_next,
         solver_state=solver.init(term, t0, t_next, y0, args),
-        error_history=(error_1, error_2),
+        error_history=error_history,
         extrema=measured,
         values=_vertex_values(measured) if parts.vertex else {},
         num_steps=jnp.int32(0),
@@ -134,7 +131,7 @@ def _clip_floor(t_max, dtype):
     """``t_max`` less 100 ULP: a next step ending past it is clipped to ``t_max``."""
     floor = jnp.asarray(t_max, dtype)
     for _ in range(100):
-        floor = eqxi.prevbefore(floor)
+        floor = previous_float(floor)
     return floor
 
 
@@ -145,7 +142,8 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         term, lane.t, lane.t_next, lane.y, lane.args, lane.solver_state, False
     )
     y_error = jnp.where(jnp.isnan(y_error), jnp.inf, y_error)
-    keep, t, t_next, _, (error_1, error_2, _), _ = parts.pid.adapt_step_size(
+    keep, t, t_next, error_history = pid_adapt(
+        parts.pid,
         lane.t,
         lane.t_next,
         lane.y,
@@ -153,7 +151,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         lane.args,
         y_error,
         solver.error_order(term),
-        (*lane.error_history, False),
+        lane.error_history,
     )
     t_max = jnp.asarray(settings.t_max, t.dtype)
     t = jnp.minimum(t, t_max)
@@ -220,7 +218,7 @@ def _step_lane(lane: _Lane, parts: _Parts, settings: SolverSettings, t_floor) ->
         solver_state=jax.tree.map(
             lambda new, old: jnp.where(keep, new, old), solver_state, lane.solver_state
         ),
-        error_history=(error_1, error_2),
+        error_history=error_history,
         extrema=extrema,
         values=_vertex_values(measured) if parts.vertex else {},
         num_steps=num_steps,
