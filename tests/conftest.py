@@ -3,8 +3,6 @@ import os
 import numpy as np
 import pytest
 
-import vhip_jax.float64  # noqa: F401  (JAX in float64 before any test builds an array)
-
 import jax
 
 # The CLI's on-disk compilation cache stays out of the tests (and out of the home folder);

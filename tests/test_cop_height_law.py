@@ -32,6 +32,7 @@ def closed_loop(controller, params, foot=FOOT):
     return field
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_the_dcm_decays_at_k_w_wherever_the_cop_or_the_push_can_hold_it(rng):
     params = ControlParameters(G, ZF, ZF, heel=FOOT.heel, toe=FOOT.toe)
     field = closed_loop(LAW, params)
@@ -65,6 +66,7 @@ def test_the_dcm_decays_at_k_w_wherever_the_cop_or_the_push_can_hold_it(rng):
     assert held > 100
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_at_rest_the_poles_are_those_of_the_docstring():
     params = ControlParameters(G, ZF, ZF, heel=FOOT.heel, toe=FOOT.toe)
     rest = jnp.array([0.0, ZF, 0.0, 0.0])

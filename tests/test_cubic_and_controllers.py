@@ -1,5 +1,6 @@
 """The cubic height trajectory (18), the controllers (20) and the orbital energy (16)."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ def random_states(rng, n):
     return x0, z0, xd0, zd0
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_controller_20_equals_U_at_x0(rng):
     x0, z0, xd0, zd0 = random_states(rng, 500)
     g = rng.uniform(1.0, 20.0, 500)
@@ -29,6 +31,7 @@ def test_controller_20_equals_U_at_x0(rng):
     np.testing.assert_allclose(closed, from_cubic, rtol=1e-9)
 
 
+@jax.enable_x64(True)  # computes with the JAX arrays returned
 def test_cubic_meets_its_four_constraints(rng):
     x0, z0, xd0, zd0 = random_states(rng, 200)
     c = cubic.solve_cubic(x0, z0, xd0, zd0, G, Z_FINAL)
@@ -54,6 +57,7 @@ def test_orbital_energy_is_conserved_along_a_simulated_trajectory():
     assert len(trajectory.t) > 20
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_on_the_capture_point_line_the_controller_is_the_lip(rng):
     z0 = rng.uniform(0.6, 1.4, 100)
     x0 = rng.uniform(-0.5, 0.5, 100)
@@ -63,6 +67,7 @@ def test_on_the_capture_point_line_the_controller_is_the_lip(rng):
     np.testing.assert_allclose(u, G / z0, rtol=1e-10)
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_clipped_never_pulls_and_keeps_nan():
     params = vhip_jax.ControlParameters(G, Z_FINAL, 1.0)
     clipped = vhip_jax.get_controller("clipped").command

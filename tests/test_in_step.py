@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ MIN_U, MAX_LEG_FORCE = FIELDS_BY_NAME["min_u"], FIELDS_BY_NAME["max_leg_force"]
 
 
 @pytest.mark.parametrize("centre", [-0.9, -0.3, 0.0, 0.4, 0.95])
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_the_vertex_of_a_sampled_parabola_is_its_extremum(centre):
     def values(sign):
         # sign * (2 (s - centre)^2 + 1) at s = -1, 0, 1 (spacing 1)
@@ -37,6 +39,7 @@ def test_the_vertex_of_a_sampled_parabola_is_its_extremum(centre):
         (MIN_U, (1.0, 1.0, 1.0)),  # flat
     ],
 )
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_a_vertex_outside_the_points_or_of_the_wrong_sense_does_not_count(field, values):
     _, counts = parabola_vertex(field, *(jnp.float64(v) for v in values))
     assert not bool(counts)

@@ -38,6 +38,7 @@ def sample_states(rng, count):
     )
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def diffeqsolve_reference(states, name, settings=SETTINGS):
     """Outcome, t_end, final state and steps of one vmapped ``diffeqsolve`` per state."""
     controller = vhip_jax.get_controller(name)
@@ -112,6 +113,7 @@ def test_results_do_not_depend_on_the_order_of_the_states(rng):
         np.testing.assert_array_equal(values[order], shuffled[name], err_msg=name)
 
 
+@jax.enable_x64(True)  # arrays of its own in float64
 def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
     states = sample_states(rng, 90)
     capacity = 128

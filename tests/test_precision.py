@@ -18,6 +18,7 @@ def test_float32_matches_float64_away_from_the_boundary():
             states, G, Z_FINAL, controller="clipped", settings=config.settings, lanes_per_device=64
         )
     assert results["float32"]["min_u"].dtype == np.float32
+    assert results["float64"]["min_u"].dtype == np.float64  # without jax_enable_x64 on
     differ = results["float64"]["outcome"] != results["float32"]["outcome"]
     x0, z0, xd0, zd0 = states[differ].T
     form = vhip_jax.CLOSED_FORMS[vhip_jax.get_controller("clipped").closed_form_for(False)]

@@ -4,8 +4,8 @@ Koolen, Posa and Tedrake, "Balance control using center of mass height variation
 limitations imposed by unilateral contact", IEEE-RAS Humanoids 2016.
 
 The public API is listed here. Names load on first use, so that reading a config or a
-result file does not start JAX; the numerics switch JAX to float64 when they load
-(:mod:`vhip_jax.float64`).
+result file does not start JAX. The numerics run in float64 through ``jax.enable_x64`` in
+the calling thread and leave the process's ``jax_enable_x64`` as the user set it.
 """
 
 import importlib

@@ -6,15 +6,16 @@ constraint (18) ``3 g sum_i c_i x0^(i+2) / (i+2) = k`` with
 ``k = 1/2 (xd0 z0 - zd0 x0)^2 + g x0^2 z0``. The matrix has determinant ``g x0^7 / 100``,
 so the system is solvable for ``x0 != 0`` (but ill-conditioned as ``x0 -> 0``).
 
-All functions broadcast over leading axes and work on NumPy or JAX arrays.
+All functions broadcast over leading axes and work on NumPy or JAX arrays, in float64
+(``jax.enable_x64`` in the calling thread; the process's ``jax_enable_x64`` is left alone).
 """
 
-import vhip_jax.float64  # noqa: F401  (before any array is made)
-
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 
+@jax.enable_x64(True)
 def solve_cubic(x0, z0, xd0, zd0, g, z_final):
     """Coefficients ``(c0, c1, c2, c3)`` of the cubic through the state, shape ``(..., 4)``.
 
@@ -40,31 +41,37 @@ def solve_cubic(x0, z0, xd0, zd0, g, z_final):
     return jnp.linalg.solve(matrix, rhs[..., None])[..., 0]
 
 
+@jax.enable_x64(True)
 def height(c, x):
     """``f(x)`` [m]."""
     return c[..., 0] + c[..., 1] * x + c[..., 2] * x**2 + c[..., 3] * x**3
 
 
+@jax.enable_x64(True)
 def slope(c, x):
     """``f'(x)`` [-]."""
     return c[..., 1] + 2 * c[..., 2] * x + 3 * c[..., 3] * x**2
 
 
+@jax.enable_x64(True)
 def curvature(c, x):
     """``f''(x)`` [1/m]."""
     return 2 * c[..., 2] + 6 * c[..., 3] * x
 
 
+@jax.enable_x64(True)
 def height_intercept(c, x):
     """(11) ``fbar(x) = f(x) - f'(x) x`` [m]: where the tangent at ``x`` meets ``x = 0``."""
     return height(c, x) - slope(c, x) * x
 
 
+@jax.enable_x64(True)
 def first_moment(c, x):
     """``integral_0^x f(xi) xi dxi`` [m^3]."""
     return sum(c[..., i] * x ** (i + 2) / (i + 2) for i in range(4))
 
 
+@jax.enable_x64(True)
 def orbital_energy(c, x, xd, g):
     """(16) orbital energy of the motion along ``z = f(x)`` [m^4/s^2].
 
@@ -78,6 +85,7 @@ def orbital_energy(c, x, xd, g):
     )
 
 
+@jax.enable_x64(True)
 def speed_squared_on_orbit(c, x, g, energy=0.0):
     """``xd^2`` [m^2/s^2] at ``x`` on the orbit of orbital energy ``energy`` (16)."""
     return (
@@ -87,11 +95,13 @@ def speed_squared_on_orbit(c, x, g, energy=0.0):
     )
 
 
+@jax.enable_x64(True)
 def constraint_input(c, x, xd, g):
     """(10) input that enforces ``z = f(x)``: ``u = (g + f''(x) xd^2) / fbar(x)`` [1/s^2]."""
     return (g + curvature(c, x) * xd**2) / height_intercept(c, x)
 
 
+@jax.enable_x64(True)
 def input_along_cubic(x, x0, z0, xd0, zd0, g, z_final):
     """(19) ``U(x, x0)`` [1/s^2]: the input (10) at ``x`` on the zero-energy cubic through
     the initial state. At ``x = x0`` it equals the orbital energy controller (20)."""
@@ -99,6 +109,7 @@ def input_along_cubic(x, x0, z0, xd0, zd0, g, z_final):
     return constraint_input(c, x, jnp.sqrt(speed_squared_on_orbit(c, x, g)), g)
 
 
+@jax.enable_x64(True)
 def path_along_cubic(states, g: float, z_final: float, samples: int = 4001) -> dict:
     """Quantities along the cubic of each state ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s]
     (``(N, 4)``), at ``samples`` points from ``x0`` to the foot: NumPy arrays of shape
@@ -132,6 +143,7 @@ def path_along_cubic(states, g: float, z_final: float, samples: int = 4001) -> d
     }
 
 
+@jax.enable_x64(True)
 def extrema_along_cubic(states, g: float, z_final: float, samples: int = 4001) -> dict:
     """The extrema of each state's path along its cubic, named like the result fields."""
     path = path_along_cubic(states, g, z_final, samples)

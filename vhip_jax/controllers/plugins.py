@@ -198,8 +198,13 @@ def _resolve(reference: ControllerReference) -> Controller:
 def check_traceable(controller: Controller, where: str) -> None:
     """Trace the controller's functions under ``vmap`` in float64 and float32 (no
     numbers are computed); a one-line :class:`ConfigError` if that fails."""
-    import vhip_jax.float64  # noqa: F401  (before any array is made)
+    import jax
 
+    with jax.enable_x64(True):  # float64 in this thread only
+        _check_traceable(controller, where)
+
+
+def _check_traceable(controller: Controller, where: str) -> None:
     import jax
     import jax.numpy as jnp
 

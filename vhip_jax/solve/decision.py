@@ -4,8 +4,6 @@ Classification looks only at the simulated state and the commanded input, never 
 closed-form conditions the map is compared with.
 """
 
-import vhip_jax.float64  # noqa: F401  (before any array is made)
-
 import jax.numpy as jnp
 
 from vhip_jax.core.foot import Foot

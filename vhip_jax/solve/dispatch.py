@@ -9,11 +9,13 @@ compiled function per lane count; with several devices the queues run side by si
 through ``jax.pmap``. A trajectory's arithmetic depends on its own state and on the
 compiled program (the lane count), not on the chunk, the order of the states or the
 number of devices.
+
+Everything here runs with JAX in float64 in the calling thread (``jax.enable_x64``, a
+thread-local setting), whatever the process's ``jax_enable_x64``: a float32 sweep makes its
+arrays float32 explicitly.
 """
 
 import functools
-
-import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import jax
 import jax.numpy as jnp
@@ -77,6 +79,7 @@ class PendingStates:
         self._num_states = num_states
         self._calls = calls  # (row offset, per-device rows, device outputs)
 
+    @jax.enable_x64(True)
     def result(self) -> dict:
         """NumPy per-state results keyed by field name, in the order of the states given."""
         result = None
@@ -93,6 +96,7 @@ class PendingStates:
         return result
 
 
+@jax.enable_x64(True)
 def dispatch_states(
     states,
     g: float,

@@ -21,8 +21,6 @@ from the spacing, not the interpolant.
 
 from typing import NamedTuple
 
-import vhip_jax.float64  # noqa: F401  (before any array is made)
-
 import jax.numpy as jnp
 
 from vhip_jax.core.outcomes import UNDECIDED

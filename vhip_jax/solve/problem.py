@@ -17,8 +17,6 @@ Each trajectory stops at the first accepted step end where
 
 from typing import NamedTuple
 
-import vhip_jax.float64  # noqa: F401  (before any array is made)
-
 import diffrax
 import jax.numpy as jnp
 import optimistix as optx

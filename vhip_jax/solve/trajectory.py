@@ -1,10 +1,9 @@
-"""One trajectory with every accepted step kept: one ``diffrax.diffeqsolve``."""
+"""One trajectory with every accepted step kept: one ``diffrax.diffeqsolve``, with JAX in
+float64 in the calling thread (``jax.enable_x64``), whatever the process's setting."""
 
 import dataclasses
 import functools
 from typing import NamedTuple
-
-import vhip_jax.float64  # noqa: F401  (before any array is made)
 
 import diffrax
 import jax
@@ -24,6 +23,7 @@ from vhip_jax.solve.problem import (
 )
 from vhip_jax.solve.in_step import scan_step
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
+from vhip_jax.solve.solver_adapter import pid_start
 
 
 def benign_state(controller: Controller, params, tolerances):
@@ -46,9 +46,7 @@ def solve_trajectory(y0, args, controller, allow_pulling, settings, saveat):
     # inside diffeqsolve the term is wrapped and the heuristic falls back to dt0 = 0.01,
     # which at large |a| overflows and leaves a NaN step size that never recovers.
     t0 = jnp.zeros_like(y0[0])
-    first_step_end, _ = controller_pid.init(
-        term, t0, settings.t_max, y0, None, args, solver.func, solver.error_order(term)
-    )
+    first_step_end, _ = pid_start(controller_pid, term, t0, settings.t_max, y0, args, solver)
     event = diffrax.Event(lambda t, y, args, **kwargs: decide(y[:4], args) != UNDECIDED)
     return diffrax.diffeqsolve(
         term,
@@ -93,6 +91,7 @@ class Trajectory(NamedTuple):
     r: jnp.ndarray
 
 
+@jax.enable_x64(True)
 def simulate_trajectory(
     initial_state,
     g: float,
