@@ -160,10 +160,12 @@ print(executable_cache._jax_cache_hits, float(compiled(jnp.ones(16))[0]))
 """
 
 
-def test_an_update_that_leaves_the_program_unchanged_is_stored_again(tmp_path):
-    """Under a new key (the package changed) JAX's own cache misses too, so the fresh
-    executable is kept and later runs load it (before, JAX served it, it was not kept,
-    and every later run traced the program again)."""
+def test_an_executable_served_by_jax_s_cache_is_not_stored_and_jax_s_key_is_left_alone(
+    tmp_path,
+):
+    """Under a new key of this cache (the traced code changed, the program did not) JAX's
+    own cache serves the program: it is used but not kept (it would not run once loaded
+    again), and both runs give the same numbers."""
     jax_cache = tmp_path / "xla"
 
     def run(key):
@@ -176,8 +178,26 @@ def test_an_update_that_leaves_the_program_unchanged_is_stored_again(tmp_path):
         return out.stdout.split()
 
     before, after = run("before-update.pkl"), run("after-update.pkl")
-    assert before[0] == after[0] == "0"  # no JAX cache hit: compiled afresh both times
+    assert (before[0], after[0]) == ("0", "1")  # compiled afresh, then served by JAX
     assert before[1] == after[1]
     executables = tmp_path / "xla-executables"
     assert (executables / "before-update.pkl").exists()
-    assert (executables / "after-update.pkl").exists()
+    assert not (executables / "after-update.pkl").exists()
+
+
+def test_the_key_follows_the_traced_code_not_its_docstrings_or_comments(tmp_path):
+    module = tmp_path / "layer" / "law.py"
+    module.parent.mkdir()
+    source = '''"""A law."""\n\n\ndef command(x):\n    """Its input."""\n    return 2.0 * x\n'''
+    module.write_text(source)
+    digest = executable_cache.code_digest([module.parent])
+    module.write_text(source.replace("input.", "input [1/s^2].\n\n    More.") + "# a note\n")
+    assert executable_cache.code_digest([module.parent]) == digest
+    module.write_text(source.replace("2.0 * x", "3.0 * x"))
+    assert executable_cache.code_digest([module.parent]) != digest
+
+
+def test_functions_above_the_traced_layers_have_no_identity():
+    from vhip_jax.sweep.chunk_task import chunk_states
+
+    assert executable_cache.function_identity(chunk_states) is None

@@ -1,28 +1,31 @@
 """Compiled lane programs kept on disk, so that a repeated sweep neither traces nor compiles.
 
 JAX's persistent compilation cache (which the CLI switches on) saves the XLA compile, but
-every process still traces and lowers the lane program first: about 0.7 s per controller,
-most of a small warm sweep. Here the compiled executable itself is serialized
-(``jax.experimental.serialize_executable``) beside JAX's cache, under a key of everything
-that shapes the program: the source of this package, the JAX and jaxlib versions, the
-platform, the devices and the host CPU (an executable is compiled for the host's
-instruction set), ``XLA_FLAGS``, the controller, the settings, the lane count, the device
-count and the queue shape.
+every process still traces and lowers each lane program first: 1-2 s per controller on
+two cores, most of a small warm sweep (``results/bench/compile_cache_2026-12-18.txt``).
+Here the compiled executable itself is serialized (``jax.experimental.serialize_executable``)
+beside JAX's cache, under a key of what is traced into the program: the code of the layers a
+lane program is built from (``core``, ``closed_forms``, ``controllers``, ``solve``: the
+import-linter layers allow it nothing above them) with docstrings, comments and layout left
+out, the versions of JAX, jaxlib and the traced libraries, the platform, the devices and the
+host CPU (an executable is compiled for the host's instruction set), ``XLA_FLAGS``, the
+controller, the settings, the lane count, the device count and the queue shape. Editing a
+docstring, or any module of the upper layers, keeps every stored program.
 
-Only controllers whose every function is a plain function defined in this package's files
-(the built-in ones, with the closure values and defaults of the adapted ones such as
-``saturated``) are cached: their code is hashed with the package. A plug-in's code can
-import anything, so its programs go through JAX's own cache only. A cache file that cannot
-be read is compiled anew and replaced; one that cannot be written only costs the compile.
-Only freshly compiled executables are kept: one that JAX served from its own persistent
-cache serializes incompletely on the CPU (loaded again, it failed to run). So that an
-update leaving a program unchanged does not make every later run trace it again, this
-cache's key is also put into JAX's (:data:`KEY_SALT_OPTION`): where this cache misses,
-JAX's misses too.
-The folder is created private (mode 0700): its files are unpickled, so they must be the
-user's own.
+Only controllers whose every function is a plain function defined in those layers (the
+built-in ones, with the closure values and defaults of the adapted ones such as
+``saturated``) are cached: their code is hashed with the layers. A plug-in's code can import
+anything, so its programs go through JAX's own cache only. A cache file that cannot be read
+is compiled anew and replaced; one that cannot be written only costs the compile.
+JAX's own key is left alone. Only freshly compiled executables are kept: one that JAX served
+from its own persistent cache serializes incompletely on the CPU (loaded again, it failed to
+run: still so with JAX 0.10.2), so a program JAX serves (this cache's folder deleted alone,
+or a code change that leaves the program as it was) is traced each run, as with JAX's cache
+alone, until JAX's cache is cleared too. The folder is created private (mode 0700): its files
+are unpickled, so they must be the user's own.
 """
 
+import ast
 import dataclasses
 import functools
 import hashlib
@@ -47,22 +50,39 @@ _PLAIN = (int, float, str, bool, type(None))
 
 
 PACKAGE_ROOT = Path(vhip_jax.__file__).resolve().parent
+#: The subpackages whose code a lane program is traced from (the layers below ``sweep``).
+TRACED_PACKAGES = ("core", "closed_forms", "controllers", "solve")
+TRACED_ROOTS = tuple(PACKAGE_ROOT / name for name in TRACED_PACKAGES)
 #: Libraries whose code is traced into the lane program besides JAX.
 TRACED_LIBRARIES = ("diffrax", "equinox", "lineax", "optimistix", "numpy")
 
 
-def _package_digest() -> str:
-    """sha256 of every Python source file of this package."""
+def _without_docstrings(tree: ast.AST) -> ast.AST:
+    """``tree`` with the docstring of its module, classes and functions removed."""
+    for node in ast.walk(tree):
+        kinds = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
+        body = getattr(node, "body", None)
+        if isinstance(node, kinds) and body and isinstance(body[0], ast.Expr):
+            if isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def code_digest(roots=TRACED_ROOTS) -> str:
+    """sha256 of the code of every Python file under ``roots``: its syntax tree without
+    docstrings (comments, blank lines and line numbers are not part of it)."""
     digest = hashlib.sha256()
-    for path in sorted(PACKAGE_ROOT.rglob("*.py")):
-        digest.update(str(path.relative_to(PACKAGE_ROOT)).encode())
-        digest.update(path.read_bytes())
+    for root in roots:
+        for path in sorted(Path(root).rglob("*.py")):
+            tree = _without_docstrings(ast.parse(path.read_bytes(), str(path)))
+            digest.update(f"{Path(root).name}/{path.relative_to(root)}".encode())
+            digest.update(ast.dump(tree).encode())
     return digest.hexdigest()
 
 
 #: Taken when the solver is imported, so that an edit made later in a long-lived process
-#: (a notebook, a Dask worker) cannot file the old program under the new source.
-PACKAGE_DIGEST = _package_digest()
+#: (a notebook, a Dask worker) cannot file the old program under the new code.
+TRACED_CODE_DIGEST = code_digest()
 
 #: Event JAX records when a compile is served from its persistent cache.
 _JAX_CACHE_HIT = "/jax/compilation_cache/cache_hits"
@@ -102,14 +122,14 @@ def _plain(value) -> bool:
 
 
 def function_identity(function):
-    """A JSON-ready identity of a plain function defined in this package's files, or
+    """A JSON-ready identity of a plain function defined in the traced layers' files, or
     None: its file, qualified name, defaults and the plain values (or such functions) its
     closure holds. Wrappers (``functools.wraps`` copies the name, not the code), bound
     methods, partials and callable objects have none."""
     if not isinstance(function, types.FunctionType):
         return None
     code_file = Path(function.__code__.co_filename).resolve()
-    if PACKAGE_ROOT not in code_file.parents:
+    if not any(root in code_file.parents for root in TRACED_ROOTS):
         return None
     values = []
     for value in (
@@ -127,7 +147,7 @@ def function_identity(function):
 
 
 def controller_identity(controller):
-    """A JSON-ready identity of a controller made of this package's functions, or None."""
+    """A JSON-ready identity of a controller made of the traced layers' functions, or None."""
     identity = {}
     for field in dataclasses.fields(controller):
         value = getattr(controller, field.name)
@@ -161,7 +181,7 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     if identity is None:
         return None
     description = {
-        "package": PACKAGE_DIGEST,
+        "traced_code": TRACED_CODE_DIGEST,
         "jax": jax.__version__,
         "jaxlib": jaxlib.__version__,
         "libraries": {name: importlib.metadata.version(name) for name in TRACED_LIBRARIES},
@@ -179,17 +199,6 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
 
 
-#: An XLA option that changes nothing in a lane program (which has no collectives: a
-#: timeout of its collectives, set past any run) but is part of JAX's persistent-cache key
-#: (dump options are not): it carries this cache's key into JAX's.
-KEY_SALT_OPTION = "xla_cpu_collective_timeout_seconds"
-
-
-def _salt(key: str) -> int:
-    """A collective timeout of 10^9 s (31 years) or more [s], from ``key`` (an int32)."""
-    return 10**9 + int(hashlib.sha256(key.encode()).hexdigest(), 16) % 10**9
-
-
 def load_or_compile(function, arguments, key: str | None):
     """The compiled ``function`` for ``arguments``: loaded from the cache where ``key`` is
     there, else compiled (and stored when ``key`` is given)."""
@@ -202,12 +211,9 @@ def load_or_compile(function, arguments, key: str | None):
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
     hits = _jax_cache_hits
-    options = None if key is None else {KEY_SALT_OPTION: _salt(key)}
-    compiled = function.lower(*arguments).compile(compiler_options=options)
+    compiled = function.lower(*arguments).compile()
     # An executable JAX loaded from its own cache serializes incompletely on the CPU (run
     # after loading, it failed with "Function ... not found"): only fresh ones are kept.
-    # The salt makes JAX's key differ whenever ours does, so after an update that leaves
-    # the program unchanged JAX misses too, and the fresh executable is kept.
     if path is not None and _jax_cache_hits == hits:
         _store(compiled, path)
     return compiled
