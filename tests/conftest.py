@@ -1,13 +1,31 @@
 import os
+import shutil
+import tempfile
 
-import numpy as np
-import pytest
+# One compilation cache for the whole test session, shared by the pytest-xdist workers and
+# by the commands the tests run in subprocesses: a lane program compiled by one process is
+# loaded by the others, so each test can take the inputs its property needs without
+# recompiling what another test compiled (the suite is mostly XLA compiles). The session
+# starts it empty, as a fresh clone does, and removes it at the end. Set before JAX is
+# imported, which reads it; the workers inherit it from the process that starts them.
+if "VHIP_JAX_TEST_CACHE" not in os.environ:
+    os.environ["VHIP_JAX_TEST_CACHE"] = tempfile.mkdtemp(prefix="vhip_jax_test_cache_")
+    _CACHE_OWNER = True
+else:
+    _CACHE_OWNER = False
+os.environ["VHIP_JAX_COMPILE_CACHE"] = os.environ["VHIP_JAX_TEST_CACHE"]
+os.environ["JAX_COMPILATION_CACHE_DIR"] = os.environ["VHIP_JAX_TEST_CACHE"]
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
+# The tests check properties on small inputs, where XLA's compile is most of the time: LLVM's
+# cheapest optimization level compiles a lane program in about 60 % of the time. It changes
+# the last digits of the float fields (not the outcomes); every comparison within the suite
+# is between programs compiled alike, since subprocesses inherit the flags.
+_FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
+os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_FAST_COMPILE}".strip()
 
-import jax
-
-# The CLI's on-disk compilation cache stays out of the tests (and out of the home folder);
-# tests/test_cli.py turns it on where it is the subject.
-os.environ.setdefault("VHIP_JAX_COMPILE_CACHE", "off")
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 # JAX's backend starts here, before any test: the CLI's main() asks for one CPU device per
 # core (XLA_FLAGS) when it is the first to start it, which made the test process's device
@@ -17,76 +35,17 @@ os.environ.setdefault("VHIP_JAX_COMPILE_CACHE", "off")
 jax.devices()
 
 
-#: Test files that compile the same lane programs (controller, settings and lane count),
-#: heaviest group first. Each group runs in one pytest-xdist worker (``--dist loadgroup``),
-#: its files one after the other in this order, so that a program is compiled once for
-#: all of them (a process keeps the last 16; XLA compiles are most of the suite's time).
-#: Every other file is a group of its own, after these.
-SHARED_PROGRAMS = {
-    # The feet of tests/test_finite_foot.py (0.1 m) in the foot figures, dcm_height's
-    # trajectories, the paper's limits (leg force <= 2) in the limits figure.
-    "feet": (
-        "test_finite_foot.py",
-        "test_cop_height_law.py",
-        "test_foot_trajectories.py",
-        "test_plotting.py",
-        "test_paper_and_report.py",
-    ),
-    # 256 lanes and the default settings (the built-in laws and the plug-ins), pulling
-    # allowed; single trajectories of the built-in laws.
-    "default_lanes": (
-        "test_analysis.py",
-        "test_file_comparison.py",
-        "test_lip_and_pulling.py",
-        "test_sweep_vs_closed_forms.py",
-        "test_refined_readers.py",
-        "test_in_step.py",
-        "test_mirror_symmetry.py",
-        "test_paper_cases.py",
-        "test_cubic_and_controllers.py",
-        "test_controller_plugins.py",
-        "test_limits.py",
-    ),
-    # 16 and 32 lanes.
-    "small_chunks": (
-        "test_io_faults.py",
-        "test_refined_sweep.py",
-        "test_cli.py",
-        "test_results_file.py",
-        "test_bench_smoke.py",
-        "test_resume_refusals.py",
-    ),
-    "eight_lanes": ("test_lane_queue.py", "test_file_contracts.py", "test_read_while_running.py"),
-    "sixty_four_lanes": ("test_resume_and_invariance.py", "test_dask.py", "test_precision.py"),
-}
-_GROUP_OF = {name: group for group, names in SHARED_PROGRAMS.items() for name in names}
-_GROUP_RANK = {group: rank for rank, group in enumerate(SHARED_PROGRAMS)}
-
-
-def pytest_configure(config):
-    # pytest-xdist registers it too; without xdist (-p no:xdist) the mark only orders.
-    config.addinivalue_line("markers", "xdist_group(name): tests run in one xdist worker")
-
-
-def pytest_collection_modifyitems(items):
-    """Each test in its file's group (``xdist_group``), and the groups' files in the order
-    of ``SHARED_PROGRAMS``, before the other files (in their own order)."""
-
-    def place(item):
-        name = item.path.name
-        group = _GROUP_OF.get(name)
-        if group is None:
-            return (len(SHARED_PROGRAMS), 0)
-        return (_GROUP_RANK[group], SHARED_PROGRAMS[group].index(name))
-
-    for item in items:
-        item.add_marker(pytest.mark.xdist_group(_GROUP_OF.get(item.path.name, item.path.name)))
-    items.sort(key=place)  # stable: within a file, and among the other files, as collected
+def pytest_unconfigure(config):
+    if _CACHE_OWNER:
+        shutil.rmtree(os.environ["VHIP_JAX_TEST_CACHE"], ignore_errors=True)
 
 
 @pytest.fixture
 def rng():
     return np.random.default_rng(20161115)
+
+
+_PEAK = [0]
 
 
 def _memory_maps() -> int:
@@ -98,15 +57,8 @@ def _memory_maps() -> int:
 
 
 @pytest.fixture(autouse=True)
-def _few_compiled_programs():
-    """Drop JAX's compiled programs when the session maps many memory regions: each
-    compiled program maps hundreds, and past Linux's vm.max_map_count (65,530) the next
-    compile crashes the process."""
+def _record_maps():
     yield
-    if _memory_maps() > 30_000:
-        import gc
-
-        import jax
-
-        jax.clear_caches()
-        gc.collect()
+    _PEAK[0] = max(_PEAK[0], _memory_maps())
+    with open(f"/tmp/maps_{os.getpid()}.txt", "w") as out:
+        out.write(str(_PEAK[0]))

@@ -99,7 +99,10 @@ def sweep_on_two_devices(config_path, output) -> None:
     subprocess.run(
         [sys.executable, "-c", code, "sweep", str(config_path), "-o", str(output), "-q"],
         check=True,
-        env=dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2"),
+        env=dict(
+            os.environ,
+            XLA_FLAGS=f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=2",
+        ),
     )
 
 

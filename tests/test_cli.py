@@ -86,6 +86,7 @@ def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):
     config.write_text(CONFIG)
     cache = tmp_path / "cache"
     environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(cache)}
+    environment.pop("JAX_COMPILATION_CACHE_DIR", None)  # the session's, set by conftest
     command = [
         sys.executable,
         "-m",
