@@ -20,6 +20,7 @@ import importlib
 import importlib.util
 import json
 import re
+import sys
 
 from vhip_jax.controllers import CONTROLLERS, Controller
 from vhip_jax.core.errors import ConfigError
@@ -74,16 +75,25 @@ def _find_module(name: str, path: str):
 
 
 def source_hash(reference: ControllerReference) -> str:
-    """SHA-256 of the plug-in module's source file (empty for a module without one)."""
-    spec = _find_module(module_name(reference), reference.path)
-    if not spec.origin or not spec.has_location:
+    """SHA-256 of the source file of the module that defines the plug-in's law (empty for a
+    module without one): the module of the factory function, or of a ``Controller``'s
+    ``command``. That is the named module unless it re-exports the law from another
+    (``vhip_jax.controllers:dcm_height_controller`` hashes ``controllers/dcm_height.py``)."""
+    target = _plugin_object(reference)
+    law = target.command if isinstance(target, Controller) else target
+    defining = sys.modules.get(getattr(law, "__module__", None) or "")
+    origin = getattr(defining, "__file__", None)
+    if origin is None:  # e.g. a callable object: its class's module is not its law's
+        spec = _find_module(module_name(reference), reference.path)
+        origin = spec.origin if spec.has_location else None
+    if not origin:
         return ""
     try:
-        with open(spec.origin, "rb") as handle:
+        with open(origin, "rb") as handle:
             return hashlib.sha256(handle.read()).hexdigest()
     except OSError as error:
         raise ConfigError(
-            f"controller {reference.path!r}: cannot read {spec.origin} ({error.strerror})"
+            f"controller {reference.path!r}: cannot read {origin} ({error.strerror})"
         ) from None
 
 
