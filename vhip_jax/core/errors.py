@@ -13,6 +13,28 @@ class ResultFileError(VhipError):
     """A result file is missing, unreadable, or lacks what was asked of it."""
 
 
+class DamagedResultFile(ResultFileError):
+    """A result file is not whole (truncated, not HDF5, or unreadable inside), so that
+    nothing in it can be trusted.
+
+    Attributes:
+        path: the file.
+        problem: what is wrong, e.g. ``"truncated at 3,000 of 2,893,535 bytes (HDF5 end
+            of file)"``.
+        journal: the journal beside it, from which resuming the same sweep rebuilds it;
+            None where there is none.
+    """
+
+    def __init__(self, path, problem: str, journal=None):
+        self.path, self.problem = str(path), problem
+        self.journal = None if journal is None else str(journal)
+        if self.journal is None:
+            fix = "sweep it again"
+        else:
+            fix = f"resume the same sweep, which rebuilds it from its journal {self.journal!r}"
+        super().__init__(f"{self.path!r} is damaged: {problem}; {fix}")
+
+
 class SweepOutputError(ResultFileError):
     """A sweep stopped at its output file. It carries what a caller needs to say how to go
     on in its own words: ``str()`` names :func:`vhip_jax.run_sweep`'s arguments

@@ -16,12 +16,15 @@ import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
-from vhip_jax.core.errors import ResultFileError
+from vhip_jax.core.errors import DamagedResultFile, ResultFileError
 from vhip_jax.core.foot import Foot
 from vhip_jax.core.grid import AXIS_NAMES, Grid, flat_range_slabs
 from vhip_jax.core.limits import Limits
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
+from vhip_jax.sweep.hdf5_superblock import NotHDF5, read_superblock
+from vhip_jax.sweep.journal import journal_dir
+from vhip_jax.sweep.output_lock import running_sweep
 from vhip_jax.sweep.result_layout import (
     CLOSED_FORM_GROUP,
     INTEGRATED_GROUP,
@@ -35,13 +38,54 @@ from vhip_jax.sweep.result_layout import (
 
 
 def open_for_reading(path) -> h5py.File:
-    """``path`` opened read-only, also while a sweep writes it (SWMR: single writer,
-    multiple readers); files in an older format, which no sweep writes in SWMR mode, open
-    as they are."""
+    """``path`` opened read-only once it is known to be whole (a
+    :class:`vhip_jax.core.errors.DamagedResultFile` at once where it is not).
+
+    Its superblock's end of file is compared with its size first
+    (:mod:`.hdf5_superblock`). A file that no sweep is writing (its output lock is free) is
+    then opened plainly, where HDF5 fails at once on any damage; in SWMR mode (single writer,
+    multiple readers) only a file that a running sweep holds, or one whose sweep was killed
+    while writing it (HDF5 opens no other way). In SWMR mode HDF5 retries a metadata read
+    that fails, for minutes when the file is cut off: the end-of-file check is what keeps
+    such a read from starting."""
+    path = Path(path)
     try:
-        return h5py.File(path, "r", swmr=True)
-    except (OSError, ValueError):
-        return h5py.File(path, "r")
+        superblock = read_superblock(path)
+    except NotHDF5 as error:
+        raise DamagedResultFile(path, f"not an HDF5 file ({error})", _journal(path)) from None
+    except OSError as error:
+        raise ResultFileError(f"cannot read {str(path)!r}: {error.strerror}") from None
+    if superblock.truncated:
+        raise DamagedResultFile(
+            path,
+            f"truncated at {superblock.size:,} of {superblock.end_of_file:,} bytes (HDF5 end "
+            "of file)",
+            _journal(path),
+        )
+    swmr = superblock.open_for_writing or running_sweep(path) is not None
+    try:
+        return h5py.File(path, "r", swmr=swmr)
+    except (OSError, ValueError) as error:
+        if swmr:  # an older format, which no sweep writes in SWMR mode
+            try:
+                return h5py.File(path, "r")
+            except (OSError, ValueError):
+                pass
+        raise DamagedResultFile(
+            path, f"HDF5 cannot open it ({_hdf5_reason(error)})", _journal(path)
+        ) from None
+
+
+def _journal(path: Path) -> Path | None:
+    """The journal beside ``path``, or None."""
+    journal = journal_dir(path)
+    return journal if journal.is_dir() else None
+
+
+def _hdf5_reason(error: BaseException) -> str:
+    """The first line of HDF5's words for a failure."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
@@ -121,10 +165,13 @@ class LazyArrays(Mapping):
                 values = np.full(int(np.prod(self.shape)), fill, dtype)
                 values[index[:count]] = column[:count]
                 return values.reshape(self.shape)
-            except (KeyError, OSError, ValueError) as error:
-                raise ResultFileError(
-                    f"{str(self.path)!r}: cannot read {name!r} ({error}); the file changed "
-                    "since it was read"
+            except (KeyError, OSError, RuntimeError, ValueError) as error:
+                where = self._dense.get(name) or f"{self._sparse_group}/{name}"
+                raise DamagedResultFile(
+                    self.path,
+                    f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
+                    "opened, or is damaged inside",
+                    _journal(self.path),
                 ) from None
 
     def integrated_index(self) -> np.ndarray:
@@ -467,34 +514,40 @@ def read_result_file(path) -> SweepResult:
         raise ResultFileError(
             f"result file {str(path)!r} does not exist: run 'vhip-roa sweep' first"
         )
-    try:
-        f = open_for_reading(path)
-    except OSError as error:
-        raise ResultFileError(f"cannot open {str(path)!r} as HDF5: {error}") from None
-    with f:
-        missing = [n for n in AXIS_NAMES if n not in f]
-        lacking = [k for k in ("controllers", "g", "z_final") if k not in f.attrs]
-        if missing or lacking:
-            raise ResultFileError(
-                f"{str(path)!r} is not a vhip_jax result file (missing "
-                f"{', '.join(missing + [f'attribute {k}' for k in lacking])})"
-            )
-        grid = Grid({name: f[name][()] for name in AXIS_NAMES})
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-        group = f.get(PROGRESS_GROUP)
-        progress = (
-            {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
-            if group is not None
-            else {}
+    with open_for_reading(path) as f:
+        try:
+            return _read_result(f, path)
+        except (OSError, RuntimeError) as error:  # h5py raises both for damage inside
+            raise DamagedResultFile(
+                path, f"unreadable inside ({_hdf5_reason(error)})", _journal(path)
+            ) from None
+
+
+def _read_result(f, path: Path) -> SweepResult:
+    """The :class:`SweepResult` of the open file ``f`` (read from ``path``)."""
+    missing = [n for n in AXIS_NAMES if n not in f]
+    lacking = [k for k in ("controllers", "g", "z_final") if k not in f.attrs]
+    if missing or lacking:
+        raise ResultFileError(
+            f"{str(path)!r} is not a vhip_jax result file (missing "
+            f"{', '.join(missing + [f'attribute {k}' for k in lacking])})"
         )
-        names = [_text(n) for n in f.attrs["controllers"]]
-        controllers = {n: _read_controller(f, path, n, progress, grid.shape) for n in names}
-        closed = f.get(CLOSED_FORM_GROUP)
-        datasets = (
-            {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}
-            if closed is not None
-            else {}
-        )
-        closed_form = LazyArrays(path, grid.shape, {k: d.name for k, d in datasets.items()})
-        closed_forms = {k: _closed_form_record(k, d) for k, d in datasets.items()}
+    grid = Grid({name: f[name][()] for name in AXIS_NAMES})
+    attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    group = f.get(PROGRESS_GROUP)
+    progress = (
+        {k: group[k][()] for k in group if isinstance(group[k], h5py.Dataset)}
+        if group is not None
+        else {}
+    )
+    names = [_text(n) for n in f.attrs["controllers"]]
+    controllers = {n: _read_controller(f, path, n, progress, grid.shape) for n in names}
+    closed = f.get(CLOSED_FORM_GROUP)
+    datasets = (
+        {k: closed[k] for k in closed if isinstance(closed[k], h5py.Dataset)}
+        if closed is not None
+        else {}
+    )
+    closed_form = LazyArrays(path, grid.shape, {k: d.name for k, d in datasets.items()})
+    closed_forms = {k: _closed_form_record(k, d) for k, d in datasets.items()}
     return SweepResult(path, grid, attrs, controllers, closed_form, closed_forms, progress)

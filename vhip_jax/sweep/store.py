@@ -226,7 +226,7 @@ class ResultStore:
         try:
             with open_for_reading(self.path) as f:
                 return f.attrs.get("resolved_config", ""), bool(f.attrs.get("complete", False))
-        except OSError:
+        except (OSError, ResultFileError):  # damaged: as good as unreadable
             return None, False
 
     def _journal_finished_chunks(self) -> None:
@@ -355,7 +355,7 @@ def stored_fingerprint(path) -> str | None:
     try:
         with open_for_reading(path) as f:
             return f.attrs.get("resolved_config", None)
-    except OSError:
+    except (OSError, ResultFileError):  # damaged (not whole): holds no sweep to reuse
         return None
 
 
@@ -366,5 +366,5 @@ def is_complete(path) -> bool:
     try:
         with open_for_reading(path) as f:
             return bool(f.attrs.get("complete", False))
-    except OSError:
+    except (OSError, ResultFileError):  # damaged (not whole): to be swept again
         return False

@@ -1,0 +1,98 @@
+"""A truncated result file fails every reader at once, in one line naming the file.
+
+Every case runs in one subprocess with a time limit, so that a reader that hangs fails the
+test instead of hanging the suite.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import vhip_jax
+from helpers import config_text
+from vhip_jax.sweep.result_reader import open_for_reading
+
+ROOT = Path(__file__).resolve().parents[1]
+#: A lip-only Fig 6 slice of 71 x 71 states: a file over 100 KB [bytes], swept in seconds.
+GRID = {"x0": (-0.5, 0.5, 71), "xd0": (-1.5, 1.5, 71)}
+#: Each call on a damaged file ends within this [s].
+LIMIT_S = 10.0
+
+READERS = r"""
+import contextlib, io, json, sys, time
+import vhip_jax
+from vhip_jax.cli import main
+
+cases = json.loads(sys.argv[1])
+report = []
+for path in cases:
+    for command in (["info", path], ["compare", path], ["plot", path, "--figure", "fig6", "-o", path + ".png"],
+                    ["plot", path, "--figure", "slice", "-o", path + ".slice.png"]):
+        errors = io.StringIO()
+        start = time.monotonic()
+        with contextlib.redirect_stderr(errors), contextlib.redirect_stdout(io.StringIO()):
+            code = main(command)
+        report.append([command, code, errors.getvalue(), time.monotonic() - start])
+    for name in ("read_result_file", "open_result"):
+        start = time.monotonic()
+        try:
+            result = getattr(vhip_jax, name)(path)
+            if name == "read_result_file":
+                result.controller("lip")["outcome"]
+            outcome = "returned"
+        except vhip_jax.ResultFileError as error:
+            outcome = f"{type(error).__name__}: {error}"
+        report.append([[name, path], None, outcome, time.monotonic() - start])
+print(json.dumps(report))
+"""
+
+
+def test_readers_fail_fast_on_truncated_files(tmp_path):
+    whole = tmp_path / "whole.h5"
+    vhip_jax.run_sweep(
+        vhip_jax.parse_config(config_text(["lip"], grid=GRID)), whole, progress=False
+    )
+    data = whole.read_bytes()
+    assert len(data) > 110_000, f"the file is {len(data)} bytes: too small for the cases"
+    cases = []
+    for size in (1_000, 3_000, 20_000, 100_000, len(data) // 2, len(data) * 9 // 10):
+        damaged = tmp_path / f"cut_{size}.h5"
+        damaged.write_bytes(data[:size])
+        cases.append(str(damaged))
+    run = subprocess.run(
+        [sys.executable, "-c", READERS, json.dumps(cases)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout.splitlines()[-1])
+    assert len(report) == 6 * len(cases)
+    for command, code, words, seconds in report:
+        path = command[1]
+        assert seconds < LIMIT_S, f"{command} took {seconds:.1f} s"
+        if code is None:  # a library call
+            assert words.startswith("DamagedResultFile: "), (command, words)
+        else:
+            assert code == 2, (command, code, words)
+            assert len(words.strip().splitlines()) == 1, (command, words)
+        assert repr(path) in words and "truncated at" in words, (command, words)
+    # The whole file still reads, plainly (no sweep holds it).
+    with open_for_reading(whole) as f:
+        assert not f.swmr_mode
+    assert vhip_jax.read_result_file(whole).controller("lip")["outcome"].size == 71 * 71
+
+
+def test_a_file_that_is_not_hdf5_is_named(tmp_path):
+    path = tmp_path / "notes.h5"
+    path.write_text("not a result")
+    try:
+        vhip_jax.read_result_file(path)
+    except vhip_jax.DamagedResultFile as error:
+        assert repr(str(path)) in str(error) and "not an HDF5 file" in str(error)
+    else:
+        raise AssertionError("a text file read as a result file")
