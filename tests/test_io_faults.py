@@ -118,8 +118,9 @@ def test_too_little_space_is_refused_before_writing(tmp_path, monkeypatch):
     monkeypatch.setattr(
         store_module.shutil, "disk_usage", lambda _: usage._replace(free=200 * 1024)
     )
-    with pytest.raises(vhip_jax.ResultFileError, match="not enough free space .*resume=True"):
+    with pytest.raises(vhip_jax.ResultFileError, match="not enough free space .*Nothing was"):
         vhip_jax.run_sweep(vhip_jax.parse_config(CONFIG), tmp_path / "out.h5", progress=False)
+    assert not any(tmp_path.iterdir())  # refused before its first chunk: nothing left
 
 
 def _cli(*args, cwd):

@@ -24,6 +24,7 @@ _PUBLIC = {
     "DaskExecutor": "vhip_jax.sweep.dask_executor",
     "LocalExecutor": "vhip_jax.sweep.local_executor",
     "Outcome": "vhip_jax.core.outcomes",
+    "OutputPathError": "vhip_jax.core.errors",
     "ResultField": "vhip_jax.core.result_fields",
     "ResultFileError": "vhip_jax.core.errors",
     "SolverSettings": "vhip_jax.solve.settings",

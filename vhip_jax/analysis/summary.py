@@ -71,11 +71,21 @@ def audit_text(audit: dict | None) -> str:
     return f"audit: {verdict}; " + "; ".join(parts)
 
 
+def _foot_line(foot) -> str:
+    """``foot: point foot``, or ``foot: heel = 0.05 m, toe = 0.1 m (CoP r in [-0.05, 0.1] m)``."""
+    if foot.is_point:
+        return "foot: point foot"
+    return (
+        f"foot: heel = {foot.heel:g} m, toe = {foot.toe:g} m "
+        f"(CoP r in [{-foot.heel:g}, {foot.toe:g}] m)"
+    )
+
+
 def describe(result) -> str:
-    """Grid, settings, per-controller chunks done (a refined sweep: the integrated share,
-    the audit and, while it runs, its round), outcome counts, ranges of the result fields
-    (over the integrated states of a refined sweep) and agreement with the closed forms,
-    of a :class:`vhip_jax.SweepResult`."""
+    """Grid, settings (the foot and the limits among them), per-controller chunks done (a
+    refined sweep: the integrated share, the audit and, while it runs, its round), outcome
+    counts, ranges of the result fields (over the integrated states of a refined sweep) and
+    agreement with the closed forms, of a :class:`vhip_jax.SweepResult`."""
     from vhip_jax.sweep.output_lock import running_sweep
 
     a = result.attrs
@@ -93,6 +103,7 @@ def describe(result) -> str:
         f"{result.path}: {status}",
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
         f"allow_pulling = {bool(a.get('allow_pulling', False))}",
+        _foot_line(result.foot),
         f"limits: {result.limits.describe()}",
         f"solver: {a.get('solver')}, rtol = {a.get('rtol')}, atol = {a.get('atol')}, "
         f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "

@@ -23,12 +23,40 @@ class RayThresholds(NamedTuple):
         xd0: ``a0* x0`` [m/s].
         width: final bracket width in ``a0`` [1/s].
         bracket_ok: the slow end was not balanced and the fast end was.
+        slow_balanced, fast_balanced: the outcome at each end of the starting bracket,
+            which says why a bracket was invalid (:func:`bracket_problem`).
+        slow_xd0, fast_xd0: those ends as ``xd0`` [m/s].
     """
 
     ratio: np.ndarray
     xd0: np.ndarray
     width: np.ndarray
     bracket_ok: np.ndarray
+    slow_balanced: np.ndarray
+    fast_balanced: np.ndarray
+    slow_xd0: np.ndarray
+    fast_xd0: np.ndarray
+
+
+def bracket_problem(slow_balanced: bool, fast_balanced: bool, slow_xd0, fast_xd0) -> str | None:
+    """Why a ray's starting bracket holds no boundary, in words (None where it does)."""
+    slow, fast = f"xd0 = {slow_xd0:.4g} m/s", f"xd0 = {fast_xd0:.4g} m/s"
+    if slow_balanced and not fast_balanced:
+        return (
+            f"balanced at the slow end ({slow}) but not at the fast end ({fast}): the balanced "
+            "states of this ray are not one interval (the dilation property does not hold)"
+        )
+    if slow_balanced:
+        return (
+            f"balanced at both ends ({slow} and {fast}): the boundary lies nearer xd0 = 0 "
+            "than the bracket reaches"
+        )
+    if not fast_balanced:
+        return (
+            f"balanced at neither end ({slow} nor {fast}): no state of this ray within the "
+            "bracket balances"
+        )
+    return None
 
 
 def _balanced(controller, x0, z0, a0, zd0, g, z_final, allow_pulling, settings):
@@ -75,7 +103,9 @@ def empirical_ratio_threshold(
             controller, x0, z0, -np.exp(log_speed), zd0, g, z_final, allow_pulling, settings
         )
 
-    bracket_ok = ~balanced(low) & balanced(high)
+    slow_balanced, fast_balanced = balanced(low), balanced(high)
+    bracket_ok = ~slow_balanced & fast_balanced
+    slow_xd0, fast_xd0 = -np.exp(low) * x0, -np.exp(high) * x0
     for _ in range(iterations):
         mid = 0.5 * (low + high)
         inside = balanced(mid)
@@ -88,6 +118,10 @@ def empirical_ratio_threshold(
         (ratio * x0).reshape(shape),
         width.reshape(shape),
         bracket_ok.reshape(shape),
+        slow_balanced.reshape(shape),
+        fast_balanced.reshape(shape),
+        slow_xd0.reshape(shape),
+        fast_xd0.reshape(shape),
     )
 
 
@@ -107,8 +141,9 @@ def threshold_table(
     the closed-form one (``vhip-roa threshold``).
 
     Returns one dict per ray: ``x0``, ``z0``, ``zd0``, ``xd0_simulated`` (None where the
-    bracket failed), ``xd0_closed_form`` and ``closed_form`` (None without a closed-form
-    ratio threshold), ``relative_error`` and ``slope_simulated`` (``a0* / sqrt(g / z0)``).
+    bracket failed, ``no_bracket`` then saying why, else None), ``xd0_closed_form`` and
+    ``closed_form`` (None without a closed-form ratio threshold), ``relative_error`` and
+    ``slope_simulated`` (``a0* / sqrt(g / z0)``, None without a bracket).
     """
     from vhip_jax.analysis.comparison import closed_form_threshold_xd0
     from vhip_jax.closed_forms import get_closed_form
@@ -142,10 +177,18 @@ def threshold_table(
                 "z0": float(z0[i]),
                 "zd0": float(zd0[i]),
                 "xd0_simulated": simulated,
+                "no_bracket": bracket_problem(
+                    bool(found.slow_balanced[i]),
+                    bool(found.fast_balanced[i]),
+                    float(found.slow_xd0[i]),
+                    float(found.fast_xd0[i]),
+                ),
                 "xd0_closed_form": reference,
                 "closed_form": form.name if closed is not None else None,
                 "relative_error": error,
-                "slope_simulated": float(found.ratio[i] / np.sqrt(g / z0[i])),
+                "slope_simulated": (
+                    None if simulated is None else float(found.ratio[i] / np.sqrt(g / z0[i]))
+                ),
             }
         )
     return rows

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
 from vhip_jax.core.errors import ResultFileBroken, VhipError
+from vhip_jax.core.version import package_version
 from vhip_jax.solve.devices import use_one_device_per_core
 
 
@@ -22,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
             "(Koolen, Posa, Tedrake, Humanoids 2016), by simulating every initial state."
         ),
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sweep_commands.add_commands(sub)
     plot_commands.add_commands(sub)

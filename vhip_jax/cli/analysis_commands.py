@@ -70,13 +70,22 @@ def cmd_threshold(args) -> int:
         f"{'x0 [m]':>9} {'z0 [m]':>8} {'zd0 [m/s]':>10} {'simulated':>12} {'closed form':>12} "
         f"{'rel. error':>11} {'a0*/sqrt(g/z0)':>15}"
     )
+    unbracketed = []
     for r in rows:
-        sim = "bracket?" if r["xd0_simulated"] is None else f"{r['xd0_simulated']:.6f}"
+        sim = "no bracket" if r["xd0_simulated"] is None else f"{r['xd0_simulated']:.6f}"
         ref = "-" if r["xd0_closed_form"] is None else f"{r['xd0_closed_form']:.6f}"
         err = "-" if r["relative_error"] is None else f"{r['relative_error']:.2e}"
+        slope = "-" if r["xd0_simulated"] is None else f"{r['slope_simulated']:.6f}"
         print(
             f"{r['x0']:9.4f} {r['z0']:8.4f} {r['zd0']:10.4f} {sim:>12} {ref:>12} {err:>11} "
-            f"{r['slope_simulated']:15.6f}"
+            f"{slope:>15}"
+        )
+        if r["no_bracket"]:
+            unbracketed.append(r)
+    for r in unbracketed:
+        print(
+            f"no bracket at x0 = {r['x0']:g}, z0 = {r['z0']:g}, zd0 = {r['zd0']:g}: "
+            f"{r['no_bracket']}"
         )
     return 0
 

@@ -65,10 +65,11 @@ def check_figure_arguments(figure: str, options: dict, count: int) -> None:
 def cmd_plot(args) -> int:
     """Draw one figure of one result file or of a family of them."""
     from vhip_jax.plotting.roa_figures import draw_figure
+    from vhip_jax.core.output_paths import check_writable_file
     from vhip_jax.plotting.style import check_output_path
     from vhip_jax.sweep.result_reader import read_result_file
 
-    output = check_output_path(args.output)
+    output = check_writable_file(check_output_path(args.output))
     options = {
         "controller": args.controller,
         "fixed": parse_fix(args.fix),
@@ -95,12 +96,13 @@ def cmd_plot(args) -> int:
 
 def cmd_plot_trajectory(args) -> int:
     """Simulate and draw every combination of --state and --controller."""
+    from vhip_jax.core.output_paths import check_writable_file
     from vhip_jax.plotting.style import check_output_path
     from vhip_jax.plotting.trajectory_figures import plot_trajectories
     from vhip_jax.solve.settings import TRAJECTORY_SETTINGS
     from vhip_jax.solve.trajectory import simulate_runs
 
-    check_output_path(args.output)
+    check_writable_file(check_output_path(args.output))  # before simulating
     states = [parse_state(text) for text in args.state]
     if any(state[1] <= 0 for state in states):
         raise UsageError("--state: z0 must be > 0 (the CoM starts above the ground)")

@@ -8,8 +8,6 @@ from vhip_jax.cli.types import finite_float, parse_options, positive_float, posi
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.core.errors import SweepOutputError, UsageError
 
-TRAJECTORY_SUFFIXES = (".csv", ".h5", ".hdf5")
-
 
 def controller_from_arguments(path: str, options=None, config=None):
     """The controller a ``--controller`` argument names (built-in or plug-in path) with
@@ -98,10 +96,12 @@ def trajectory_model(args, settings):
 def cmd_simulate(args) -> int:
     from vhip_jax.solve.settings import SolverSettings
     from vhip_jax.solve.trajectory import simulate_trajectory
-    from vhip_jax.solve.trajectory_file import write_trajectory
+    from vhip_jax.solve.trajectory_file import check_trajectory_output, write_trajectory
 
-    if args.output and args.output.suffix.lower() not in TRAJECTORY_SUFFIXES:
-        raise UsageError(f"output {str(args.output)!r}: use a .h5, .hdf5 or .csv file name")
+    if args.z0 <= 0:
+        raise UsageError(f"--z0 {args.z0:g}: must be > 0 (the CoM starts above the ground)")
+    if args.output:
+        check_trajectory_output(args.output)  # before simulating
     g, z_final, allow_pulling, settings, config = trajectory_model(
         args, SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
     )
@@ -150,7 +150,10 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_paper(args) -> int:
+    from vhip_jax.core.output_paths import check_writable_folder
     from vhip_jax.workflows.paper import reproduce_paper
+
+    check_writable_folder(args.output)  # before importing JAX and the figures
 
     reproduce_paper(
         args.output,
@@ -164,7 +167,10 @@ def cmd_paper(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from vhip_jax.core.output_paths import check_writable_folder
     from vhip_jax.workflows.report import write_report
+
+    check_writable_folder(args.output)  # before importing JAX and the figures
 
     print(f"wrote {write_report(args.inputs, args.output, quiet=args.quiet)}")
     return 0
@@ -223,7 +229,7 @@ def add_commands(sub) -> None:
         ),
     )
     sim.add_argument("--x0", type=finite_float, required=True, help="initial x [m]")
-    sim.add_argument("--z0", type=finite_float, required=True, help="initial z [m]")
+    sim.add_argument("--z0", type=finite_float, required=True, help="initial z [m] (> 0)")
     sim.add_argument("--xd0", type=finite_float, required=True, help="initial xd [m/s]")
     sim.add_argument("--zd0", type=finite_float, default=0.0, help="initial zd [m/s] (0)")
     sim.add_argument(

@@ -105,14 +105,18 @@ class ChunksKept(SweepOutputError):
     Attributes:
         problem: what failed, e.g. ``"writing 'out.h5' failed: No space left on device"``.
         fix: what to do first, e.g. ``"free space"``.
-        journal: the journal holding the finished chunks.
+        journal: the journal holding the finished chunks, or None where the sweep failed
+            before its first chunk and left nothing behind (then it is run again as it was).
     """
 
     def __init__(self, path, problem: str, fix: str, journal):
-        self.problem, self.fix, self.journal = problem, fix, str(journal)
+        self.problem, self.fix = problem, fix
+        self.journal = None if journal is None else str(journal)
         super().__init__(path)
 
     def worded(self, *, resume: str, force: str) -> str:
+        if self.journal is None:
+            return f"{self.problem}. Nothing was kept: {self.fix}, then run the sweep again"
         return (
             f"{self.problem}. Finished chunks are kept in {self.journal!r}: {self.fix}, then "
             f"run the same sweep with {resume}"
@@ -130,3 +134,16 @@ class UsageError(VhipError):
 
 class UnknownNameError(VhipError):
     """A controller or closed form that no registry knows was asked for."""
+
+
+class OutputPathError(VhipError):
+    """An output (a file or a folder) cannot be written where it was asked for.
+
+    Attributes:
+        path: the output asked for.
+        reason: why, with what to do, e.g. ``"it is a folder: give a file name"``.
+    """
+
+    def __init__(self, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"cannot write {self.path!r}: {reason}")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from vhip_jax.core.errors import UsageError
 from vhip_jax.core.grid import AXIS_SYMBOLS, AXIS_UNITS  # noqa: F401  (re-exported)
+from vhip_jax.core.output_paths import writing_to
 from vhip_jax.plotting.outcome_colors import OUTCOME_COLORS  # noqa: F401  (re-exported)
 
 OUTPUT_SUFFIXES = (".png", ".pdf")
@@ -38,8 +39,9 @@ def save_figure(fig, output) -> Path:
     """Write ``fig`` (a :class:`matplotlib.figure.Figure`, which pyplot does not hold, so
     nothing is left to close) to ``output`` (``.png`` or ``.pdf``, parent folders created)."""
     output = check_output_path(output)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(output, dpi=DPI)
+    with writing_to(output):  # a full disk or a lost permission: one OutputPathError
+        output.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(output, dpi=DPI)
     return output
 
 

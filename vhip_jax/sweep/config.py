@@ -165,6 +165,11 @@ def parse_config(text: str) -> SweepConfig:
         check_keys(data.get(section, {}), section, allowed)
     references = _controllers(data["controllers"])
     grid = Grid({name: _axis(data["grid"], name) for name in AXIS_NAMES})
+    if grid.axes["z0"][0] <= 0:
+        raise ConfigError(
+            f"[grid] z0 starts at {grid.axes['z0'][0]:g} m: every z0 must be > 0 (the CoM "
+            "starts above the ground); raise z0's value or start"
+        )
     parsed = parse_settings(data)
     top = {path[0]: value for path, value in parsed.items() if len(path) == 1}
     settings = SolverSettings(

@@ -8,11 +8,15 @@ only the others are computed. Chunks run in this process (on every local JAX dev
 on a Dask cluster (``executor``).
 """
 
+import contextlib
+import os
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from vhip_jax.core.errors import ResultFileError, UsageError
+from vhip_jax.core.errors import ChunksKept, ResultFileError, UsageError
+from vhip_jax.core.output_paths import check_writable_file
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
 from vhip_jax.sweep.output_lock import output_lock
@@ -75,11 +79,14 @@ def run_sweep(
     Raises:
         ConfigError: a controller cannot be loaded.
         ResultFileError: the output is refused, or reading or writing it failed (then the
-            finished chunks are kept and ``resume=True`` continues).
+            finished chunks are kept and ``resume=True`` continues; a sweep that fails
+            before its first chunk leaves no file, journal or lock behind).
+        OutputPathError: ``path`` cannot be written (a folder, a read-only folder).
     """
     path = Path(path)
     if force and resume:
         raise ResultFileError("force and resume exclude each other: pick one")
+    check_writable_file(path)
     executor = executor or LocalExecutor()
     kind = getattr(executor, "kind", None)
     if kind not in EXECUTORS:
@@ -90,10 +97,18 @@ def run_sweep(
     controllers = config.resolve_controllers()  # before any file is touched
     kind_of_store = ResultStore if config.refine is None else RefinedStore
     store = kind_of_store(path, config, controllers, config.fingerprint(kind))
+    fresh = not (resume and (store.journal.exists() or path.exists()))
+    before = _signature(path)
     with output_lock(path) as remove_lock:
         try:
             if _run(store, executor, force, resume, progress):
                 store.remove_journal()
+        except Exception as error:
+            if fresh and _nothing_recorded(store):
+                _undo_start(store, before)
+                if isinstance(error, ChunksKept):  # its journal is gone: say so
+                    raise type(error)(error.path, error.problem, error.fix, None) from None
+            raise
         finally:
             # The lock file stays only beside an unfinished sweep (where it says who ran it).
             if not store.journal.exists():
@@ -101,11 +116,48 @@ def run_sweep(
     return path
 
 
-def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> Path:
+def _signature(path: Path):
+    """What tells whether ``path`` was replaced: ``(inode, size, mtime [ns])``, or None."""
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return None
+    return stat.st_ino, stat.st_size, stat.st_mtime_ns
+
+
+def _nothing_recorded(store: ResultStore) -> bool:
+    """Whether the journal holds no finished chunk (or round chunk) of any controller."""
+    return not any(store.journal.path.glob("*.npz"))
+
+
+def _undo_start(store: ResultStore, before) -> None:
+    """Remove what a fresh sweep that failed before its first chunk made: its journal (so
+    that the lock goes too), and the result file if the sweep created or replaced it."""
+    store.remove_journal()
+    if _signature(store.path) != before:
+        with contextlib.suppress(OSError):
+            store.path.unlink()
+
+
+class SweepRun(NamedTuple):
+    """What :func:`run_or_reuse` did.
+
+    Attributes:
+        path: the result file.
+        how: ``"reused"`` (it held this very sweep, complete: nothing computed),
+            ``"resumed"`` (it held this sweep unfinished) or ``"computed"``.
+    """
+
+    path: Path
+    how: str
+
+
+def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRun:
     """Reuse ``path`` if it holds this very sweep (resuming it if unfinished), otherwise
     compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
     path = Path(path)
     same = stored_fingerprint(path) == config.fingerprint()
     if same and is_complete(path):
-        return path  # nothing to do: the file is not even opened for writing
-    return run_sweep(config, path, resume=same, force=not same, progress=progress)
+        return SweepRun(path, "reused")  # the file is not even opened for writing
+    run_sweep(config, path, resume=same, force=not same, progress=progress)
+    return SweepRun(path, "resumed" if same else "computed")

@@ -26,6 +26,7 @@ from vhip_jax.analysis.comparison import compare_result, comparison_markdown
 from vhip_jax.analysis.foot_regions import BAND_HEIGHT_RATIO
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.core.errors import UsageError
+from vhip_jax.core.output_paths import check_writable_folder, writing_to
 from vhip_jax.plotting.roa_figures import plot_result
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.solve.trajectory import simulate_runs
@@ -65,22 +66,17 @@ def reproduce_paper(
     finite feet of ``FOOT_CONFIGS``, what (20) about a constant CoP keeps of the LIP's
     capture band and adds to it at each CoM height.
     """
-    output_dir = Path(output_dir)
+    output_dir = check_writable_folder(output_dir)
     data_dir = output_dir / "data"
-    data_dir.mkdir(parents=True, exist_ok=True)
+    with writing_to(data_dir):
+        data_dir.mkdir(parents=True, exist_ok=True)
     results = {}
     sweeps = (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
     for name, config_path in sweeps:
-        _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
-        config = load_config(_config_file(name, config_path))
-        path = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
-        results[name] = path
+        results[name] = _sweep(name, config_path, data_dir, quiet)
     feet = {}
     for name, config_path, title in FOOT_CONFIGS:
-        _say(f"[paper] sweep {config_path} (reused if already complete)", quiet)
-        config = load_config(_config_file(name, config_path))
-        path = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
-        feet[name] = (config_path, title, path)
+        feet[name] = (config_path, title, _sweep(name, config_path, data_dir, quiet))
     _say("[paper] figures", quiet)
     plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
     plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
@@ -140,15 +136,28 @@ def reproduce_paper(
         "![Fig 6](fig6.png)\n"
     )
     claims_path = output_dir / "claims.md"
-    claims_path.write_text(text)
-    (output_dir / "claims.json").write_text(
-        json.dumps(
-            {"claims": claims, "comparisons": comparisons, "beyond_the_paper": beyond}, indent=2
+    with writing_to(claims_path):
+        claims_path.write_text(text)
+    with writing_to(output_dir / "claims.json"):
+        (output_dir / "claims.json").write_text(
+            json.dumps(
+                {"claims": claims, "comparisons": comparisons, "beyond_the_paper": beyond},
+                indent=2,
+            )
+            + "\n"
         )
-        + "\n"
-    )
     _say(f"[paper] wrote {claims_path} and {output_dir / 'claims.json'}", quiet)
     return claims_path
+
+
+def _sweep(name: str, config_path, data_dir: Path, quiet: bool) -> Path:
+    """Sweep ``name`` of ``config_path`` into ``data_dir/name.h5``, saying whether it was
+    reused, resumed or computed."""
+    config = load_config(_config_file(name, config_path))
+    done = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
+    words = {"reused": "reused (complete)", "resumed": "resumed", "computed": "computed"}
+    _say(f"[paper] sweep {config_path}: {words[done.how]} in {done.path}", quiet)
+    return done.path
 
 
 def _config_file(name: str, config_path) -> Path:

@@ -23,6 +23,7 @@ from vhip_jax.analysis.file_comparison import compare_controllers
 from vhip_jax.workflows.report_page import write_pages
 from vhip_jax.closed_forms import REGION
 from vhip_jax.core.errors import UsageError, VhipError
+from vhip_jax.core.output_paths import check_writable_folder, writing_to
 from vhip_jax.plotting.family_figures import (
     own_slice,
     plot_controller_pair,
@@ -71,8 +72,9 @@ class Member:
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     if source.suffix == ".toml":
         target = output_dir / "data" / f"{source.stem}.h5"
-        target.parent.mkdir(parents=True, exist_ok=True)
-        return run_or_reuse(load_config(source), target, progress=not quiet)
+        with writing_to(target.parent):
+            target.parent.mkdir(parents=True, exist_ok=True)
+        return run_or_reuse(load_config(source), target, progress=not quiet).path
     if source.suffix in (".h5", ".hdf5"):
         if not source.exists():
             raise UsageError(f"{source} does not exist")
@@ -202,8 +204,9 @@ def _differ_only_in(members, what: str) -> bool:
 def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
     """Run (or reuse) each sweep and write ``index.html`` and ``index.md`` under
     ``output_dir``, the first source being the reference; returns ``index.md``."""
-    output_dir = Path(output_dir)
-    output_dir.mkdir(parents=True, exist_ok=True)
+    output_dir = check_writable_folder(output_dir)
+    with writing_to(output_dir):
+        output_dir.mkdir(parents=True, exist_ok=True)
     sources = [Path(s) for s in sources]
     names = [s.stem for s in sources]
     if len(set(names)) != len(names):
@@ -296,4 +299,5 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
                     "kind": "pair",
                 }
             )
-    return write_pages(output_dir, members, cross_rows(members), figures, pair_rows(members))
+    with writing_to(output_dir / "index.md"):
+        return write_pages(output_dir, members, cross_rows(members), figures, pair_rows(members))
