@@ -98,11 +98,12 @@ def cmd_plot_trajectory(args) -> int:
     """Simulate and draw every combination of --state and --controller."""
     from vhip_jax.core.output_paths import check_writable_file
     from vhip_jax.plotting.style import check_output_path
+
+    check_writable_file(check_output_path(args.output))  # before importing JAX, simulating
     from vhip_jax.plotting.trajectory_figures import plot_trajectories
     from vhip_jax.solve.settings import TRAJECTORY_SETTINGS
     from vhip_jax.solve.trajectory import simulate_runs
 
-    check_writable_file(check_output_path(args.output))  # before simulating
     states = [parse_state(text) for text in args.state]
     if any(state[1] <= 0 for state in states):
         raise UsageError("--state: z0 must be > 0 (the CoM starts above the ground)")

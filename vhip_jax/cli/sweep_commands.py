@@ -94,14 +94,15 @@ def trajectory_model(args, settings):
 
 
 def cmd_simulate(args) -> int:
-    from vhip_jax.solve.settings import SolverSettings
-    from vhip_jax.solve.trajectory import simulate_trajectory
     from vhip_jax.solve.trajectory_file import check_trajectory_output, write_trajectory
 
     if args.z0 <= 0:
         raise UsageError(f"--z0 {args.z0:g}: must be > 0 (the CoM starts above the ground)")
     if args.output:
-        check_trajectory_output(args.output)  # before simulating
+        check_trajectory_output(args.output)  # before importing JAX and simulating
+    from vhip_jax.solve.settings import SolverSettings
+    from vhip_jax.solve.trajectory import simulate_trajectory
+
     g, z_final, allow_pulling, settings, config = trajectory_model(
         args, SolverSettings(rtol=args.rtol, atol=args.atol, t_max=args.t_max)
     )
@@ -151,9 +152,9 @@ def cmd_simulate(args) -> int:
 
 def cmd_paper(args) -> int:
     from vhip_jax.core.output_paths import check_writable_folder
-    from vhip_jax.workflows.paper import reproduce_paper
 
     check_writable_folder(args.output)  # before importing JAX and the figures
+    from vhip_jax.workflows.paper import reproduce_paper
 
     reproduce_paper(
         args.output,
@@ -168,9 +169,9 @@ def cmd_paper(args) -> int:
 
 def cmd_report(args) -> int:
     from vhip_jax.core.output_paths import check_writable_folder
-    from vhip_jax.workflows.report import write_report
 
     check_writable_folder(args.output)  # before importing JAX and the figures
+    from vhip_jax.workflows.report import write_report
 
     print(f"wrote {write_report(args.inputs, args.output, quiet=args.quiet)}")
     return 0
