@@ -20,8 +20,12 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 # cheapest optimization level compiles a lane program in about 60 % of the time. It changes
 # the last digits of the float fields (not the outcomes); every comparison within the suite
 # is between programs compiled alike, since subprocesses inherit the flags.
+# One CPU device, in the test process and in the commands it starts (which would otherwise
+# take one per core): the same programs, so that they share the session's cache. The tests
+# of device counts ask for two explicitly (the last count in XLA_FLAGS wins).
 _FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
-os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_FAST_COMPILE}".strip()
+_ONE_DEVICE = "--xla_force_host_platform_device_count=1"
+os.environ["XLA_FLAGS"] = f"{_ONE_DEVICE} {os.environ.get('XLA_FLAGS', '')} {_FAST_COMPILE}".strip()
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402

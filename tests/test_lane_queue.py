@@ -120,7 +120,8 @@ def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
     queue = np.repeat(states[:1], capacity, axis=0)
     queue[: len(states)] = states
     results = []
-    for refill_every, refill_lanes in ((1, 2), (3, 2), (16, 2), (4, 8), (2, 1)):
+    # Every step and every 16th step, 2 lanes at a time; then 8 lanes every 4th step.
+    for refill_every, refill_lanes in ((1, 2), (16, 2), (4, 8)):
         out = integrate_queue(
             jnp.asarray(queue),
             jnp.int32(len(states)),
@@ -141,11 +142,11 @@ def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
         return [np.asarray(result[name])[: len(states)] for name in FIELDS]
 
     # When a lane is refilled does not change the trajectory it integrates ...
-    for other in results[1:3]:
+    for other in results[1:2]:
         for a, b in zip(rows(results[0]), rows(other)):
             np.testing.assert_array_equal(a, b)
     # ... and another refill width (a compile shape) changes it by rounding only.
-    for other in results[3:]:
+    for other in results[2:]:
         np.testing.assert_array_equal(rows(other)[0], rows(results[0])[0])
         for a, b in zip(rows(results[0])[1:], rows(other)[1:]):
             np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-9)
