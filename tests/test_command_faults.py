@@ -194,7 +194,7 @@ def test_a_ray_without_a_bracket_says_why(capsys, monkeypatch):
 
 
 def test_a_sweep_refused_for_disk_space_leaves_nothing_behind(tmp_path, capsys, monkeypatch):
-    """A 1e10-state grid: its empty file is made, then its closed forms do not fit."""
+    """A 1e10-state grid, whose closed forms do not fit, is refused before it starts."""
     usage = store_module.shutil.disk_usage(tmp_path)
     monkeypatch.setattr(store_module.shutil, "disk_usage", lambda _: usage._replace(free=1 << 30))
     monkeypatch.setattr(LocalExecutor, "run", lambda *args: iter(_never, None))
@@ -246,3 +246,19 @@ def test_paper_says_which_sweeps_it_reused(tmp_path, capsys, monkeypatch):
     assert "configs/fig5.toml: computed" in out
     assert "configs/limits/realistic.toml: resumed" in out
     assert "configs/foot/hrp4.toml: computed" in out
+
+
+def test_a_sweep_that_fails_before_its_first_chunk_leaves_nothing_behind(tmp_path, monkeypatch):
+    """Its file made, its closed forms fail: the file, the journal and the lock go."""
+
+    def fail(store):
+        raise store.failed("writing the closed forms to", OSError(errno.EACCES, "Denied"))
+
+    monkeypatch.setattr(store_module.ResultStore, "write_closed_forms", fail)
+    monkeypatch.setattr(LocalExecutor, "run", lambda *args: iter(_never, None))
+    output = tmp_path / "out.h5"
+    with pytest.raises(vhip_jax.ResultFileError) as raised:
+        vhip_jax.run_sweep(vhip_jax.parse_config(config_text()), output, progress=False)
+    assert "Denied" in str(raised.value) and "Nothing was kept" in str(raised.value)
+    assert "resume=True" not in str(raised.value)
+    assert not any(tmp_path.iterdir())

@@ -197,6 +197,8 @@ class ResultStore:
             return False
         if path.exists() and not force and not resume:
             raise self._exists()
+        # Before the first chunk starts: a grid whose closed forms cannot fit costs nothing.
+        self._ensure_space("writing the closed forms to", 16 * self.config.grid.size)
         self._start_journal()
         return True
 
