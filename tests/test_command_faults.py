@@ -262,3 +262,16 @@ def test_a_sweep_that_fails_before_its_first_chunk_leaves_nothing_behind(tmp_pat
     assert "Denied" in str(raised.value) and "Nothing was kept" in str(raised.value)
     assert "resume=True" not in str(raised.value)
     assert not any(tmp_path.iterdir())
+
+
+def test_a_refused_sweep_keeps_what_another_left(tmp_path, monkeypatch):
+    """An existing output refused (no force, no resume) keeps its file and its journal."""
+    from vhip_jax.sweep.journal import Journal
+
+    monkeypatch.setattr(LocalExecutor, "run", lambda *args: iter(_never, None))
+    output = tmp_path / "out.h5"
+    output.write_bytes(b"another sweep's file")
+    Journal(output).start("another sweep's fingerprint")
+    with pytest.raises(vhip_jax.ResultFileError, match="exists"):
+        vhip_jax.run_sweep(vhip_jax.parse_config(config_text()), output, progress=False)
+    assert output.read_bytes() == b"another sweep's file" and Journal(output).exists()

@@ -97,9 +97,13 @@ def run_sweep(
     controllers = config.resolve_controllers()  # before any file is touched
     kind_of_store = ResultStore if config.refine is None else RefinedStore
     store = kind_of_store(path, config, controllers, config.fingerprint(kind))
-    fresh = not (resume and (store.journal.exists() or path.exists()))
-    before = _signature(path)
     with output_lock(path) as remove_lock:
+        # A sweep computed from the start, which nothing stored can be lost to.
+        if resume:
+            fresh = not (store.journal.exists() or path.exists())
+        else:
+            fresh = force or not path.exists()
+        before = _signature(path)
         try:
             if _run(store, executor, force, resume, progress):
                 store.remove_journal()
