@@ -28,8 +28,13 @@ from vhip_jax.cli import main
 cases = json.loads(sys.argv[1])
 report = []
 for path in cases:
-    for command in (["info", path], ["compare", path], ["plot", path, "--figure", "fig6", "-o", path + ".png"],
-                    ["plot", path, "--figure", "slice", "-o", path + ".slice.png"]):
+    commands = (
+        ["info", path],
+        ["compare", path],
+        ["plot", path, "--figure", "fig6", "-o", path + ".png"],
+        ["plot", path, "--figure", "slice", "-o", path + ".slice.png"],
+    )
+    for command in commands:
         errors = io.StringIO()
         start = time.monotonic()
         with contextlib.redirect_stderr(errors), contextlib.redirect_stdout(io.StringIO()):
