@@ -109,6 +109,9 @@ def synopsis_error(synopsis: str, parsers: dict) -> str | None:
     """None when an inline ``vhip-roa SUBCOMMAND ...`` names a subcommand and only its
     flags, else what is wrong."""
     words = synopsis.split()
+    if len(words) == 2 and words[1].startswith("-"):  # an option of vhip-roa itself
+        top = build_parser()._option_string_actions
+        return None if words[1] in top else f"vhip-roa has no option {words[1]!r}"
     if len(words) < 2 or words[1] not in parsers:
         return f"unknown subcommand in {synopsis!r}"
     known = parsers[words[1]]._option_string_actions
@@ -180,7 +183,8 @@ def test_the_check_fails_on_unknown_flags_and_subcommands():
         "X=1 vhip-roa sweep c.toml -o out.h5 --no-such-flag && echo done\n"
         "for f in a b; do vhip-roa no-such-command $f; done\n"
         "```\n"
-        "Inline: `vhip-roa sweep CONFIG -o OUT.h5 [--frobnicate]`, `vhip-roa nope`.\n"
+        "Inline: `vhip-roa sweep CONFIG -o OUT.h5 [--frobnicate]`, `vhip-roa nope`,\n"
+        "`vhip-roa --version`, `vhip-roa --versions`.\n"
     )
     found = list(documented_commands(Path("sample.md"), text))
     assert [arguments[0] for _, arguments in found] == ["info", "sweep", "no-such-command"]
@@ -192,3 +196,5 @@ def test_the_check_fails_on_unknown_flags_and_subcommands():
     synopses = inline_synopses(Path("sample.md"), text)
     assert "--frobnicate" in synopsis_error(synopses[0], parsers)
     assert "unknown subcommand" in synopsis_error(synopses[1], parsers)
+    assert synopsis_error(synopses[2], parsers) is None
+    assert "no option '--versions'" in synopsis_error(synopses[3], parsers)
