@@ -13,8 +13,10 @@ if "VHIP_JAX_TEST_CACHE" not in os.environ:
     _CACHE_OWNER = True
 else:
     _CACHE_OWNER = False
-os.environ["VHIP_JAX_COMPILE_CACHE"] = os.environ["VHIP_JAX_TEST_CACHE"]
-os.environ["JAX_COMPILATION_CACHE_DIR"] = os.environ["VHIP_JAX_TEST_CACHE"]
+# JAX's cache and, beside it, the executables (``xla-executables``): both in the folder.
+_XLA_CACHE = os.path.join(os.environ["VHIP_JAX_TEST_CACHE"], "xla")
+os.environ["VHIP_JAX_COMPILE_CACHE"] = _XLA_CACHE
+os.environ["JAX_COMPILATION_CACHE_DIR"] = _XLA_CACHE
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 # The tests check properties on small inputs, where XLA's compile is most of the time: LLVM's
 # cheapest optimization level compiles a lane program in about 60 % of the time. It changes
