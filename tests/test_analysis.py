@@ -15,7 +15,7 @@ from vhip_jax.cli import main
 @pytest.fixture(scope="module")
 def result_path(tmp_path_factory):
     path = tmp_path_factory.mktemp("analysis") / "small.h5"
-    # The default chunk, and so 256 lanes: the programs the bisection below runs.
+    # The default settings, those of a user's first sweep.
     config = small_config(grid={"x0": (-0.5, 0.5, 7), "xd0": (-1.5, 1.5, 25)})
     vhip_jax.run_sweep(config, path, progress=False)
     return path

@@ -60,8 +60,8 @@ def in_bands(result, reference: str, foot: Foot, g: float, z_final: float) -> np
 GRID = {"x0": (-0.4, 0.4, 21), "z0": (0.9, 1.0, 2), "xd0": (-1.5, 1.5, 31), "zd0": (-0.2, 0.0, 2)}
 
 
-# Two feet and two (g, z_final) pairs, each foot with its own pair (a foot is a compiled
-# setting: every pair of foot and pair would double the compiles).
+# An asymmetric and a symmetric foot, each under its own (g, z_final): the references hold
+# for any foot and any g and z_final, and each pair of them is a sweep of its own.
 @pytest.mark.parametrize("heel, toe, g, z_final", [(0.05, 0.1, 9.8, 1.0), (0.1, 0.1, 3.7, 0.9)])
 def test_sweeps_agree_with_their_exact_references(tmp_path, heel, toe, g, z_final):
     grid = {**GRID, "z0": (0.9 * z_final, z_final, 2)}
@@ -140,7 +140,7 @@ def test_a_symmetric_foot_keeps_the_mirror_symmetry(law, rng):
     xd0 = np.sort(rng.uniform(0.05, 1.5, 5))
     axes = np.meshgrid(np.r_[-x0[::-1], x0], [1.0], np.r_[-xd0[::-1], xd0], [0.0], indexing="ij")
     grid = np.stack(axes, axis=-1)
-    # The symmetric foot of the second sweep above (its compiled programs).
+    # A symmetric foot, so that the mirrored starts meet the same foot.
     settings = vhip_jax.SolverSettings(foot=Foot(0.1, 0.1))
     out = vhip_jax.simulate_states(grid.reshape(-1, 4), 9.8, 1.0, controller=law, settings=settings)
     outcome = out["outcome"].reshape(grid.shape[:-1])

@@ -19,9 +19,8 @@ SETTINGS = vhip_jax.SolverSettings()
 #: The per-state results of the lane loop (``integrate_queue``, ``simulate_states``),
 #: ``outcome`` first.
 FIELDS = (*SOLVER_FIELDS, "final_state")
-#: Lanes per device of the tests' lane programs: one compile shape, so that tests with the
-#: same controller and settings share one compiled program. Fewer than the states of every
-#: sample, so lanes are refilled.
+#: Lanes per device of the tests' lane programs: fewer than the states of every sample, so
+#: lanes are refilled.
 LANES = 8
 
 

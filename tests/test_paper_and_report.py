@@ -14,9 +14,7 @@ from vhip_jax.cli import main
 from vhip_jax.sweep import local_executor
 
 GRID = {"x0": (-0.5, 0.5, 9), "xd0": (-1.5, 1.5, 11)}
-#: 256 states a chunk (Fig 5's 297 states in two) and so 256 lanes: the compile shape of
-#: the programs that the paper's claims and the report's slopes run with their own
-#: settings, so that the sweeps' programs are compiled once for both.
+#: 256 states a chunk: Fig 5's 297 states fill two chunks, as a real sweep fills many.
 SOLVER = {"chunk_size": 256}
 #: Heel = toe [m] of the finite feet here.
 FOOT = 0.1
@@ -62,8 +60,8 @@ def band_by_hand(x0, z0, xd0, half_length):
 
 
 def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
-    # A 20 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges): the
-    # foot of tests/test_finite_foot.py and the foot figures (their compiled programs).
+    # A 20 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges): rows
+    # on both sides of 0.75 zf, below which the union over constant CoPs exceeds (25) shifted.
     foot = tmp_path / "foot.toml"
     grid = {**GRID, "z0": (0.6, 1.2, 4)}
     foot.write_text(foot_text(config_text(["orbital_energy_cop", "lip_capture"], grid=grid), FOOT))

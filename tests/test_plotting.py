@@ -30,8 +30,7 @@ from vhip_jax.plotting.region_classes import draw_region_classes, region_classes
 from vhip_jax.plotting.trajectory_figures import densify
 
 GRID = {"x0": (-0.4, 0.4, 9), "z0": (0.8, 1.2, 3), "xd0": (-1.5, 1.5, 11)}
-#: 256 lanes, the default: the compile shape of most of the suite's sweeps (on this file's
-#: feet, of tests/test_finite_foot.py's), whose programs a session compiles only once.
+#: 256 states a chunk: the 297 states of GRID fill two chunks, as a real sweep fills many.
 SOLVER = {"chunk_size": 256}
 
 
