@@ -236,7 +236,7 @@ def test_limits_enter_the_fingerprint_and_the_file(tmp_path):
     description = "leg force in [0.15, 3], leg length in [0.7, 1.25] m, mu = 0.45"
     assert result.attrs["limits_description"] == description
     report = vhip_jax.compare_result(result)
-    assert report["limits"] == description
+    assert report["limits"] == description and report["limits_active"]
 
 
 def test_one_trajectory_fails_where_the_sweep_does(rng):

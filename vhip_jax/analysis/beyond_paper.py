@@ -212,6 +212,7 @@ def finite_foot_summary(result, rows, controller: str = "orbital_energy_cop") ->
         "foot": result.foot.describe(),
         "z_final": result.z_final,
         "limits": result.limits.describe(),
+        "limits_active": result.limits.any,
         "plane": {
             name: [float(result.grid.axes[name][0]), float(result.grid.axes[name][-1]), n]
             for name, n in (("x0", result.grid.shape[0]), ("xd0", result.grid.shape[2]))
@@ -294,7 +295,7 @@ def finite_foot_markdown(sweeps: list[dict]) -> str:
                 f"{_count(above['union_lost_moving'])}) and {_count(above['lost_at_rest'])} at "
                 f"rest, and adds {_span(above['added'], 'd')} states per plane."
             )
-        if s["limits"] != "none":
+        if s["limits_active"]:
             outcomes = ", ".join(f"{n} {c}" for n, c in s["limit_outcomes"].items())
             lines.append(f"- States with a limit outcome, whole grid: {outcomes}.")
         lines += [

@@ -152,6 +152,7 @@ def compare_result(result) -> dict:
         "z_final": result.z_final,
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
         "limits": result.limits.describe(),
+        "limits_active": result.limits.any,
         "controllers": {
             name: controller_comparison(result, name, mesh) for name in result.controllers
         },
@@ -186,7 +187,7 @@ def comparison_markdown(report: dict) -> str:
         f"Comparison for `{report['file']}` (grid {' x '.join(map(str, report['grid_shape']))}, "
         f"g = {report['g']} m/s^2, z_final = {report['z_final']} m"
         f"{', pulling allowed' if report['allow_pulling'] else ''}"
-        f"{'' if report.get('limits', 'none') == 'none' else ', limits: ' + report['limits']})",
+        f"{', limits: ' + report['limits'] if report.get('limits_active') else ''})",
         "",
         "| controller | closed form | agreement | IoU | both | sim only | closed form only "
         "| neither | max boundary dist | median boundary dist |",
