@@ -10,8 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import h5py
+import numpy as np
+
 import vhip_jax
 from helpers import config_text
+from vhip_jax.sweep.output_lock import output_lock
 from vhip_jax.sweep.result_reader import open_for_reading
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,3 +105,26 @@ def test_a_file_that_is_not_hdf5_is_named(tmp_path):
         assert repr(str(path)) in str(error) and "not an HDF5 file" in str(error)
     else:
         raise AssertionError("a text file read as a result file")
+
+
+def test_a_held_file_that_cannot_be_read_says_busy_not_damaged(tmp_path):
+    # A running sweep may be reopening its file at the instant a reader looks: the reader
+    # says so and that a second read will do, instead of calling the file damaged.
+    path = tmp_path / "held.h5"
+    with h5py.File(path, "w", libver="latest") as f:
+        f["x0"] = np.zeros(10_000)
+    path.write_bytes(path.read_bytes()[:5_000])  # shorter than its end of file
+    with output_lock(path):
+        try:
+            vhip_jax.read_result_file(path)
+        except vhip_jax.ResultFileBusy as error:
+            assert f"(process {os.getpid()})" in str(error), error
+            assert "read it again in a moment" in str(error), error
+        else:
+            raise AssertionError("a held, unreadable file read as whole")
+    try:
+        vhip_jax.read_result_file(path)
+    except vhip_jax.ResultFileBusy:
+        raise AssertionError("a file no sweep holds was called busy") from None
+    except vhip_jax.DamagedResultFile:
+        pass

@@ -21,6 +21,7 @@ _PUBLIC = {
     "ControlParameters": "vhip_jax.core.model",
     "Controller": "vhip_jax.controllers",
     "DamagedResultFile": "vhip_jax.core.errors",
+    "ResultFileBusy": "vhip_jax.core.errors",
     "DaskExecutor": "vhip_jax.sweep.dask_executor",
     "LocalExecutor": "vhip_jax.sweep.local_executor",
     "Outcome": "vhip_jax.core.outcomes",

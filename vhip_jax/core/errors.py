@@ -35,6 +35,23 @@ class DamagedResultFile(ResultFileError):
         super().__init__(f"{self.path!r} is damaged: {problem}; {fix}")
 
 
+class ResultFileBusy(ResultFileError):
+    """A result file that a running sweep holds could not be read at this instant (the
+    sweep was creating or reopening it); reading it again a moment later succeeds.
+
+    Attributes:
+        path: the file.
+        pid: the process id of the sweep.
+    """
+
+    def __init__(self, path, pid: str, problem: str):
+        self.path, self.pid = str(path), pid
+        super().__init__(
+            f"{self.path!r} is being written by a running sweep (process {pid}) and could not "
+            f"be read at this instant ({problem}); read it again in a moment"
+        )
+
+
 class SweepOutputError(ResultFileError):
     """A sweep stopped at its output file. It carries what a caller needs to say how to go
     on in its own words: ``str()`` names :func:`vhip_jax.run_sweep`'s arguments

@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
-from vhip_jax.core.errors import DamagedResultFile, ResultFileError
+from vhip_jax.core.errors import DamagedResultFile, ResultFileBusy, ResultFileError
 from vhip_jax.core.foot import Foot
 from vhip_jax.core.grid import AXIS_NAMES, Grid, flat_range_slabs
 from vhip_jax.core.limits import Limits
@@ -56,11 +56,10 @@ def open_for_reading(path) -> h5py.File:
     except OSError as error:
         raise ResultFileError(f"cannot read {str(path)!r}: {error.strerror}") from None
     if superblock.truncated:
-        raise DamagedResultFile(
+        raise unreadable(
             path,
             f"truncated at {superblock.size:,} of {superblock.end_of_file:,} bytes (HDF5 end "
             "of file)",
-            _journal(path),
         )
     swmr = superblock.open_for_writing or running_sweep(path) is not None
     try:
@@ -71,9 +70,16 @@ def open_for_reading(path) -> h5py.File:
                 return h5py.File(path, "r")
             except (OSError, ValueError):
                 pass
-        raise DamagedResultFile(
-            path, f"HDF5 cannot open it ({_hdf5_reason(error)})", _journal(path)
-        ) from None
+        raise unreadable(path, f"HDF5 cannot open it ({_hdf5_reason(error)})") from None
+
+
+def unreadable(path: Path, problem: str) -> ResultFileError:
+    """The error for a file that HDF5 could not read: :class:`ResultFileBusy` while a
+    running sweep holds it (it may be reopening the file), else :class:`DamagedResultFile`."""
+    pid = running_sweep(path)
+    if pid is not None:
+        return ResultFileBusy(path, pid, problem)
+    return DamagedResultFile(path, problem, _journal(path))
 
 
 def _journal(path: Path) -> Path | None:
@@ -167,11 +173,10 @@ class LazyArrays(Mapping):
                 return values.reshape(self.shape)
             except (KeyError, OSError, RuntimeError, ValueError) as error:
                 where = self._dense.get(name) or f"{self._sparse_group}/{name}"
-                raise DamagedResultFile(
+                raise unreadable(
                     self.path,
                     f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
                     "opened, or is damaged inside",
-                    _journal(self.path),
                 ) from None
 
     def integrated_index(self) -> np.ndarray:
@@ -517,10 +522,9 @@ def read_result_file(path) -> SweepResult:
     with open_for_reading(path) as f:
         try:
             return _read_result(f, path)
-        except (OSError, RuntimeError) as error:  # h5py raises both for damage inside
-            raise DamagedResultFile(
-                path, f"unreadable inside ({_hdf5_reason(error)})", _journal(path)
-            ) from None
+        # h5py raises all three for damage inside (KeyError where an object's header is bad).
+        except (OSError, RuntimeError, KeyError) as error:
+            raise unreadable(path, f"unreadable inside ({_hdf5_reason(error)})") from None
 
 
 def _read_result(f, path: Path) -> SweepResult:

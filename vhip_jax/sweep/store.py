@@ -217,12 +217,21 @@ class ResultStore:
         return ResumeRefused(self.path, "it was made from a different config", changes)
 
     def create(self) -> None:
-        """Create the empty result file."""
+        """Create the empty result file.
+
+        It is built under a hidden name beside ``path`` and renamed into place once HDF5
+        has closed it, so that a reader of a running sweep never meets a half-created file
+        (HDF5 reports those as corrupt)."""
         self._ensure_space("creating", 0)
+        building = self.path.with_name(f".{self.path.name}.creating")
         with self._io("creating"):
-            create_result_file(
-                self.path, self.config, self.controllers, self.fingerprint, self.num_chunks
-            )
+            try:
+                create_result_file(
+                    building, self.config, self.controllers, self.fingerprint, self.num_chunks
+                )
+                building.replace(self.path)
+            finally:
+                building.unlink(missing_ok=True)
 
     def _stored_fingerprint(self):
         try:
