@@ -16,7 +16,9 @@ import numpy as np
 import vhip_jax
 from helpers import config_text
 from vhip_jax.sweep.output_lock import output_lock
+from vhip_jax.sweep.result_layout import FORMAT_VERSION
 from vhip_jax.sweep.result_reader import open_for_reading
+from vhip_jax.sweep.run import SweepRun, run_or_reuse
 
 ROOT = Path(__file__).resolve().parents[1]
 #: A lip-only Fig 6 slice of 71 x 71 states: a file over 100 KB [bytes], swept in seconds.
@@ -128,3 +130,37 @@ def test_a_held_file_that_cannot_be_read_says_busy_not_damaged(tmp_path):
         raise AssertionError("a file no sweep holds was called busy") from None
     except vhip_jax.DamagedResultFile:
         pass
+
+
+def test_a_damaged_cached_sweep_is_swept_again_and_said_so(tmp_path):
+    # paper and report keep their sweeps as a cache (run_or_reuse): a cut-off file in it is
+    # computed anew, with the damage in the words they print, instead of failing them.
+    config = vhip_jax.parse_config(config_text(["lip"], grid={"x0": (-0.5, 0.5, 9)}))
+    path = tmp_path / "cache.h5"
+    assert run_or_reuse(config, path, progress=False).how == "computed"
+    assert run_or_reuse(config, path, progress=False) == SweepRun(path, "reused")
+    whole = vhip_jax.read_result_file(path).controller("lip")["outcome"]
+    path.write_bytes(path.read_bytes()[:3_000])
+    done = run_or_reuse(config, path, progress=False)
+    assert done.how == "computed" and done.damage.startswith("truncated at 3,000 of"), done
+    assert "the file found there was damaged: truncated at 3,000" in done.describe()
+    again = vhip_jax.read_result_file(path)
+    assert again.complete
+    np.testing.assert_array_equal(again.controller("lip")["outcome"], whole)
+
+
+def test_a_file_of_a_newer_format_is_refused_not_misread(tmp_path):
+    path = tmp_path / "newer.h5"
+    config = vhip_jax.parse_config(config_text(["lip"], grid={"x0": (-0.5, 0.5, 5)}))
+    vhip_jax.run_sweep(config, path, progress=False)
+    with h5py.File(path, "r+") as f:
+        assert f.attrs["format_version"] == FORMAT_VERSION
+        f.attrs["format_version"] = FORMAT_VERSION + 1
+    try:
+        vhip_jax.read_result_file(path)
+    except vhip_jax.ResultFileError as error:
+        words = str(error)
+        assert "written by a newer file format" in words and "upgrade vhip_jax" in words
+        assert f"version {FORMAT_VERSION + 1}" in words and "\n" not in words
+    else:
+        raise AssertionError("a file of a newer format was read")

@@ -102,6 +102,7 @@ def test_layout(result_path):
             "config",
             "resolved_config",
             "vhip_jax_version",
+            "format_version",
             "solver",
             "rtol",
             "atol",

@@ -12,6 +12,7 @@ from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.core.version import package_version
 from vhip_jax.sweep.result_layout import (
     CLOSED_FORM_GROUP,
+    FORMAT_VERSION,
     INTEGRATED_GROUP,
     LARGE_CHUNK,
     PROGRESS_GROUP,
@@ -219,6 +220,7 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["config"] = config.text
         attrs["resolved_config"] = fingerprint
         attrs["vhip_jax_version"] = package_version()
+        attrs["format_version"] = FORMAT_VERSION
         for name, value in file_attributes(config).items():
             attrs[name] = value
         attrs["complete"] = False

@@ -17,7 +17,8 @@ Layout:
 - ``/sweep_progress/<controller>``: one uint8 per chunk, 1 once that chunk is written, and
   ``/sweep_progress/seconds/<controller>``: the compute time of each chunk [s];
 - root attributes: ``controllers`` (group names), ``config`` (the TOML text),
-  ``resolved_config`` (the fingerprint, JSON), ``vhip_jax_version``, ``complete`` and those
+  ``resolved_config`` (the fingerprint, JSON), ``vhip_jax_version``, ``format_version``
+  (:data:`FORMAT_VERSION`; absent from files written before it), ``complete`` and those
   of the settings (:func:`vhip_jax.sweep.settings_table.file_attributes`: ``g``,
   ``z_final``, ``allow_pulling``, the solver settings, ``tolerance_*``, ``limits`` (JSON) and
   ``limits_description``, ``chunk_size``, ``lanes_per_device``, and where they apply
@@ -33,6 +34,9 @@ reads both layouts alike, each array when first asked for: the fields of a refin
 dense arrays, NaN (an integer field: its fill value) at the inferred states.
 """
 
+#: The version of this layout, root attribute ``format_version``: raised whenever a change
+#: would mislead an older reader, which then refuses the file instead of misreading it.
+FORMAT_VERSION = 1
 CLOSED_FORM_GROUP = "closed_form"
 PROGRESS_GROUP = "sweep_progress"
 SECONDS_GROUP = "seconds"  # inside PROGRESS_GROUP: compute time of each chunk [s]

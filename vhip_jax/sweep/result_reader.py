@@ -27,6 +27,7 @@ from vhip_jax.sweep.journal import journal_dir
 from vhip_jax.sweep.output_lock import running_sweep
 from vhip_jax.sweep.result_layout import (
     CLOSED_FORM_GROUP,
+    FORMAT_VERSION,
     INTEGRATED_GROUP,
     PROGRESS_GROUP,
     REFINE_GROUP,
@@ -535,6 +536,13 @@ def _read_result(f, path: Path) -> SweepResult:
         raise ResultFileError(
             f"{str(path)!r} is not a vhip_jax result file (missing "
             f"{', '.join(missing + [f'attribute {k}' for k in lacking])})"
+        )
+    version = int(f.attrs.get("format_version", 1))
+    if version > FORMAT_VERSION:
+        raise ResultFileError(
+            f"{str(path)!r} was written by a newer file format (version {version}, by "
+            f"vhip_jax {_text(f.attrs.get('vhip_jax_version', '?'))}; this vhip_jax reads up "
+            f"to version {FORMAT_VERSION}): upgrade vhip_jax to read it"
         )
     grid = Grid({name: f[name][()] for name in AXIS_NAMES})
     attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from vhip_jax.core.errors import ChunksKept, ResultFileError, UsageError
+from vhip_jax.core.errors import ChunksKept, DamagedResultFile, ResultFileError, UsageError
 from vhip_jax.core.output_paths import check_writable_file
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
 from vhip_jax.sweep.local_executor import LocalExecutor
@@ -23,6 +23,7 @@ from vhip_jax.sweep.output_lock import output_lock
 from vhip_jax.sweep.progress import state_bar
 from vhip_jax.sweep.refined_store import RefinedStore
 from vhip_jax.sweep.refined_sweep import run_refined
+from vhip_jax.sweep.result_reader import open_for_reading
 from vhip_jax.sweep.store import ResultStore, is_complete, stored_fingerprint
 
 
@@ -150,18 +151,45 @@ class SweepRun(NamedTuple):
         path: the result file.
         how: ``"reused"`` (it held this very sweep, complete: nothing computed),
             ``"resumed"`` (it held this sweep unfinished) or ``"computed"``.
+        damage: what was wrong with the file found at ``path``
+            (:attr:`vhip_jax.core.errors.DamagedResultFile.problem`), which was then
+            resumed from its journal or computed anew; None where it was whole or absent.
     """
 
     path: Path
     how: str
+    damage: str | None = None
+
+    def describe(self) -> str:
+        """What was done, in words, e.g. ``"computed (the file found there was damaged:
+        truncated at 3,000 of 2,893,535 bytes (HDF5 end of file))"``."""
+        words = {"reused": "reused (complete)", "resumed": "resumed", "computed": "computed"}
+        if self.damage is None:
+            return words[self.how]
+        return f"{words[self.how]} (the file found there was damaged: {self.damage})"
 
 
 def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRun:
     """Reuse ``path`` if it holds this very sweep (resuming it if unfinished), otherwise
     compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
     path = Path(path)
+    damage = _damage(path)
     same = stored_fingerprint(path) == config.fingerprint()
-    if same and is_complete(path):
+    if same and damage is None and is_complete(path):
         return SweepRun(path, "reused")  # the file is not even opened for writing
     run_sweep(config, path, resume=same, force=not same, progress=progress)
-    return SweepRun(path, "resumed" if same else "computed")
+    return SweepRun(path, "resumed" if same else "computed", damage)
+
+
+def _damage(path: Path) -> str | None:
+    """What is wrong with the result file at ``path``, or None where it is whole, absent,
+    or held by a running sweep (which the sweep then refuses in its own words)."""
+    if not path.exists():
+        return None
+    try:
+        open_for_reading(path).close()
+    except DamagedResultFile as error:
+        return error.problem
+    except ResultFileError:
+        return None
+    return None

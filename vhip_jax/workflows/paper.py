@@ -155,8 +155,7 @@ def _sweep(name: str, config_path, data_dir: Path, quiet: bool) -> Path:
     reused, resumed or computed."""
     config = load_config(_config_file(name, config_path))
     done = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
-    words = {"reused": "reused (complete)", "resumed": "resumed", "computed": "computed"}
-    _say(f"[paper] sweep {config_path}: {words[done.how]} in {done.path}", quiet)
+    _say(f"[paper] sweep {config_path}: {done.describe()} in {done.path}", quiet)
     return done.path
 
 

@@ -74,7 +74,10 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
         target = output_dir / "data" / f"{source.stem}.h5"
         with writing_to(target.parent):
             target.parent.mkdir(parents=True, exist_ok=True)
-        return run_or_reuse(load_config(source), target, progress=not quiet).path
+        done = run_or_reuse(load_config(source), target, progress=not quiet)
+        if done.damage is not None and not quiet:
+            print(f"[report] sweep {source}: {done.describe()} in {done.path}", flush=True)
+        return done.path
     if source.suffix in (".h5", ".hdf5"):
         if not source.exists():
             raise UsageError(f"{source} does not exist")
