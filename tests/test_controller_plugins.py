@@ -182,6 +182,10 @@ def fails_to_trace(state, params):
     return 0.0 * params.g
 
 untraceable = vhip_jax.Controller(name="untraceable", command=fails_to_trace)
+complex_command = vhip_jax.Controller(name="complex_command", command=lambda s, p: 1j * p.g)
+vector_cop = vhip_jax.Controller(
+    name="vector_cop", command=lambda s, p: p.g, cop=lambda s, p: s[:2]
+)
 """
 
 
@@ -195,6 +199,8 @@ untraceable = vhip_jax.Controller(name="untraceable", command=fails_to_trace)
         ("bad_plugins:not_a_controller", "must be a vhip_jax.Controller or a function"),
         ("bad_plugins:returns_a_number", "returned int, not a vhip_jax.Controller"),
         ("bad_plugins:untraceable", "fail to trace under jax.vmap in float64"),
+        ("bad_plugins:complex_command", "command returned complex128 values; it must return"),
+        ("bad_plugins:vector_cop", "cop must return one number per state (a centre of"),
     ],
 )
 def test_bad_plugins_get_one_line_errors(tmp_path, monkeypatch, capsys, name, expected):
@@ -234,3 +240,42 @@ def test_reading_a_config_does_not_start_jax(tmp_path):
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+INT_MODULE = """
+import numpy as np
+import vhip_jax
+
+# Outputs of every type but the sweep's float: each is cast, and sweeps as the float law does.
+one = vhip_jax.Controller(name="one", command=lambda state, params: 1)
+one_float = vhip_jax.Controller(name="one_float", command=lambda state, params: 1.0)
+one_bool = vhip_jax.Controller(name="one_bool", command=lambda state, params: state[1] > -1)
+one_0d = vhip_jax.Controller(name="one_0d", command=lambda state, params: np.array(1))
+one_f32 = vhip_jax.Controller(name="one_f32", command=lambda state, params: np.float32(1))
+"""
+
+
+def test_a_plugin_returning_an_int_or_a_bool_sweeps_as_its_float_twin(tmp_path, monkeypatch):
+    (tmp_path / "int_plugins.py").write_text(INT_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    names = ", ".join(f'"int_plugins:{n}"' for n in ("one_float", "one", "one_bool", "one_0d"))
+    config = tmp_path / "ints.toml"
+    config.write_text(
+        CONFIG.replace(f'"orbital_energy", "{COPY}", "{PD}"', names)
+        .replace(f'[controllers.options."{PD}"]\nstiffness = 55.0\n', "")
+        .replace("num = 21", "num = 5")
+    )
+    output = tmp_path / "ints.h5"
+    assert main(["sweep", str(config), "-o", str(output), "-q"]) == 0
+    result = vhip_jax.read_result_file(output)
+    want = result.controller("one_float")
+    for name in ("one", "one_bool", "one_0d"):
+        for field in ("outcome", "t_end", "min_u"):
+            np.testing.assert_array_equal(result.controller(name)[field], want[field], name)
+    left = sorted(p.name for p in tmp_path.iterdir() if p.name != "__pycache__")
+    assert left == ["int_plugins.py", "ints.h5", "ints.toml"], left  # no lock, no journal
+    # In float64, a float32 output is cast up like the others.
+    states = np.array([[0.1, 1.0, -0.3, 0.0]])
+    got = vhip_jax.simulate_states(states, 9.8, 1.0, controller="int_plugins:one_f32")
+    ref = vhip_jax.simulate_states(states, 9.8, 1.0, controller="int_plugins:one_float")
+    np.testing.assert_array_equal(got["final_state"], ref["final_state"])

@@ -5,9 +5,9 @@ is an attribute of an importable module, either a :class:`vhip_jax.Controller` o
 function returning one, called with the keyword options of the config table
 ``[controllers.options."mylab.controllers:pd_height"]``. Reading a config only checks the
 path's form and that the module can be found (no import, so no JAX); :func:`resolve`
-imports it, calls the factory and checks that the command traces. Dask workers import the
-module like any other, so it must be importable there too (installed, or on
-``PYTHONPATH``).
+imports it, calls the factory and checks that its functions trace (:mod:`.law_outputs`,
+which casts their outputs to the sweep's float dtype). Dask workers import the module like
+any other, so it must be importable there too (installed, or on ``PYTHONPATH``).
 
 A reference's identity (its path, its options and a hash of its module's source) goes into
 a sweep's fingerprint, so a resume after the module changed is refused.
@@ -23,6 +23,7 @@ import re
 import sys
 
 from vhip_jax.controllers import CONTROLLERS, Controller
+from vhip_jax.controllers.law_outputs import checked_law
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.limits import Limits
 
@@ -156,18 +157,20 @@ def resolve(reference: ControllerReference, limits: Limits = Limits()) -> Contro
     controller = _resolve(reference)
     if controller.for_limits is None:
         return controller
-    return _adapted(controller, limits)
+    return _adapted(controller, limits, reference.path if reference.is_plugin else None)
 
 
 @functools.lru_cache(maxsize=None)
-def _adapted(controller: Controller, limits: Limits) -> Controller:
+def _adapted(controller: Controller, limits: Limits, plugin: str | None) -> Controller:
+    """``controller.for_limits(limits)``; a plug-in's (``plugin``: its path) checked like
+    the law it adapts."""
     adapted = controller.for_limits(limits)
     if not isinstance(adapted, Controller):
         raise ConfigError(
             f"controller {controller.name!r}: for_limits returned "
             f"{type(adapted).__name__}, not a vhip_jax.Controller"
         )
-    return adapted
+    return adapted if plugin is None else checked_law(adapted, plugin)
 
 
 @functools.lru_cache(maxsize=None)
@@ -201,64 +204,24 @@ def _resolve(reference: ControllerReference) -> Controller:
             f"controller {reference.path!r} is a {type(target).__name__}: it must be a "
             "vhip_jax.Controller or a function returning one"
         )
-    check_traceable(controller, reference.path)
-    return controller
-
-
-def check_traceable(controller: Controller, where: str) -> None:
-    """Trace the controller's functions under ``vmap`` in float64 and float32 (no
-    numbers are computed); a one-line :class:`ConfigError` if that fails."""
-    import jax
-
-    with jax.enable_x64(True):  # float64 in this thread only
-        _check_traceable(controller, where)
-
-
-def _check_traceable(controller: Controller, where: str) -> None:
-    import jax
-    import jax.numpy as jnp
-
-    from vhip_jax.core.model import ControlParameters
-
-    for dtype in (jnp.float64, jnp.float32):
-        states = jax.ShapeDtypeStruct((8, 4), dtype)
-        scalar = jax.ShapeDtypeStruct((8,), dtype)
-
-        def every_function(state, g, z_final, z0):
-            params = ControlParameters(g, z_final, z0)
-            margin = (
-                controller.singularity_margin(state, params)
-                if controller.singularity_margin is not None
-                else g
-            )
-            return (
-                controller.command(state, params),
-                controller.balance_height(params) + 0 * g,
-                margin,
-            )
-
-        try:
-            outputs = jax.eval_shape(jax.vmap(every_function), states, scalar, scalar, scalar)
-        except Exception as error:  # anything the user's code raises while tracing
-            message = str(error).strip().splitlines()[0] if str(error).strip() else ""
-            raise ConfigError(
-                f"controller {where!r}: its functions fail to trace under jax.vmap in "
-                f"{jnp.dtype(dtype).name}: {type(error).__name__}: {message}"
-            ) from None
-        for output, what in zip(outputs, ("command", "balance_height", "singularity_margin")):
-            if output.shape != (8,):
-                raise ConfigError(
-                    f"controller {where!r}: {what} must return one number per state, got "
-                    f"shape {output.shape[1:]} for one state"
-                )
+    return checked_law(controller, reference.path)
 
 
 def as_controller(controller) -> Controller:
     """A :class:`Controller`, or the built-in or plug-in one a name or import path gives."""
     if isinstance(controller, Controller):
-        return controller
+        if CONTROLLERS.get(controller.name) is controller:
+            return controller
+        return _checked_object(controller)
     if isinstance(controller, str):
         return resolve(parse_reference(controller))
     if isinstance(controller, ControllerReference):
         return resolve(controller)
     raise TypeError(f"expected a Controller or a controller name, got {controller!r}")
+
+
+@functools.lru_cache(maxsize=None)
+def _checked_object(controller: Controller) -> Controller:
+    """A user's :class:`Controller` object, checked and cast once (one object per law, so
+    that its compiled programs are reused)."""
+    return checked_law(controller, controller.name)
