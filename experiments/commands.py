@@ -74,6 +74,12 @@ BENCHMARKS = {
         "whether every other field is identical bit for bit",
         one_device_per_core=False,
     ),
+    "readers": Benchmark(
+        "readers",
+        "what reading a big result file costs (default the 4001^2 refined Fig 6): wall "
+        "time and peak memory of open_result, outcome_names, info, compare and plot",
+        one_device_per_core=False,
+    ),
     "render-report": Benchmark(
         "render_report",
         "(a tool) a screenshot of a report page in headless Chromium",

@@ -4,15 +4,16 @@ import numpy as np
 
 from vhip_jax.closed_forms import REGION, ClosedForm
 from vhip_jax.core.errors import ResultFileError
+from vhip_jax.core.grid import AXIS_NAMES
 from vhip_jax.core.outcomes import NOT_COMPUTED, NOT_COMPUTED_NAME, Outcome
 
 
 def outcome_counts(outcome: np.ndarray) -> dict:
     """Number of states with each outcome, by outcome name (``NOT_COMPUTED`` if any)."""
-    codes = outcome.ravel().astype(np.int64)
-    counts = np.bincount(codes[codes >= 0], minlength=len(Outcome))
-    result = {o.name: int(counts[int(o)]) for o in Outcome}
-    missing = int(np.sum(codes == NOT_COMPUTED))
+    codes = np.asarray(outcome)
+    # One comparison per outcome: no copy of the codes wider than a mask of them.
+    result = {o.name: int(np.count_nonzero(codes == int(o))) for o in Outcome}
+    missing = int(np.count_nonzero(codes == NOT_COMPUTED))
     if missing:
         result[NOT_COMPUTED_NAME] = missing
     return result
@@ -77,30 +78,32 @@ def kept_fraction(result, name: str) -> float:
     return float((data["balanced"].astype(bool) & region).sum() / region.sum())
 
 
-def controller_comparison(result, name: str, axes_mesh) -> dict:
+def controller_comparison(result, name: str) -> dict:
     """The comparison entry of one controller of a result file (see :func:`compare_result`)."""
     data = result.controller(name)
-    pairing = result.paired_closed_form(name)
-    form, values = pairing if pairing is not None else (None, None)
+    form = result.paired_form(name)
     simulated = data.simulated
+    computed = data.computed
     entry = {
         "description": data.description,
         "reference": data.reference,
         "closed_form": form.name if form is not None else None,
         "closed_form_kind": form.kind if form is not None else None,
         "states": int(data["outcome"].size),
-        "computed": int(data.computed.sum()),
+        "computed": int(computed.sum()),
         "integrated": data.integrated,
-        "inferred": int(np.sum(data.computed & ~simulated)),
+        "inferred": int(np.sum(computed & ~simulated)),
         "outcome_counts": outcome_counts(data["outcome"]),
     }
     if form is None or form.kind != REGION:
-        return entry
-    computed = data.computed
+        return entry  # a line's values (a float per state) are not even read
+    values = result.closed_form[form.name]
     stats = agreement(data["balanced"], values, computed)
     disagree = computed & (data["balanced"].astype(bool) != values.astype(bool))
     entry["disagreements_inferred"] = int(np.sum(disagree & ~simulated))
-    x0, z0, xd0, zd0 = (axis[disagree] for axis in axes_mesh)
+    # The disagreeing states' coordinates from their indices: no mesh of the whole grid.
+    where = np.unravel_index(np.flatnonzero(disagree), disagree.shape)  # ~10x np.nonzero
+    x0, z0, xd0, zd0 = (result.grid.axes[axis][at] for axis, at in zip(AXIS_NAMES, where))
     distance = relative_boundary_distance(form, x0, z0, xd0, zd0, result.g, result.z_final)
     entry["confusion"] = {
         k: stats[k] for k in ("both", "simulated_only", "closed_form_only", "neither")
@@ -143,7 +146,6 @@ def compare_result(result) -> dict:
     with it. With ``limits`` (the file's ``[limits]``, ``"none"`` without) the simulated
     region must lie inside the closed-form one: ``confusion.simulated_only`` counts errors.
     """
-    mesh = np.meshgrid(*result.grid.axes.values(), indexing="ij")
     return {
         "file": str(result.path),
         "complete": result.complete,
@@ -153,9 +155,7 @@ def compare_result(result) -> dict:
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
         "limits": result.limits.describe(),
         "limits_active": result.limits.any,
-        "controllers": {
-            name: controller_comparison(result, name, mesh) for name in result.controllers
-        },
+        "controllers": {name: controller_comparison(result, name) for name in result.controllers},
     }
 
 

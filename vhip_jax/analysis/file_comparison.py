@@ -33,12 +33,24 @@ def _span(axis) -> str:
 
 def decode_outcomes(codes, table: dict) -> np.ndarray:
     """The outcome name of each code by ``table`` (code to name, a file's ``flag_values``
-    and ``flag_meanings``); ``NOT_COMPUTED`` for any other code."""
-    codes = np.asarray(codes).astype(np.int64)
-    names = np.full(codes.shape, NOT_COMPUTED_NAME, dtype=object)
-    for code, name in table.items():
-        names[codes == code] = name
-    return names
+    and ``flag_meanings``); ``NOT_COMPUTED`` for any other code. An object array whose
+    elements are the table's few strings, shared: 8 bytes per state, no string each."""
+    positions, codes_present = code_positions(codes)
+    names = np.array([table.get(int(c), NOT_COMPUTED_NAME) for c in codes_present], object)
+    return names[positions]
+
+
+def code_positions(codes) -> tuple[np.ndarray, np.ndarray]:
+    """``(positions, present)``: ``codes == present[positions]``, with ``present`` the
+    distinct codes. In one pass for the files' int8 codes (every int8 is "present")."""
+    codes = np.asarray(codes)
+    if codes.dtype.kind not in "iu":
+        raise TypeError(f"outcome codes must be integers, got {codes.dtype}")
+    if codes.dtype.itemsize == 1:
+        low = -128 if codes.dtype.kind == "i" else 0
+        return codes.astype(np.int16) - low, np.arange(low, low + 256)
+    present, positions = np.unique(codes, return_inverse=True)
+    return positions.reshape(codes.shape), present
 
 
 def outcome_names(data) -> np.ndarray:
@@ -51,11 +63,20 @@ def compare_outcomes(first, second) -> dict:
     """Two :class:`vhip_jax.sweep.result_reader.ControllerResult` of one grid (one controller
     in two files, or two controllers of one file) compared state by state, each decoded by
     its own code table: the keys of a controller in :func:`compare_files`."""
-    names_a, names_b = outcome_names(first).ravel(), outcome_names(second).ravel()
+    # Counted on code pairs, decoded once per pair present: no name per state.
+    positions_a, present_a = code_positions(first["outcome"].ravel())
+    positions_b, present_b = code_positions(second["outcome"].ravel())
+    names_a = [first.outcome_names.get(int(c), NOT_COMPUTED_NAME) for c in present_a]
+    names_b = [second.outcome_names.get(int(c), NOT_COMPUTED_NAME) for c in present_b]
+    pair = positions_a.astype(np.int64) * len(present_b) + positions_b
+    counts = np.bincount(pair, minlength=len(present_a) * len(present_b))
+    differs = np.array([a != b for a in names_a for b in names_b])
     transitions: dict = {}
-    pairs, counts = np.unique(np.stack([names_a, names_b]).astype(str), axis=1, return_counts=True)
-    for (name_a, name_b), count in zip(pairs.T, counts):
-        transitions.setdefault(str(name_a), {})[str(name_b)] = int(count)
+    for code_pair in np.flatnonzero(counts):
+        name_a, name_b = names_a[code_pair // len(present_b)], names_b[code_pair % len(present_b)]
+        row = transitions.setdefault(name_a, {})
+        row[name_b] = row.get(name_b, 0) + int(counts[code_pair])
+    changed = differs[pair]
     computed_a, computed_b = first.computed.ravel(), second.computed.ravel()
     both = computed_a & computed_b
     balanced_a = first["balanced"].astype(bool).ravel()
@@ -63,12 +84,11 @@ def compare_outcomes(first, second) -> dict:
     union = int(np.sum((balanced_a | balanced_b) & both))
     inferred_a = computed_a & ~first.simulated.ravel()
     inferred_b = computed_b & ~second.simulated.ravel()
-    changed = names_a != names_b
     return {
-        "states": int(names_a.size),
+        "states": int(pair.size),
         "computed_in_both": int(both.sum()),
         "changed": int(np.sum(changed)),
-        "transitions": transitions,
+        "transitions": {a: dict(sorted(row.items())) for a, row in sorted(transitions.items())},
         "balanced_a": int(np.sum(balanced_a & computed_a)),
         "balanced_b": int(np.sum(balanced_b & computed_b)),
         "iou": int(np.sum(balanced_a & balanced_b & both)) / union if union else None,

@@ -17,6 +17,18 @@ def _field_range(name, values, known) -> str:
     return f"{name}{units} {finite.min():.4g} .. {finite.max():.4g}"
 
 
+def _range_of(data, field: str, known) -> str | None:
+    """The range of ``field`` of a controller over the states of ``known``: a sparse
+    field's stored values as they are (they are the integrated states'), no dense copy."""
+    if field in ("outcome", "balanced"):
+        return None
+    fields = data.fields
+    if field in getattr(fields, "sparse", ()):
+        values = fields.stored(field)
+        return _field_range(field, values, np.ones(values.shape, bool))
+    return _field_range(field, fields.read(field), known)
+
+
 def share(part: int, whole: int) -> str:
     """``2.2 % (8,952 of 40,401)``."""
     percent = f"{100 * part / whole:.1f} %" if whole else "-"
@@ -143,11 +155,8 @@ def describe(result) -> str:
             lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
         # The fields beside the outcome are known at the integrated states only.
         known = data.simulated if data.refined else data.computed
-        ranges = [
-            _field_range(field, data.fields.read(field), known)
-            for field in data.fields
-            if field not in ("outcome", "balanced")
-        ]
+        ranges = [_range_of(data, field, known) for field in data.fields]
+        ranges = [text for text in ranges if text is not None]
         over = "over the integrated states: " if data.refined else ""
         lines.append("  " + over + "; ".join(ranges))
         if entry["closed_form"] is None:

@@ -91,3 +91,32 @@ def flat_range_slabs(start: int, stop: int, shape: tuple[int, ...]):
 
 def slab_shape(selection) -> tuple[int, ...]:
     return tuple(s.stop - s.start for s in selection)
+
+
+def flat_index_in_box(index: np.ndarray, shape: tuple[int, ...], box: tuple):
+    """Which C-order flat indices of a ``shape`` grid fall in ``box`` and where.
+
+    ``box`` holds one basic index per axis: an ``int`` (the axis is dropped) or a ``slice``
+    with a positive step. Returns ``(inside, positions)``: a boolean mask over ``index``
+    and, for the indices inside, their position along each kept axis of ``grid[box]``.
+    """
+    coordinates = np.unravel_index(np.asarray(index), shape)
+    inside = np.ones(len(index), bool)
+    kept = []
+    for axis, (selection, size) in enumerate(zip(box, shape)):
+        c = coordinates[axis]
+        if isinstance(selection, slice):
+            start, stop, step = selection.indices(size)
+            if step <= 0:
+                raise ValueError(f"axis {axis}: a box takes positive steps only, got {step}")
+            inside &= (c >= start) & (c < stop) & ((c - start) % step == 0)
+            kept.append((c, start, step))
+        else:
+            inside &= c == int(selection) % size
+    positions = tuple((c[inside] - start) // step for c, start, step in kept)
+    return inside, positions
+
+
+def box_shape(box: tuple, shape: tuple[int, ...]) -> tuple[int, ...]:
+    """The shape of ``grid[box]`` for a ``shape`` grid (see :func:`flat_index_in_box`)."""
+    return tuple(len(range(*s.indices(n))) for s, n in zip(box, shape) if isinstance(s, slice))

@@ -18,7 +18,13 @@ import numpy as np
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
 from vhip_jax.core.errors import DamagedResultFile, ResultFileBusy, ResultFileError
 from vhip_jax.core.foot import Foot
-from vhip_jax.core.grid import AXIS_NAMES, Grid, flat_range_slabs
+from vhip_jax.core.grid import (
+    AXIS_NAMES,
+    Grid,
+    box_shape,
+    flat_index_in_box,
+    flat_range_slabs,
+)
 from vhip_jax.core.limits import Limits
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
@@ -123,6 +129,7 @@ class LazyArrays(Mapping):
         self._sparse = dict(sparse or {})  # name -> (fill, dtype) under sparse_group
         self._sparse_group = sparse_group
         self._index = None
+        self._integrated_count = None
         self._kept: dict = {}
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -179,6 +186,81 @@ class LazyArrays(Mapping):
                     f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
                     "opened, or is damaged inside",
                 ) from None
+
+    def dtype(self, name: str) -> np.dtype:
+        """The dtype of the array ``name``, read from the file's metadata only."""
+        if name in self._sparse:
+            return np.dtype(self._sparse[name][1])
+        if name in self._kept:
+            return self._kept[name].dtype
+        with self._open(name) as f:
+            return f[self._dense[name]].dtype
+
+    def read_box(self, name: str, box: tuple) -> np.ndarray:
+        """``self[name][box]`` reading only the part in ``box`` (one ``int`` or ``slice``
+        with a positive step per axis): an HDF5 hyperslab of a dense array; of a sparse
+        one, the integrated states inside the box, on its fill value."""
+        if name in self._kept:
+            return self._kept[name][box]
+        if name not in self:
+            raise KeyError(name)
+        with self._open(name) as f:
+            try:
+                if name in self._dense:
+                    return f[self._dense[name]][box]
+                fill, dtype = self._sparse[name]
+                index = self._integrated_index(f)
+                column = f[self._sparse_group][name]
+                count = min(len(index), column.shape[0])  # a round being appended
+                inside, positions = flat_index_in_box(index[:count], self.shape, box)
+                values = np.full(box_shape(box, self.shape), fill, dtype)
+                values[positions] = column[:count][inside]
+                return values
+            except (KeyError, OSError, RuntimeError, ValueError) as error:
+                where = self._dense.get(name) or f"{self._sparse_group}/{name}"
+                raise unreadable(
+                    self.path,
+                    f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
+                    "opened, or is damaged inside",
+                ) from None
+
+    def stored(self, name: str) -> np.ndarray:
+        """The values a boundary-adaptive sweep stored for the sparse field ``name``: one
+        per integrated state (1-D, in the order of :meth:`integrated_index`), without
+        expanding them over the grid."""
+        if name not in self._sparse:
+            raise KeyError(f"{name!r} is not a sparse field")
+        with self._open(name) as f:
+            try:
+                index = self._integrated_index(f)
+                return f[self._sparse_group][name][: len(index)]
+            except (KeyError, OSError, RuntimeError, ValueError) as error:
+                raise unreadable(
+                    self.path,
+                    f"cannot read {self._sparse_group + '/' + name!r} ({_hdf5_reason(error)})",
+                ) from None
+
+    def integrated_count(self) -> int | None:
+        """How many distinct states were integrated (a state the audit integrated again is
+        stored twice), counted once; None for a full sweep."""
+        if self._sparse_group is None:
+            return None
+        if self._integrated_count is None:  # a mask, not a sort: ~20x faster than unique
+            mask = np.zeros(int(np.prod(self.shape)), bool)
+            mask[self.integrated_index()] = True
+            self._integrated_count = int(np.count_nonzero(mask))
+        return self._integrated_count
+
+    def simulated_box(self, box: tuple) -> np.ndarray:
+        """The integrated states' mask (see :attr:`ControllerResult.simulated`) in ``box``."""
+        shape = box_shape(box, self.shape)
+        index = self.integrated_index()
+        if index is None:
+            return np.ones(shape, bool)
+        inside, positions = flat_index_in_box(index, self.shape, box)
+        mask = np.zeros(shape, bool)
+        mask[positions] = True
+        return mask
 
     def integrated_index(self) -> np.ndarray:
         """The C-order flat indices of the integrated states (a boundary-adaptive sweep's
@@ -283,10 +365,8 @@ class ControllerResult:
     @property
     def integrated(self) -> int:
         """States integrated so far (a full sweep: the computed ones)."""
-        index = getattr(self.fields, "integrated_index", lambda: None)()
-        if index is None:
-            return int(self.computed.sum())
-        return int(np.unique(index).size)
+        count = getattr(self.fields, "integrated_count", lambda: None)()
+        return int(self.computed.sum()) if count is None else count
 
 
 @dataclasses.dataclass
@@ -373,8 +453,8 @@ class SweepResult:
                 f"{', '.join(self.controllers) or 'none'}"
             ) from None
 
-    def paired_closed_form(self, name: str) -> tuple[ClosedForm, np.ndarray] | None:
-        """The closed form controller ``name`` is compared with and its values, or None."""
+    def paired_form(self, name: str) -> ClosedForm | None:
+        """The closed form controller ``name`` is compared with (nothing read), or None."""
         region = self.controller(name).closed_form
         if region is None:
             return None
@@ -384,7 +464,12 @@ class SweepResult:
                 f"{region!r}, which the file lacks (it holds: "
                 f"{', '.join(self.closed_form) or 'none'})"
             )
-        return self.closed_forms[region], self.closed_form[region]
+        return self.closed_forms[region]
+
+    def paired_closed_form(self, name: str) -> tuple[ClosedForm, np.ndarray] | None:
+        """The closed form controller ``name`` is compared with and its values, or None."""
+        form = self.paired_form(name)
+        return None if form is None else (form, self.closed_form[form.name])
 
 
 def _text(value) -> str:
