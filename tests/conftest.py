@@ -49,22 +49,3 @@ def pytest_unconfigure(config):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20161115)
-
-
-_PEAK = [0]
-
-
-def _memory_maps() -> int:
-    try:
-        with open(f"/proc/{os.getpid()}/maps") as maps:
-            return sum(1 for _ in maps)
-    except OSError:
-        return 0
-
-
-@pytest.fixture(autouse=True)
-def _record_maps():
-    yield
-    _PEAK[0] = max(_PEAK[0], _memory_maps())
-    with open(f"/tmp/maps_{os.getpid()}.txt", "w") as out:
-        out.write(str(_PEAK[0]))
