@@ -9,10 +9,19 @@ regions), for each sweep of the reference's grid the states that changed, per sw
 pair of its controllers the states whose outcome differs between the two (a table row and
 a picture), and each sweep's comparison with its closed forms. It is written as
 ``index.html`` (self-contained, images beside it) and ``index.md``.
+
+What differs from the reference (:func:`differences`) is read from both files' fingerprints
+(``resolved_config``) by the code that words a refused resume
+(:func:`vhip_jax.sweep.fingerprint_changes.setting_changes`): every setting, the solver's,
+the plug-ins' options and sources, ``[refine]``, ``[balance]``, ``[limits]``, the foot, the
+model, the grid and the controllers. The chunk size and the executor change no outcome, nor
+does the lane count of a full sweep (:func:`~vhip_jax.sweep.fingerprint_changes.result_neutral`):
+they are listed apart, not as differences of the map.
 """
 
 import dataclasses
 import itertools
+import json
 import math
 from pathlib import Path
 
@@ -32,6 +41,13 @@ from vhip_jax.plotting.family_figures import (
 )
 from vhip_jax.sweep.config import load_config, parse_config
 from vhip_jax.core.grid import AXIS_NAMES
+from vhip_jax.sweep.fingerprint_changes import (
+    ABSENT,
+    controller_label,
+    result_neutral,
+    setting_changes,
+)
+from vhip_jax.sweep.settings_table import BY_PATH
 from vhip_jax.sweep.result_reader import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
 
@@ -43,6 +59,61 @@ SLOPE_ITERATIONS = 30
 PAIR_KEYS = ("controller_a", "controller_b", "states", "changed", "balanced_a", "balanced_b", "iou")
 
 
+#: The kinds of difference (keys of :func:`differing`, :attr:`Member.varies`) and what
+#: each covers.
+KINDS = {
+    "g": "[model] g",
+    "z_final": "[model] z_final",
+    "pulling": "[controllers] allow_pulling",
+    "z0": "the z0 of the sweep's own slice (nearest z_final)",
+    "zd0": "the zd0 of the sweep's own slice (nearest 0)",
+    "grid": "the grid's shape or an axis's points",
+    "limits": "[limits]",
+    "foot": "[model] foot",
+    "solver": "[solver] settings but the result-neutral ones",
+    "balance": "[balance] tolerances",
+    "refine": "[refine], or a full sweep against a boundary-adaptive one",
+    "controllers": "which controllers, in which order",
+    "controller options": "a plug-in's options",
+    "controller source": "a plug-in's source (the SHA-256 of its module)",
+    "decision rule": "the version of the decision rule",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Difference:
+    """One way a sweep differs from the reference.
+
+    Attributes:
+        kind: one of :data:`KINDS` (a key the fingerprint holds that this module does not
+            know is its own kind, its key).
+        name: what differs, as the summary lists it (``"rtol"``, ``"options of pd_height"``).
+        words: what it is in the sweep (``"rtol = 1e-08"``, ``"g = 1.62"``, ``"options of
+            pd_height: stiffness 40 -> 55"``).
+    """
+
+    kind: str
+    name: str
+    words: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Differences:
+    """What :func:`differences` finds.
+
+    Attributes:
+        found: every difference of the map, in the order shown.
+        neutral: the result-neutral ones, in the words of a refused resume, reference ->
+            sweep (``"[solver] chunk_size: 256 -> 512"``).
+        fingerprinted: whether both files held a fingerprint (without one, the model, the
+            slice, the grid's shape, the limits and the foot are compared, nothing else).
+    """
+
+    found: tuple = ()
+    neutral: tuple = ()
+    fingerprinted: bool = True
+
+
 @dataclasses.dataclass
 class Member:
     """One sweep of the family.
@@ -52,9 +123,13 @@ class Member:
         result: its :class:`vhip_jax.SweepResult`.
         comparison: its :func:`vhip_jax.compare_result`.
         differences: what differs from the reference, e.g. ``["g = 1.62"]`` (empty for the
-            reference and for a sweep that differs in nothing shown).
+            reference and for a sweep that differs in nothing but its source).
         varies: the kinds of those differences, keys of :func:`differing` (``"limits"``,
-            ``"foot"``, ...).
+            ``"foot"``, ``"solver"``, ...).
+        what: the names of those differences, as the summary lists them (``"g"``, ``"rtol"``).
+        neutral: the result-neutral differences (:attr:`Differences.neutral`).
+        fingerprinted: :attr:`Differences.fingerprinted`.
+        source: the source as given (a TOML config or a result file).
     """
 
     name: str
@@ -62,11 +137,40 @@ class Member:
     comparison: dict
     differences: list
     varies: tuple = ()
+    what: tuple = ()
+    neutral: tuple = ()
+    fingerprinted: bool = True
+    source: str = ""
+
+    @classmethod
+    def against(cls, name: str, result, reference, comparison: dict, source: str = ""):
+        """The member ``name`` of ``result`` (its :func:`vhip_jax.compare_result` being
+        ``comparison``), with what differs in it from ``reference``."""
+        found = differences(result, reference)
+        return cls(
+            name,
+            result,
+            comparison,
+            [d.words for d in found.found],
+            tuple(dict.fromkeys(d.kind for d in found.found)),
+            what=tuple(dict.fromkeys(d.name for d in found.found)),
+            neutral=found.neutral,
+            fingerprinted=found.fingerprinted,
+            source=source,
+        )
 
     @property
     def label(self) -> str:
         """What differs, e.g. ``"z0 = 0.9, zd0 = 0.3"`` (empty when nothing does)."""
         return ", ".join(self.differences)
+
+    @property
+    def differs(self) -> str:
+        """What differs, or that nothing but the source does (or that nothing was found,
+        where a file holds no fingerprint)."""
+        if self.differences:
+            return self.label
+        return "nothing but the source" if self.fingerprinted else "nothing found (no fingerprint)"
 
 
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
@@ -86,26 +190,182 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
 
 
 def differing(result, reference) -> dict[str, str]:
-    """What differs in ``result`` from ``reference`` (model, slice, grid, limits, foot), in
-    words, by kind: ``{"g": "g = 1.62", "limits": "limits: leg force <= 2"}``."""
+    """What differs in ``result`` from ``reference``, in words, by kind (:data:`KINDS`):
+    ``{"g": "g = 1.62", "limits": "limits: leg force <= 2", "solver": "rtol = 1e-08"}``
+    (:func:`differences`, the words of one kind joined)."""
     found = {}
+    for difference in differences(result, reference).found:
+        if difference.kind in found:
+            found[difference.kind] += ", " + difference.words
+        else:
+            found[difference.kind] = difference.words
+    return found
+
+
+def differences(result, reference) -> Differences:
+    """Every difference of ``result`` from ``reference``: the model, the slice and the
+    grid's shape, the limits and the foot as read from the files, then what else their
+    fingerprints hold (solver, ``[balance]``, ``[refine]``, the controllers, their options
+    and sources, the grid's points); the result-neutral ones apart."""
+    found = _read_differences(result, reference)
+    mine, theirs = _fingerprint(result), _fingerprint(reference)
+    if mine is None or theirs is None:
+        return Differences(tuple(found), (), False)
+    refined = result.refined or reference.refined
+    kinds = {difference.kind for difference in found}
+    names = _controller_names(result, mine)
+    neutral = []
+    for change in setting_changes(theirs, mine):
+        if result_neutral(change, refined):
+            neutral.append(change.line)
+            continue
+        difference = _from_change(change, kinds, result, names)
+        if difference is not None and difference not in found:
+            found.append(difference)
+    return Differences(tuple(found), tuple(neutral), True)
+
+
+def _read_differences(result, reference) -> list[Difference]:
+    """The differences in the words the report has always used, from the files' attributes
+    and grids."""
+    found = []
     for key in ("g", "z_final"):
         if not math.isclose(float(result.attrs[key]), float(reference.attrs[key])):
-            found[key] = f"{key} = {float(result.attrs[key]):g}"
+            found.append(Difference(key, key, f"{key} = {float(result.attrs[key]):g}"))
     if bool(result.attrs.get("allow_pulling")) != bool(reference.attrs.get("allow_pulling")):
-        found["pulling"] = "pulling allowed" if result.attrs.get("allow_pulling") else "no pulling"
+        words = "pulling allowed" if result.attrs.get("allow_pulling") else "no pulling"
+        found.append(Difference("pulling", "pulling", words))
     mine, theirs = own_slice(result).values, own_slice(reference).values
     for key in ("z0", "zd0"):
         if not math.isclose(mine[key], theirs[key], abs_tol=1e-12):
-            found[key] = f"{key} = {mine[key]:g}"
+            found.append(Difference(key, key, f"{key} = {mine[key]:g}"))
     if result.grid.shape != reference.grid.shape:
-        found["grid"] = "grid " + " x ".join(map(str, result.grid.shape))
+        words = "grid " + " x ".join(map(str, result.grid.shape))
+        found.append(Difference("grid", "grid", words))
     if result.limits != reference.limits:
-        found["limits"] = f"limits: {result.limits.describe()}"
+        found.append(Difference("limits", "limits", f"limits: {result.limits.describe()}"))
     if result.foot != reference.foot:
         heel, toe = result.foot
-        found["foot"] = "foot = point" if result.foot.is_point else f"foot = [{-heel:g}, {toe:g}] m"
+        words = "foot = point" if result.foot.is_point else f"foot = [{-heel:g}, {toe:g}] m"
+        found.append(Difference("foot", "foot", words))
     return found
+
+
+def _fingerprint(result) -> dict | None:
+    """The file's fingerprint (``resolved_config``) parsed; None where it has none."""
+    text = result.attrs.get("resolved_config")
+    if isinstance(text, bytes):
+        text = text.decode()
+    try:
+        value = json.loads(text)
+    except (TypeError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def _controller_names(result, fingerprint: dict) -> dict:
+    """The file's group name of each controller of the fingerprint (import path or
+    built-in name), both in the config's order."""
+    labels = [controller_label(c) for c in fingerprint.get("controllers", ())]
+    groups = list(result.controllers)
+    return dict(zip(labels, groups)) if len(labels) == len(groups) else {}
+
+
+def _value(value) -> str:
+    """A value of a fingerprint as a config writes it: ``1e-08``, ``true``, ``dopri5``."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        short = f"{value:g}"
+        return short if float(short) == value else repr(value)
+    if isinstance(value, (int, str)):
+        return str(value)
+    return json.dumps(value)
+
+
+def _axis_words(axis: str, values) -> str:
+    if len(values) == 1:
+        return f"{axis} = {_value(float(values[0]))}"
+    first, last = _value(float(values[0])), _value(float(values[-1]))
+    return f"{axis} = {first} .. {last} ({len(values)} points)"
+
+
+def _from_change(change, kinds: set, result, names: dict) -> Difference | None:
+    """The difference a fingerprint change makes, in the report's words; None where the
+    words read from the files (``kinds`` found) already say it."""
+    key, part, detail, new = change.key, change.part, change.detail, change.new
+    if key in ("g", "z_final", "allow_pulling"):
+        kind = "pulling" if key == "allow_pulling" else key
+        return None if kind in kinds else Difference(kind, kind, change.line)
+    if key == "grid":
+        if (part in ("z0", "zd0") and part in kinds) or (detail == "num" and "grid" in kinds):
+            return None  # the slice's or the shape's words say it
+        if detail is None or part not in AXIS_NAMES:  # an axis absent, or inner points
+            return Difference("grid", "grid", change.line)
+        return Difference("grid", "grid", _axis_words(part, result.grid.axes[part]))
+    if key == "settings":
+        if part in ("limits", "foot"):
+            return None if part in kinds else Difference(part, part, change.line)
+        if part == "tolerances":
+            field = detail.split("] ", 1)[-1] if detail else "tolerances"
+            words = change.line if detail is None else f"balance {field} = {_value(new)}"
+            return Difference("balance", f"balance {field}", words)
+        row = BY_PATH.get(("settings", part))
+        setting = row.key if row is not None and row.key else part
+        words = change.line if new is ABSENT else f"{setting} = {_value(new)}"
+        return Difference("solver", setting, words)
+    if key in ("chunk_size", "lanes_per_device"):  # one that is not result-neutral here
+        return Difference("solver", key, change.line if new is ABSENT else f"{key} = {new}")
+    if key == "refine":
+        return Difference("refine", "refine", _refine_words(change))
+    if key == "controllers":
+        return _controller_difference(change, result, names)
+    if key == "decision_rule":
+        words = change.line if new is ABSENT else f"decision rule version {new}"
+        return Difference("decision rule", "decision rule", words)
+    return Difference(key, key, change.line)  # a key that a later version adds
+
+
+def _refine_words(change) -> str:
+    if change.detail is not None:
+        return f"refine {change.detail} = {_value(change.new)}"
+    if isinstance(change.new, dict):
+        settings = ", ".join(f"{k} = {_value(v)}" for k, v in change.new.items())
+        return f"boundary-adaptive ({settings})"
+    return "full sweep (not boundary-adaptive)"
+
+
+def _controller_difference(change, result, names: dict) -> Difference:
+    if change.detail == "names":
+        return Difference(
+            "controllers", "controllers", "controllers: " + ", ".join(result.controllers)
+        )
+    name = names.get(change.part, change.part)
+    old, new = change.old, change.new
+    if change.detail == "options" and isinstance(old or {}, dict) and isinstance(new or {}, dict):
+        old, new = old or {}, new or {}
+        shown = [
+            f"{key} {_option(old, key)} -> {_option(new, key)}"
+            for key in sorted(old.keys() | new.keys())
+            if old.get(key, ABSENT) != new.get(key, ABSENT)
+        ]
+        return Difference(
+            "controller options", f"options of {name}", f"options of {name}: " + ", ".join(shown)
+        )
+    if change.detail == "source_sha256":
+        words = f"source of {name}: sha256 {_sha(old)} -> {_sha(new)}"
+        return Difference("controller source", f"source of {name}", words)
+    return Difference("controllers", "controllers", change.line)
+
+
+def _option(options: dict, key: str) -> str:
+    return _value(options[key]) if key in options else "(default)"
+
+
+def _sha(digest) -> str:
+    return digest[:8] if isinstance(digest, str) and digest else "none"
 
 
 def simulated_slope(member: Member, name: str):
@@ -160,7 +420,7 @@ def cross_rows(members) -> list[dict]:
                 {
                     "sweep": member.name,
                     "reference": index == 0,
-                    "differs": "reference" if index == 0 else (member.label or "nothing shown"),
+                    "differs": "reference" if index == 0 else member.differs,
                     "controller": name,
                     "balanced_fraction": int(data["balanced"].sum()) / computed
                     if computed
@@ -187,11 +447,19 @@ def pair_rows(members) -> list[dict]:
                 {
                     "sweep": member.name,
                     "reference": index == 0,
-                    "differs": "reference" if index == 0 else (member.label or "nothing shown"),
+                    "differs": "reference" if index == 0 else member.differs,
                     **{key: entry[key] for key in PAIR_KEYS},
                 }
             )
     return rows
+
+
+def transitions_caption(member: Member) -> str:
+    """The caption of ``member``'s states that changed against the reference."""
+    return (
+        f"{member.name} ({member.differs}) against the reference: the states whose outcome "
+        "changed, by transition"
+    )
 
 
 def _is_limit_family(members) -> bool:
@@ -216,12 +484,10 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
     results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
     reference = results[0]
-    members = []
-    for name, result in zip(names, results):
-        found = differing(result, reference)
-        members.append(
-            Member(name, result, compare_result(result), list(found.values()), tuple(found))
-        )
+    members = [
+        Member.against(name, result, reference, compare_result(result), str(source))
+        for source, name, result in zip(sources, names, results)
+    ]
     figures = []
     controllers = list(dict.fromkeys(n for m in members for n in m.result.controllers))
     limit_family = len(members) > 1 and _is_limit_family(members)
@@ -280,8 +546,7 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         figures.append(
             {
                 "file": path.name,
-                "caption": f"{member.name} ({member.label}) against the reference: the states "
-                "whose outcome changed, by transition",
+                "caption": transitions_caption(member),
                 "kind": "transitions",
             }
         )

@@ -139,13 +139,39 @@ def refine_note(member) -> str | None:
     )
 
 
+def what_varies(members) -> str:
+    """What varies across the family, by name (``"g, rtol, z0"``); "nothing but the
+    sources (...)" only where every file holds a fingerprint and nothing else differs."""
+    varying = sorted({name for m in members[1:] for name in m.what})
+    if varying:
+        return ", ".join(varying)
+    if len(members) == 1:
+        return "nothing (a single sweep)"
+    sources = ", ".join(m.source or m.name for m in members)
+    if all(m.fingerprinted for m in members[1:]):
+        return f"nothing but the sources ({sources})"
+    return f"nothing found but the sources ({sources})"
+
+
 def summary(members, rows) -> list[str]:
-    """The summary's lines: what varies, and the headline numbers."""
-    varying = sorted({d.split(" = ")[0].split(":")[0] for m in members for d in m.differences})
+    """The summary's lines: what varies (and what differs that changes no outcome, or
+    could not be compared), and the headline numbers."""
     lines = [
-        f"{len(members)} sweeps; reference: {members[0].name}; what varies: "
-        + (", ".join(varying) if varying else "nothing but the sources")
+        f"{len(members)} sweeps; reference: {members[0].name}; what varies: " + what_varies(members)
     ]
+    neutral = [f"{m.name}: {'; '.join(m.neutral)}" for m in members[1:] if m.neutral]
+    if neutral:
+        lines.append(
+            "result-neutral bookkeeping (no outcome changes), not shown as differences: "
+            + "; ".join(neutral)
+        )
+    unknown = [m.name for m in members[1:] if not m.fingerprinted]
+    if unknown:
+        lines.append(
+            f"no fingerprint to compare for {', '.join(unknown)} (its file or the "
+            "reference's lacks resolved_config): compared on the model, the slice, the "
+            "grid's shape, the limits and the foot only"
+        )
     for controller in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == controller]
         fractions = [r["balanced_fraction"] for r in mine if r["balanced_fraction"] is not None]
@@ -165,6 +191,11 @@ def summary(members, rows) -> list[str]:
     if refined:
         lines.append(f"boundary-adaptive sweeps (outcomes partly inferred): {', '.join(refined)}")
     return lines
+
+
+def _title(index: int, member) -> str:
+    """A sweep's heading: its name and what differs (the first is the reference)."""
+    return f"{member.name} ({'reference' if index == 0 else member.differs})"
 
 
 def _markdown(members, rows, figures, pairs) -> str:
@@ -195,9 +226,9 @@ def _markdown(members, rows, figures, pairs) -> str:
     for figure in figures:
         md += [f"![{figure['caption']}]({figure['file']})", "", f"*{figure['caption']}*", ""]
     md += ["## Each sweep against its closed forms", ""]
-    for member in members:
+    for index, member in enumerate(members):
         md += [
-            f"### {member.name}" + (f" ({member.label})" if member.label else " (reference)"),
+            f"### {_title(index, member)}",
             "",
             "| " + " | ".join(MEMBER_COLUMNS) + " |",
             "|" + "---|" * len(MEMBER_COLUMNS),
@@ -263,9 +294,8 @@ def _html(members, rows, figures, pairs) -> str:
             f"<figcaption>{caption}</figcaption></figure>"
         )
     parts.append("<h2>Each sweep against its closed forms</h2>")
-    for member in members:
-        title = member.name + (f" ({member.label})" if member.label else " (reference)")
-        parts.append(f"<h3>{html.escape(title)}</h3>")
+    for index, member in enumerate(members):
+        parts.append(f"<h3>{html.escape(_title(index, member))}</h3>")
         parts.append(_table(MEMBER_COLUMNS, member_rows(member)))
         note = refine_note(member)
         if note:
