@@ -4,6 +4,8 @@
 import html
 from pathlib import Path
 
+import numpy as np
+
 CROSS_COLUMNS = (
     ("sweep", "sweep"),
     ("differs", "differs from the reference"),
@@ -70,7 +72,9 @@ def _fmt(value, spec=".4g") -> str:
         return "-"
     if isinstance(value, bool):
         return "yes" if value else "no"
-    if isinstance(value, (int, float)):
+    if isinstance(value, (int, np.integer)):
+        return f"{int(value):,}"  # a count in full: 40,401, not 4.04e+04
+    if isinstance(value, (float, np.floating)):
         return format(value, spec)
     return str(value)
 
