@@ -8,16 +8,22 @@ from vhip_jax.cli.sweep_commands import (
     trajectory_model,
 )
 from vhip_jax.cli.types import (
+    NEGATIVE_RANGE,
     NEGATIVE_VALUES,
     parse_axes,
+    parse_dpi,
     parse_fix,
+    parse_limits,
+    parse_size,
     parse_state,
     positive_float,
 )
 from vhip_jax.core.defaults import G, Z_FINAL
+from vhip_jax.core.grid import AXIS_UNITS
 from vhip_jax.core.errors import UsageError
 from vhip_jax.core.grid_slice import FixedShownAxisError, UnfixedAxisError
 from vhip_jax.plotting.roa_figures import FIGURES, figures_taking
+from vhip_jax.plotting.style import DPI
 
 #: The flag that gives each option of a figure (``vhip_jax.plotting.roa_figures.OPTIONS``).
 OPTION_FLAGS = {
@@ -25,6 +31,10 @@ OPTION_FLAGS = {
     "fixed": "--fix",
     "axes": "--axes",
     "show_simulated": "--show-simulated",
+    "xlim": "--xlim",
+    "ylim": "--ylim",
+    "size": "--size",
+    "dpi": "--dpi",
 }
 
 
@@ -67,6 +77,7 @@ def cmd_plot(args) -> int:
     from vhip_jax.plotting.roa_figures import draw_figure
     from vhip_jax.core.output_paths import check_writable_file
     from vhip_jax.plotting.style import check_output_path
+    from vhip_jax.plotting.view import WindowOutsideGridError
     from vhip_jax.sweep.result_reader import read_result_file
 
     output = check_writable_file(check_output_path(args.output))
@@ -75,6 +86,10 @@ def cmd_plot(args) -> int:
         "fixed": parse_fix(args.fix),
         "axes": parse_axes(args.axes) if args.axes else None,
         "show_simulated": args.show_simulated,
+        "xlim": parse_limits(args.xlim, "--xlim") if args.xlim else None,
+        "ylim": parse_limits(args.ylim, "--ylim") if args.ylim else None,
+        "size": parse_size(args.size) if args.size else None,
+        "dpi": parse_dpi(args.dpi) if args.dpi else None,
     }
     check_figure_arguments(args.figure, options, len(args.result))
     results = [read_result_file(path) for path in args.result]
@@ -89,6 +104,13 @@ def cmd_plot(args) -> int:
     except FixedShownAxisError as error:
         raise UsageError(
             f"--fix {error.axis}: {error.axis} is an axis of this figure, it cannot be fixed"
+        ) from None
+    except WindowOutsideGridError as error:
+        (low, high), (first, last) = error.limits, error.span
+        unit = AXIS_UNITS[error.axis]
+        raise UsageError(
+            f"--{error.option} {low:g}:{high:g}: outside the {error.axis} grid "
+            f"[{first:g}, {last:g}] {unit} of the file; choose a window that holds part of it"
         ) from None
     print(f"wrote {path}")
     return 0
@@ -132,6 +154,7 @@ def add_commands(subparsers) -> None:
             "them, and x markers show where the two disagree."
         ),
     )
+    plot._negative_number_matcher = NEGATIVE_RANGE  # --xlim -0.1:0.1 is a value
     plot.add_argument(
         "result",
         type=Path,
@@ -167,7 +190,35 @@ def add_commands(subparsers) -> None:
         action="store_true",
         help=f"{names_text(figures_taking('show_simulated'))} only: mark the integrated "
         "states with small dots (a boundary-adaptive sweep, [refine], infers the others' "
-        "outcomes, drawn like the integrated ones)",
+        "outcomes, drawn like the integrated ones); where the grid is too fine on screen "
+        "for dots to stay apart, the share of integrated states per bin of a few pixels, "
+        "shaded white, with a colour bar (the legend says which)",
+    )
+    planes = names_text(figures_taking("xlim"), "and")
+    plot.add_argument(
+        "--xlim",
+        metavar="A:B",
+        help=f"{planes} (the plane panel of limits and foot): zoom the plane's horizontal "
+        "axis to [A, B] in its unit, e.g. --xlim -0.1:0.1 (x0 [m], or slice's first --axes); "
+        "only the states in the window are drawn and the legend counts them; A < B, and "
+        "the window must hold part of the grid",
+    )
+    plot.add_argument(
+        "--ylim",
+        metavar="A:B",
+        help="as --xlim, for the vertical axis (xd0 [m/s], or slice's second --axes), e.g. "
+        "--ylim -0.3:0.3",
+    )
+    plot.add_argument(
+        "--size",
+        metavar="W:H",
+        help="the figure's width and height [in], e.g. --size 4:3 (default: each figure's "
+        "own, e.g. 8.6:6.6 for fig6, 7.5:6.2 for slice); long titles wrap or shrink to fit",
+    )
+    plot.add_argument(
+        "--dpi",
+        metavar="N",
+        help=f"resolution [dots per inch] of a .png, and of a .pdf's cells (default {DPI})",
     )
     plot.set_defaults(run=cmd_plot)
 

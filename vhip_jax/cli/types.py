@@ -15,6 +15,9 @@ from vhip_jax.core.grid import AXIS_NAMES
 #: A comma-separated list of numbers whose first one is negative, e.g. ``-0.3,1,0.8,0``:
 #: read as a value, not as an option (argparse only knows plain negative numbers).
 NEGATIVE_VALUES = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d*(e[-+]?\d+)?)*$", re.I)
+#: A negative number, or a range ``A:B`` whose first end is negative, e.g. ``-0.1:0.1``
+#: (``--xlim``): read as a value, not as an option.
+NEGATIVE_RANGE = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(:[-+]?\d*\.?\d*(e[-+]?\d+)?)?$", re.I)
 
 
 def finite_float(text: str) -> float:
@@ -79,6 +82,50 @@ def parse_fix(items) -> dict:
             raise UsageError(f"--fix {name} given twice")
         fixed[name] = value
     return fixed
+
+
+def _number_pair(text: str, flag: str, example: str) -> tuple:
+    """``"A:B"`` -> ``(A, B)``, two finite numbers; refused in one line naming ``flag``."""
+    parts = text.split(":")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 2:
+        raise UsageError(f"{flag} {text!r}: expected two numbers A:B, e.g. {flag} {example}")
+    if not all(math.isfinite(v) for v in values):
+        raise UsageError(f"{flag} {text!r}: both numbers must be finite")
+    return values
+
+
+def parse_limits(text: str, flag: str = "--xlim") -> tuple:
+    """``"-0.1:0.1"`` -> ``(-0.1, 0.1)``: the low and high end of a figure's window on one
+    axis, in the axis' unit [m or m/s]; refused unless low < high."""
+    low, high = _number_pair(text, flag, "-0.1:0.1")
+    if low >= high:
+        raise UsageError(f"{flag} {text!r}: the window is empty, A must be smaller than B")
+    return low, high
+
+
+def parse_size(text: str) -> tuple:
+    """``"4:3"`` -> ``(4.0, 3.0)``: a figure's width and height [in], both > 0."""
+    width, height = _number_pair(text, "--size", "4:3")
+    if width <= 0 or height <= 0:
+        raise UsageError(f"--size {text!r}: width and height [in] must be > 0")
+    return width, height
+
+
+def parse_dpi(text: str) -> int:
+    """``"300"`` -> ``300``: a resolution [dots per inch], a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(
+            f"--dpi {text!r}: expected a whole number of dots per inch, e.g. 300"
+        ) from None
+    if value < 1:
+        raise UsageError(f"--dpi {text!r}: must be >= 1")
+    return value
 
 
 def parse_axes(text: str) -> tuple:

@@ -13,7 +13,6 @@
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
@@ -27,6 +26,7 @@ from vhip_jax.plotting.style import (
     save_figure,
     states_text,
 )
+from vhip_jax.plotting.view import DEFAULT_VIEW
 
 #: Most transitions named in a legend; the rarer ones are drawn as "other".
 MOST_TRANSITIONS = 7
@@ -52,7 +52,7 @@ def plot_overlay(members, controller: str, output) -> Path:
         output: ``.png`` or ``.pdf`` file.
     """
     output = check_output_path(output)
-    fig = Figure(figsize=(7.5, 6.2), layout="constrained")
+    fig = DEFAULT_VIEW.figure((7.5, 6.2))
     ax = fig.subplots()
     handles = []
     for index, (label, result) in enumerate(members):
@@ -133,7 +133,7 @@ def plot_transitions(reference, member, label: str, output) -> Path:
     output = check_output_path(output)
     check_same_grid(reference, member)
     names = [n for n in reference.controllers if n in member.controllers]
-    fig = Figure(figsize=(5.2 * max(len(names), 1), 5.4), layout="constrained")
+    fig = DEFAULT_VIEW.figure((5.2 * max(len(names), 1), 5.4))
     axes = fig.subplots(1, max(len(names), 1), squeeze=False)
     cut = own_slice(reference)
     x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
@@ -155,7 +155,7 @@ def plot_controller_pair(result, first: str, second: str, label: str, output) ->
     from vhip_jax.analysis.file_comparison import outcome_names
 
     output = check_output_path(output)
-    fig = Figure(figsize=(6.2, 5.6), layout="constrained")
+    fig = DEFAULT_VIEW.figure((6.2, 5.6))
     ax = fig.subplots()
     cut = own_slice(result)
     x, y = result.grid.axes["x0"], result.grid.axes["xd0"]

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -29,12 +28,13 @@ from vhip_jax.plotting.style import (
     save_figure,
     states_text,
 )
+from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 #: How many ``z0`` values the 2D panel of Fig 5 shows (at most).
 Z0_SLICES = 5
 
 
-def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
+def plot_fig5(result, output, *, controller=None, fixed=None, view=None) -> Path:
     """3D slice at ``zd0 = 0`` (nearest grid value), axes ``x0, xd0, z0``, like Fig 5, and
     beside it the same data on a few ``z0`` slices.
 
@@ -45,13 +45,19 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     every grid state where simulation and closed form disagree. Right: the ``(x0, xd0)``
     plane at up to ``Z0_SLICES`` grid values of ``z0`` (:func:`z0_slice_indices`), one
     colour each, the simulated boundary (solid) beside the closed form's (dashed).
+
+    ``view`` (a :class:`vhip_jax.plotting.view.View`) sets the window of both panels
+    (``xlim`` of ``x0`` [m], ``ylim`` of ``xd0`` [m/s]; only its states are drawn and
+    counted), the figure's size [in] and resolution [dpi].
     """
     output = check_output_path(output)
+    view = view or DEFAULT_VIEW
     name = selected_controllers(result, controller or default_controller(result))[0]
     cut = resolve_slice(result, ("x0", "xd0", "z0"), fixed or {}, {"zd0": 0.0})
-    axes = result.grid.axes
-    balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
-    fig = Figure(figsize=(15, 7.4), layout="constrained")
+    window = plane_window(result, cut, view)
+    axes = {"x0": window.x, "xd0": window.y, "z0": result.grid.axes["z0"]}
+    balanced = window.take(result.controller(name)["balanced"]).astype(bool)
+    fig = view.figure((15, 7.4))
     grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1))
     ax = fig.add_subplot(grid[0], projection="3d", computed_zorder=False)
     handles = _draw_simulated_surface(ax, axes, balanced, name, line_color(result, name))
@@ -59,8 +65,8 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
     if pairing is not None and pairing[0].kind == REGION:
         form, values = pairing
         if form.ratio_threshold is not None:
-            handles += _draw_closed_form_surface(ax, result, cut, form)
-        count = _draw_disagreement_3d(ax, result, cut, name, values)
+            handles += _draw_closed_form_surface(ax, result, window, axes, form)
+        count = _draw_disagreement_3d(ax, result, window, axes, name, values)
         handles.append(
             Line2D(
                 [],
@@ -72,16 +78,22 @@ def plot_fig5(result, output, *, controller=None, fixed=None) -> Path:
                 label=f"{name} vs {form.name} disagree: {states_text(count)}",
             )
         )
-    ax.set_xlim(axes["x0"][0], axes["x0"][-1])
-    ax.set_ylim(axes["xd0"][0], axes["xd0"][-1])
+    window.apply_limits(ax)
     ax.set_zlim(axes["z0"][0], axes["z0"][-1])
     ax.set_xlabel(axis_label("x0"))
     ax.set_ylabel(axis_label("xd0"))
     ax.set_zlabel(axis_label("z0"))
     ax.view_init(elev=28, azim=-58)
     ax.set_title("boundary surface in 3D", fontsize=10)
-    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
-    _draw_z0_slices(fig.add_subplot(grid[1]), result, cut, name, balanced)
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=2,
+        fontsize=8,
+        title=legend_title(window),
+        title_fontsize=8,
+    )
+    _draw_z0_slices(fig.add_subplot(grid[1]), result, window, axes, name, balanced)
     fig.suptitle(
         f"{name}: states from which balance is achieved, {cut.describe()}\n"
         f"{model_text(result)}" + completeness_note(result),
@@ -95,16 +107,16 @@ def z0_slice_indices(z0, count: int = Z0_SLICES) -> list:
     return sorted({int(round(v)) for v in np.linspace(0, len(z0) - 1, min(count, len(z0)))})
 
 
-def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
-    """The 2D panel of Fig 5: the ``(x0, xd0)`` plane at a few ``z0``, one colour each."""
-    axes = result.grid.axes
+def _draw_z0_slices(ax, result, window, axes, name, balanced) -> None:
+    """The 2D panel of Fig 5: the ``(x0, xd0)`` plane at a few ``z0``, one colour each, in
+    ``window`` (a :class:`vhip_jax.plotting.view.PlaneWindow`; ``axes``: its grid values)."""
     x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
     boundary = simulated_boundary(balanced, x0, xd0)
     data = result.controller(name)
     pairing = result.paired_closed_form(name)
-    form, closed = (pairing[0], cut.take(pairing[1]).astype(bool)) if pairing else (None, None)
+    form, closed = (pairing[0], window.take(pairing[1]).astype(bool)) if pairing else (None, None)
     compared = form is not None and form.kind == REGION
-    computed = cut.take(data.computed)
+    computed = window.take(data.computed)
     indices = z0_slice_indices(z0)
     colors = colormaps["viridis"](np.linspace(0.0, 0.85, len(indices)))
     handles = []
@@ -114,7 +126,7 @@ def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
         if compared:
             ratio = None
             if form.ratio_threshold is not None and z0[k] > 0:
-                zd0 = cut.values["zd0"]
+                zd0 = window.values["zd0"]
                 ratio = form.ratio_threshold(z0[k : k + 1], zd0, result.g, result.z_final)[0]
             if ratio is not None and np.isfinite(ratio):
                 ax.plot(x0, ratio * x0, "--", color=color, linewidth=1.2)
@@ -143,9 +155,15 @@ def _draw_z0_slices(ax, result, cut, name, balanced) -> None:
                 label="disagreement (colour of its z0)".replace("z0", AXIS_SYMBOLS["z0"]),
             )
         )
-    dress_plane(ax, x0, xd0)
+    dress_plane(ax, x0, xd0, window)
     ax.set_title(f"the same data at {len(indices)} values of {AXIS_SYMBOLS['z0']}", fontsize=10)
-    ax.legend(handles=handles, loc="upper right", fontsize=8)
+    ax.legend(
+        handles=handles,
+        loc="upper right",
+        fontsize=8,
+        title=legend_title(window),
+        title_fontsize=8,
+    )
 
 
 def simulated_boundary(balanced, x0, xd0):
@@ -194,15 +212,16 @@ def _draw_simulated_surface(ax, axes, balanced, name, color) -> list:
     return [Patch(facecolor=color, alpha=0.55, label=label)]
 
 
-def _draw_closed_form_surface(ax, result, cut, form) -> list:
-    """Wireframe of the closed-form boundary ``xd0 = a0*(z0, zd0) x0`` inside the box."""
-    axes = result.grid.axes
+def _draw_closed_form_surface(ax, result, window, axes, form) -> list:
+    """Wireframe of the closed-form boundary ``xd0 = a0*(z0, zd0) x0`` inside the box of
+    ``window`` (a :class:`vhip_jax.plotting.view.PlaneWindow`) and the ``z0`` grid."""
     z0 = axes["z0"][axes["z0"] > 0]
-    ratio = form.ratio_threshold(z0, cut.values["zd0"], result.g, result.z_final)  # [1/s] < 0
-    for side, x_edge in ((-1, axes["x0"][0]), (1, axes["x0"][-1])):
+    ratio = form.ratio_threshold(z0, window.values["zd0"], result.g, result.z_final)  # [1/s]
+    (x_low, x_high), (xd_low, xd_high) = window.xlim, window.ylim
+    for side, x_edge in ((-1, x_low), (1, x_high)):
         if side * x_edge <= 0:
             continue
-        xd_edge = axes["xd0"][-1] if side < 0 else axes["xd0"][0]
+        xd_edge = xd_high if side < 0 else xd_low
         reach = np.minimum(abs(x_edge), abs(xd_edge / ratio))  # largest |x0| inside the box
         x = side * np.linspace(0.0, 1.0, 15)[:, None] * reach[None, :]
         sheet = (x, ratio[None, :] * x, np.broadcast_to(z0, x.shape))  # x0, xd0, z0
@@ -218,13 +237,13 @@ def _draw_closed_form_surface(ax, result, cut, form) -> list:
     ]
 
 
-def _draw_disagreement_3d(ax, result, cut, name, values) -> int:
-    """Red ``x`` markers where the simulated map and the closed form disagree."""
-    simulated = cut.take(result.controller(name)["balanced"]).astype(bool)
-    closed = cut.take(values).astype(bool)
-    i, j, k = np.nonzero((simulated != closed) & cut.take(result.controller(name).computed))
+def _draw_disagreement_3d(ax, result, window, axes, name, values) -> int:
+    """Red ``x`` markers where the simulated map and the closed form disagree, in
+    ``window`` (``axes``: its grid values)."""
+    simulated = window.take(result.controller(name)["balanced"]).astype(bool)
+    closed = window.take(values).astype(bool)
+    i, j, k = np.nonzero((simulated != closed) & window.take(result.controller(name).computed))
     if len(i):
-        axes = result.grid.axes
         ax.scatter(
             axes["x0"][i], axes["xd0"][j], axes["z0"][k], marker="x", color="red", s=20, zorder=3
         )

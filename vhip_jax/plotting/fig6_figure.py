@@ -3,8 +3,6 @@ of a file as non-overlapping classes of cells, with every closed form of the fil
 
 from pathlib import Path
 
-from matplotlib.figure import Figure
-
 from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
 from vhip_jax.plotting.fig6_foot import plot_fig6_foot
 from vhip_jax.plotting.limits_panels import plot_fig6_limits
@@ -16,9 +14,10 @@ from vhip_jax.plotting.plane_drawing import (
 )
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import check_output_path, save_figure
+from vhip_jax.plotting.view import DEFAULT_VIEW, plane_window
 
 
-def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
+def plot_fig6(result, output, *, controllers=None, fixed=None, view=None) -> Path:
     """The ``(x0, xd0)`` plane at ``zd0 = 0``, ``z0 = zf`` (nearest grid values), like Fig 6.
 
     Simulated regions are filled cells in classes that do not overlap: each cell takes the
@@ -39,21 +38,26 @@ def plot_fig6(result, output, *, controllers=None, fixed=None) -> Path:
         controllers: names to draw (default: all in the file).
         fixed: values of the axes not shown, e.g. ``{"z0": 1.0}`` [m, m/s] (defaults
             ``z0 = z_final``, ``zd0 = 0``; nearest grid values).
+        view: a :class:`vhip_jax.plotting.view.View`: the window (``xlim`` of ``x0`` [m],
+            ``ylim`` of ``xd0`` [m/s]; only its states are drawn, the legend's counts
+            are its), the size [in] and the resolution [dpi] (default: the whole plane).
     """
     output = check_output_path(output)
     names = selected_controllers(result, controllers)
     cut = resolve_slice(result, ("x0", "xd0"), fixed or {}, {"z0": result.z_final, "zd0": 0.0})
+    view = view or DEFAULT_VIEW
+    window = plane_window(result, cut, view)
     if result.limits.any:
-        return plot_fig6_limits(result, output, names, cut)
+        return plot_fig6_limits(result, output, names, window, view)
     if not result.foot.is_point:
-        return plot_fig6_foot(result, output, names, cut)
-    x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig = Figure(figsize=(8.6, 6.6), layout="constrained")
+        return plot_fig6_foot(result, output, names, window, view)
+    x, y = window.x, window.y
+    fig = view.figure((8.6, 6.6))
     ax = fig.subplots()
-    handles = draw_simulated_regions(ax, x, y, cut, result, names)
+    handles = draw_simulated_regions(ax, x, y, window, result, names)
     for form_name, form in result.closed_forms.items():
-        if draw_closed_form(ax, x, y, form, cut.take(result.closed_form[form_name])):
+        if draw_closed_form(ax, x, y, form, window.take(result.closed_form[form_name])):
             handles.append(closed_form_handle(form))
-    handles += draw_disagreements(ax, x, y, cut, result, names)
-    finish_plane(fig, ax, x, y, cut, result, handles, ncols=2, fontsize=8)
+    handles += draw_disagreements(ax, x, y, window, result, names)
+    finish_plane(fig, ax, window, result, handles, ncols=2, fontsize=8)
     return save_figure(fig, output)

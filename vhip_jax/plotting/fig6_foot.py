@@ -9,7 +9,6 @@ A point-foot file keeps the paper's Fig 6 (:mod:`vhip_jax.plotting.fig6_figure`)
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from vhip_jax.analysis.foot_regions import capture_band_mask
@@ -28,25 +27,29 @@ BAND = "capture_band"
 FOOT_COLOR = "black"
 
 
-def plot_fig6_foot(result, output, names, cut) -> Path:
+def plot_fig6_foot(result, output, names, window, view) -> Path:
     """Fig 6 of a file with a finite foot: every simulated region of ``names`` as classes
     that do not overlap (as the point-foot Fig 6 draws them), the capture band by its two
     edge lines, the foot on the ``xd0 = 0`` axis, the closed forms that need the foot and
     those the drawn controllers are compared with (each with its count of states in the
-    plane), and ``x`` markers where a controller and its closed form disagree."""
-    x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig = Figure(figsize=(9.0, 9.4), layout="constrained")
+    plane), and ``x`` markers where a controller and its closed form disagree.
+
+    ``window`` is the :class:`vhip_jax.plotting.view.PlaneWindow` drawn, ``view`` the
+    :class:`vhip_jax.plotting.view.View` that sizes the figure."""
+    x, y = window.x, window.y
+    fig = view.figure((9.0, 9.4))
     ax = fig.subplots()
-    handles = draw_simulated_regions(ax, x, y, cut, result, names)
-    handles += draw_band_edges(ax, x, result, cut)
+    handles = draw_simulated_regions(ax, x, y, window, result, names)
+    handles += draw_band_edges(ax, x, result, window)
     for form_name in foot_plane_forms(result, names):
-        form, values = result.closed_forms[form_name], cut.take(result.closed_form[form_name])
+        form = result.closed_forms[form_name]
+        values = window.take(result.closed_form[form_name])
         if draw_closed_form(ax, x, y, form, values):
             count = f" ({states_text(int(np.sum(values.astype(bool))))})"
             label = form.label + (count if form.kind == REGION else "")
             handles.append(closed_form_handle(form, label))
-    handles += draw_disagreements(ax, x, y, cut, result, names)
-    finish_plane(fig, ax, x, y, cut, result, handles, ncols=1, fontsize=7.5)
+    handles += draw_disagreements(ax, x, y, window, result, names)
+    finish_plane(fig, ax, window, result, handles, ncols=1, fontsize=7.5)
     return save_figure(fig, output)
 
 

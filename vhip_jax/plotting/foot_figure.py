@@ -12,7 +12,6 @@ the plane. The right one draws those sets on the plane of the largest foot, for
 
 from pathlib import Path
 
-from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from vhip_jax.analysis.foot_regions import (
@@ -25,6 +24,7 @@ from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.fig6_foot import draw_band_edges
 from vhip_jax.plotting.plane_drawing import draw_cells, dress_plane, line_color, model_text
 from vhip_jax.plotting.style import check_output_path, save_figure, states_text
+from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 #: What the files of a foot family share (root attributes).
 SHARED_ATTRIBUTES = ("g", "z_final", "allow_pulling")
@@ -68,10 +68,16 @@ def family_controllers(results, requested=None) -> list:
     return names
 
 
-def plot_foot_family(results, output, *, controllers=None) -> Path:
+def plot_foot_family(results, output, *, controllers=None, view=None) -> Path:
     """The foot-family figure of ``results`` (:class:`vhip_jax.SweepResult`, one per foot);
-    writes ``output`` (``.png`` or ``.pdf``)."""
+    writes ``output`` (``.png`` or ``.pdf``).
+
+    ``view`` (a :class:`vhip_jax.plotting.view.View`) sets the window of the plane panel
+    (``xlim`` of ``x0`` [m], ``ylim`` of ``xd0`` [m/s]; only its states are drawn and
+    counted; the shares stay the whole plane's), the figure's size [in] and resolution.
+    """
     output = check_output_path(output)
+    view = view or DEFAULT_VIEW
     check_foot_family(results)
     names = family_controllers(results, controllers)
     order = sorted(range(len(results)), key=lambda i: (results[i].foot.length, results[i].foot))
@@ -79,7 +85,7 @@ def plot_foot_family(results, output, *, controllers=None) -> Path:
     planes = [plane_at(r) for r in results]
     lengths = [100 * r.foot.length for r in results]  # [cm]
     varying = [n for n in names if n != BAND_CONTROLLER]
-    fig = Figure(figsize=(18.0, 7.4) if varying else (7.0, 6.0), layout="constrained")
+    fig = view.figure((18.0, 7.4) if varying else (7.0, 6.0))
     axes = fig.subplots(
         1,
         3 if varying else 1,
@@ -99,7 +105,7 @@ def plot_foot_family(results, output, *, controllers=None) -> Path:
     if varying:
         _draw_band_differences(axes[0][1], results[0], lengths, {n: counts[n] for n in varying})
         name = PLANE_CONTROLLER if PLANE_CONTROLLER in varying else varying[0]
-        _draw_plane(axes[0][2], results[-1], planes[-1], name)
+        _draw_plane(axes[0][2], results[-1], plane_window(results[-1], planes[-1], view), name)
     fig.suptitle(
         f"Balance against foot length (heel + toe), each file at its own plane "
         f"({planes[0].describe()}), {model_text(results[0], foot=False)}",
@@ -136,13 +142,14 @@ def _draw_band_differences(ax, first, lengths, counts: dict):
     )
 
 
-def _draw_plane(ax, result, cut, name):
-    """The band states ``name`` keeps, those it adds and those it loses, on ``cut``."""
-    x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
+def _draw_plane(ax, result, window, name):
+    """The band states ``name`` keeps, those it adds and those it loses, in ``window`` (a
+    :class:`vhip_jax.plotting.view.PlaneWindow` of the plane)."""
+    x, y = window.x, window.y
     data = result.controller(name)
-    computed = cut.take(data.computed).astype(bool)
-    band = cut.take(capture_band_mask(result)) & computed
-    balanced = cut.take(data["balanced"]).astype(bool) & computed
+    computed = window.take(data.computed).astype(bool)
+    band = window.take(capture_band_mask(result)) & computed
+    balanced = window.take(data["balanced"]).astype(bool) & computed
     handles = []
     for mask, color, what in (
         (band & balanced, KEPT_COLOR, f"band states {name} balances"),
@@ -151,10 +158,17 @@ def _draw_plane(ax, result, cut, name):
     ):
         draw_cells(ax, x, y, mask, color, alpha=1.0)
         handles.append(Patch(facecolor=color, label=f"{what} ({states_text(int(mask.sum()))})"))
-    handles += draw_band_edges(ax, x, result, cut)
-    dress_plane(ax, x, y)
-    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1))
+    handles += draw_band_edges(ax, x, result, window)
+    dress_plane(ax, x, y, window)
+    ax.legend(
+        handles=handles,
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        title=legend_title(window),
+        title_fontsize=7,
+    )
     ax.set_title(
-        f"{name} beside the capture band: {result.foot.describe()}\n{cut.describe()}",
+        f"{name} beside the capture band: {result.foot.describe()}\n{window.describe()}",
         fontsize=10,
     )

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -23,6 +22,7 @@ from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.plane_drawing import draw_cells, draw_closed_form, model_text
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
+from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 #: Limit keys a family may vary, with their axis label.
 LIMIT_KEYS = {
@@ -47,10 +47,16 @@ def varying_limit(results) -> str:
     return varying[0]
 
 
-def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
+def plot_limits(results, output, *, controller: str = "orbital_energy", view=None) -> Path:
     """The family figure of ``results`` (:class:`vhip_jax.SweepResult`, one per limit value)
-    for ``controller``; writes ``output`` (``.png`` or ``.pdf``)."""
+    for ``controller``; writes ``output`` (``.png`` or ``.pdf``).
+
+    ``view`` (a :class:`vhip_jax.plotting.view.View`) sets the window of the plane panel
+    (``xlim`` of ``x0`` [m], ``ylim`` of ``xd0`` [m/s]; only its states are drawn and
+    counted; the fractions stay the whole grid's), the figure's size [in] and resolution.
+    """
     output = check_output_path(output)
+    view = view or DEFAULT_VIEW
     if len(results) < 2:
         raise UsageError("a limit family needs two or more result files (one per limit value)")
     key = varying_limit(results)
@@ -62,7 +68,7 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
             -math.inf if values[i] is None else (values[i] if "min" in key else -values[i])
         ),
     )
-    fig = Figure(figsize=(13, 5.8), layout="constrained")
+    fig = view.figure((13, 5.8))
     ax, curve = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1]})
     colors = colormaps["viridis"](np.linspace(0.15, 0.9, len(results)))
     handles = []
@@ -70,20 +76,23 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
     for color, i in zip(colors, loosest_first):
         result = results[i]
         cut = resolve_slice(result, ("x0", "xd0"), {}, {"z0": result.z_final, "zd0": 0.0})
-        x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-        balanced = cut.take(result.controller(controller)["balanced"]).astype(bool)
+        window = plane_window(result, cut, view)
+        x, y = window.x, window.y
+        balanced = window.take(result.controller(controller)["balanced"]).astype(bool)
         draw_cells(ax, x, y, balanced, color, alpha=0.85)
         label = "no limit" if values[i] is None else f"{values[i]:g}"
         handles.append(Patch(facecolor=color, label=f"{label}: {int(balanced.sum())} states"))
     cut = resolve_slice(reference, ("x0", "xd0"), {}, {"z0": reference.z_final, "zd0": 0.0})
+    window = plane_window(reference, cut, view)
     pairing = reference.paired_closed_form(controller)
     if pairing is not None:
         form, form_values = pairing
-        x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
-        if draw_closed_form(ax, x, y, form, cut.take(form_values)):
+        if draw_closed_form(ax, window.x, window.y, form, window.take(form_values)):
             handles.append(
                 Line2D([], [], color=form.color, linestyle=form.linestyle, label=form.label)
             )
+    if window.windowed:
+        window.apply_limits(ax)
     ax.set_xlabel(axis_label("x0"))
     ax.set_ylabel(axis_label("xd0"))
     ax.set_title(
@@ -91,7 +100,8 @@ def plot_limits(results, output, *, controller: str = "orbital_energy") -> Path:
         f"{model_text(reference)}",
         fontsize=10,
     )
-    ax.legend(handles=handles, fontsize=8, loc="best", title=LIMIT_KEYS[key], title_fontsize=8)
+    title = LIMIT_KEYS[key] + (f"\n{legend_title(window)}" if window.windowed else "")
+    ax.legend(handles=handles, fontsize=8, loc="best", title=title, title_fontsize=8)
 
     fractions = [kept_fraction(r, controller) for r in results]
     limited = [(v, f) for v, f in zip(values, fractions) if v is not None]

@@ -8,7 +8,6 @@ The file's limits are :attr:`vhip_jax.SweepResult.limits`.
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from vhip_jax.closed_forms import REGION
@@ -28,33 +27,43 @@ from vhip_jax.plotting.plane_drawing import (
     model_text,
 )
 from vhip_jax.plotting.style import save_figure, states_text
+from vhip_jax.plotting.view import legend_title
 
 #: Fill of the states that the limits remove from a closed-form region (Fig 6 of a file
 #: swept under ``[limits]``).
 LIMITS_REMOVED_COLOR = "#d4d4d4"
 
 
-def plot_fig6_limits(result, output, names, cut) -> Path:
+def plot_fig6_limits(result, output, names, window, view) -> Path:
     """Fig 6 of a file swept under ``[limits]``: one panel per controller, each in its own
     colour, with the limits in the title.
 
     In each panel the states the limits remove from the controller's closed-form region
     (inside it, with a limit outcome: :func:`removed_by_limits`) are a class of their own;
-    only the disagreements that the limits do not explain are ``x`` markers.
+    only the disagreements that the limits do not explain are ``x`` markers. ``window`` is
+    the :class:`vhip_jax.plotting.view.PlaneWindow` drawn, ``view`` the
+    :class:`vhip_jax.plotting.view.View` that sizes the figure.
     """
-    x, y = result.grid.axes["x0"], result.grid.axes["xd0"]
-    fig = Figure(figsize=(0.4 + 5.0 * len(names), 6.6), layout="constrained")
+    x, y = window.x, window.y
+    fig = view.figure((0.4 + 5.0 * len(names), 6.6))
     axes = fig.subplots(1, len(names), sharey=True, squeeze=False)
     for ax, name in zip(axes[0], names):
-        handles = _draw_limits_panel(ax, x, y, cut, result, name)
-        dress_plane(ax, x, y)
+        handles = _draw_limits_panel(ax, x, y, window, result, name)
+        dress_plane(ax, x, y, window)
         if ax is not axes[0][0]:
             ax.set_ylabel("")
         ax.set_title(name, color=line_color(result, name), fontweight="bold")
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7.5)
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.12),
+            fontsize=7.5,
+            title=legend_title(window),
+            title_fontsize=7.5,
+        )
     fig.suptitle(
         f"States from which balance is achieved under the limits: {result.limits.describe()}\n"
-        f"{cut.describe()}, {model_text(result)}" + completeness_note(result)
+        f"{window.describe()}, {model_text(result)}" + completeness_note(result)
     )
     return save_figure(fig, output)
 

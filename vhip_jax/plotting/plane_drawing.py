@@ -13,6 +13,11 @@ from matplotlib.lines import Line2D
 from vhip_jax.closed_forms import REGION
 from vhip_jax.core.errors import ResultFileError
 from vhip_jax.plotting.style import LINE_COLORS, REGION_COLORS, axis_label, cycled
+from vhip_jax.plotting.view import legend_title
+
+
+#: The narrowest figure whose plane legend has more than one column [in].
+TWO_COLUMN_WIDTH = 7.0
 
 
 # --------------------------------------------------------------------------------------
@@ -64,10 +69,14 @@ def completeness_note(result) -> str:
 # Drawing helpers
 
 
-def dress_plane(ax, x, y):
-    """Limits, axes through the foot and labels of the ``(x0, xd0)`` plane."""
-    ax.set_xlim(x[0], x[-1])
-    ax.set_ylim(y[0], y[-1])
+def dress_plane(ax, x, y, window=None):
+    """Limits (the ``window``'s, a :class:`vhip_jax.plotting.view.PlaneWindow`, else the
+    ends of ``x`` and ``y``), axes through the foot and labels of the ``(x0, xd0)`` plane."""
+    if window is None:
+        ax.set_xlim(x[0], x[-1])
+        ax.set_ylim(y[0], y[-1])
+    else:
+        window.apply_limits(ax)
     ax.axhline(0, color="0.6", linewidth=0.6, zorder=0)
     ax.axvline(0, color="0.6", linewidth=0.6, zorder=0)
     ax.set_xlabel(axis_label("x0"))
@@ -122,12 +131,21 @@ def closed_form_handle(form, label=None) -> Line2D:
     )
 
 
-def finish_plane(fig, ax, x, y, cut, result, handles, *, ncols: int, fontsize: float):
-    """A Fig 6 plane's axes (:func:`dress_plane`), its title (the slice, the model and
-    whether the sweep finished) and its legend of ``handles`` below it, in ``ncols``."""
-    dress_plane(ax, x, y)
+def finish_plane(fig, ax, window, result, handles, *, ncols: int, fontsize: float):
+    """A Fig 6 plane's axes (:func:`dress_plane` to the
+    :class:`vhip_jax.plotting.view.PlaneWindow` ``window``), its title (the slice, the
+    model and whether the sweep finished) and its legend of ``handles`` below it, in
+    ``ncols`` (one below :data:`TWO_COLUMN_WIDTH`; titled when its counts are a window's)."""
+    dress_plane(ax, window.x, window.y, window)
     ax.set_title(
-        f"States from which balance is achieved: {cut.describe()}\n{model_text(result)}"
+        f"States from which balance is achieved: {window.describe()}\n{model_text(result)}"
         + completeness_note(result)
     )
-    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=fontsize)
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=ncols if fig.get_figwidth() >= TWO_COLUMN_WIDTH else 1,
+        fontsize=fontsize,
+        title=legend_title(window),
+        title_fontsize=fontsize,
+    )

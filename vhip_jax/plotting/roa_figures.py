@@ -29,7 +29,10 @@ from pathlib import Path
 from vhip_jax.core.errors import UsageError
 
 #: The options of :func:`draw_figure`, in the order a refusal names them.
-OPTIONS = ("controller", "fixed", "axes", "show_simulated")
+OPTIONS = ("controller", "fixed", "axes", "show_simulated", "xlim", "ylim", "size", "dpi")
+#: The options of a figure's :class:`vhip_jax.plotting.view.View`: its window, size and
+#: resolution (every figure here takes them).
+VIEW_OPTIONS = ("xlim", "ylim", "size", "dpi")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,20 +63,28 @@ class FigureKind:
         return option in self.options
 
 
-def _draw_fig6(results, output, *, controller=None, fixed=None) -> Path:
+def _view(options: dict):
+    """The :class:`vhip_jax.plotting.view.View` of the view options in ``options``
+    (removed from it)."""
+    from vhip_jax.plotting.view import View
+
+    return View(**{name: options.pop(name, None) for name in VIEW_OPTIONS})
+
+
+def _draw_fig6(results, output, *, controller=None, fixed=None, **view) -> Path:
     from vhip_jax.plotting.fig6_figure import plot_fig6
 
-    return plot_fig6(results[0], output, controllers=controller, fixed=fixed)
+    return plot_fig6(results[0], output, controllers=controller, fixed=fixed, view=_view(view))
 
 
-def _draw_fig5(results, output, *, controller=None, fixed=None) -> Path:
+def _draw_fig5(results, output, *, controller=None, fixed=None, **view) -> Path:
     from vhip_jax.plotting.fig5_figure import plot_fig5
 
-    return plot_fig5(results[0], output, controller=controller, fixed=fixed)
+    return plot_fig5(results[0], output, controller=controller, fixed=fixed, view=_view(view))
 
 
 def _draw_slice(
-    results, output, *, controller=None, fixed=None, axes=None, show_simulated=False
+    results, output, *, controller=None, fixed=None, axes=None, show_simulated=False, **view
 ) -> Path:
     from vhip_jax.plotting.slice_figure import plot_slice
 
@@ -84,19 +95,20 @@ def _draw_slice(
         axes=axes or ("x0", "xd0"),
         fixed=fixed,
         show_simulated=show_simulated,
+        view=_view(view),
     )
 
 
-def _draw_limits(results, output, *, controller=None) -> Path:
+def _draw_limits(results, output, *, controller=None, **view) -> Path:
     from vhip_jax.plotting.limits_figure import plot_limits
 
-    return plot_limits(results, output, controller=controller or "orbital_energy")
+    return plot_limits(results, output, controller=controller or "orbital_energy", view=_view(view))
 
 
-def _draw_foot(results, output, *, controller=None) -> Path:
+def _draw_foot(results, output, *, controller=None, **view) -> Path:
     from vhip_jax.plotting.foot_figure import plot_foot_family
 
-    return plot_foot_family(results, output, controllers=controller)
+    return plot_foot_family(results, output, controllers=controller, view=_view(view))
 
 
 #: Every figure, by name, in the order the help lists them.
@@ -109,7 +121,7 @@ FIGURES = {
             "line (15), (25), (7)) and every simulated controller (a file with a foot gets "
             "the capture band, (25) shifted and the foot; a file swept under [limits], one "
             "panel per controller)",
-            ("controller", "fixed"),
+            ("controller", "fixed", *VIEW_OPTIONS),
             None,
             True,
             _draw_fig6,
@@ -118,7 +130,7 @@ FIGURES = {
             "fig5",
             "3D slice at zd0 = 0 (axes x0, xd0, z0) of one controller (the orbital energy "
             "one by default, as in the paper)",
-            ("controller", "fixed"),
+            ("controller", "fixed", *VIEW_OPTIONS),
             None,
             False,
             _draw_fig5,
@@ -126,7 +138,7 @@ FIGURES = {
         FigureKind(
             "slice",
             "outcome codes of one controller on any 2D slice",
-            ("controller", "fixed", "axes", "show_simulated"),
+            ("controller", "fixed", "axes", "show_simulated", *VIEW_OPTIONS),
             None,
             False,
             _draw_slice,
@@ -135,7 +147,7 @@ FIGURES = {
             "limits",
             "several files of one limit family (configs/limits/), their nested balanced "
             "regions and the share of the closed-form region each keeps",
-            ("controller",),
+            ("controller", *VIEW_OPTIONS),
             "one per limit value",
             False,
             _draw_limits,
@@ -145,7 +157,7 @@ FIGURES = {
             "several files of one foot family (configs/foot/), the balanced share of the "
             "plane against foot length (heel + toe) and what height variation adds to the "
             "LIP's capture band",
-            ("controller",),
+            ("controller", *VIEW_OPTIONS),
             "one per foot",
             True,
             _draw_foot,
@@ -194,7 +206,18 @@ def draw_figure(name: str, results, output, **options) -> Path:
 
 
 def plot_result(
-    result, figure: str, output, *, controller=None, fixed=None, axes=None, show_simulated=False
+    result,
+    figure: str,
+    output,
+    *,
+    controller=None,
+    fixed=None,
+    axes=None,
+    show_simulated=False,
+    xlim=None,
+    ylim=None,
+    size=None,
+    dpi=None,
 ) -> Path:
     """Draw ``figure`` (a figure of one file in ``FIGURES``) of a
     :class:`vhip_jax.SweepResult` to ``output``.
@@ -206,7 +229,13 @@ def plot_result(
         fixed: values of axes not shown [m, m/s], e.g. ``{"z0": 1.0, "zd0": 0.0}``.
         axes: slice only: the horizontal and vertical axes (default ``("x0", "xd0")``).
         show_simulated: slice only: mark the integrated states (of a boundary-adaptive
-            sweep, whose other outcomes were inferred) with small dots.
+            sweep, whose other outcomes were inferred): small dots, or their density
+            where dots would merge.
+        xlim, ylim: ``(low, high)`` of the plane's horizontal and vertical axes [m or m/s]
+            (fig6 and fig5: ``x0`` and ``xd0``; slice: its ``axes``): the figure zooms to
+            them and draws only the states inside (default: the whole grid).
+        size: ``(width, height)`` of the figure [in] (default: the figure's own).
+        dpi: resolution [dots per inch] (default 150).
     """
     return draw_figure(
         figure,
@@ -216,4 +245,8 @@ def plot_result(
         fixed=fixed,
         axes=axes,
         show_simulated=show_simulated,
+        xlim=xlim,
+        ylim=ylim,
+        size=size,
+        dpi=dpi,
     )

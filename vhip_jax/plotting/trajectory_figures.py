@@ -5,10 +5,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.plotting.style import LINE_COLORS, check_output_path, cycled, save_figure
+from vhip_jax.plotting.view import DEFAULT_VIEW
 
 
 def run_label(run) -> str:
@@ -33,7 +33,7 @@ def plot_trajectories(
     """
     output = check_output_path(output)
     names = list(dict.fromkeys(run.controller for run in runs))
-    fig = Figure(figsize=(12, 3.0 * len(runs) + 0.6), layout="constrained")
+    fig = DEFAULT_VIEW.figure((12, 3.0 * len(runs) + 0.6))
     rows = fig.subplots(len(runs), 3, squeeze=False)
     for row, run in zip(rows, runs):
         _draw_trajectory_row(row, run, g, z_final, cycled(LINE_COLORS, names.index(run.controller)))
