@@ -14,8 +14,8 @@ from vhip_jax.plotting.style import states_text
 
 def compared_with_line(result, name) -> bool:
     """Whether controller ``name`` is compared with a closed form that is a line (the LIP)."""
-    pairing = result.paired_closed_form(name)
-    return pairing is not None and pairing[0].kind == LINE
+    form = result.paired_form(name)  # no values read: a line's are a float per state
+    return form is not None and form.kind == LINE
 
 
 def draw_disagreement(ax, x, y, simulated, closed_form, color, computed=True):
@@ -49,10 +49,10 @@ def draw_controller_disagreement(ax, x, y, cut, result, name, color, removed=Non
         removed: the states of the plane that the limits remove from the region (a file
             swept under ``[limits]``): left out, the rest counted as not explained by them.
     """
-    pairing = result.paired_closed_form(name)
-    if pairing is None or pairing[0].kind != REGION:
+    form = result.paired_form(name)
+    if form is None or form.kind != REGION:
         return []
-    form, values = pairing
+    values = result.closed_form[form.name]
     data = result.controller(name)
     counted = cut.take(data.computed)
     if removed is not None:
@@ -79,9 +79,9 @@ def disagreement_colors(result, names) -> dict:
     own line colour where another drawn controller is compared with the same form."""
     forms = {}
     for name in names:
-        pairing = result.paired_closed_form(name)
-        if pairing is not None and pairing[0].kind == REGION:
-            forms[name] = pairing[0]
+        form = result.paired_form(name)
+        if form is not None and form.kind == REGION:
+            forms[name] = form
     shared = {f.name for f in forms.values() if sum(g.name == f.name for g in forms.values()) > 1}
     return {n: line_color(result, n) if f.name in shared else f.color for n, f in forms.items()}
 

@@ -83,8 +83,66 @@ def dress_plane(ax, x, y, window=None):
     ax.set_ylabel(axis_label("xd0"))
 
 
+#: Cells of a plane [-] above which a uniform grid is drawn as an image, not a mesh: a
+#: 4001 x 4001 mesh took 7 s to build and 16 s to render, in 4 GB.
+IMAGE_CELLS = 250_000
+#: Cells per axis an image keeps at most [-]: about two per pixel of a 1,000 px wide axes.
+IMAGE_SIDE = 2_000
+
+
+def uniform_step(values) -> float | None:
+    """The spacing of ``values`` if they are evenly spaced (to 1e-6 of a step), else None."""
+    values = np.asarray(values, float)
+    if values.size < 2:
+        return None
+    steps = np.diff(values)
+    step = (values[-1] - values[0]) / (values.size - 1)
+    return step if step > 0 and np.allclose(steps, step, rtol=1e-6, atol=0) else None
+
+
+def pooled(mask, factor: int) -> np.ndarray:
+    """``mask`` (2D) in blocks of ``factor`` x ``factor`` cells, each true where any of its
+    cells is (a one-cell feature stays visible), the last blocks padded with false."""
+    if factor == 1:
+        return np.asarray(mask, bool)
+    rows = -(-mask.shape[0] // factor) * factor
+    cols = -(-mask.shape[1] // factor) * factor
+    padded = np.zeros((rows, cols), bool)
+    padded[: mask.shape[0], : mask.shape[1]] = mask
+    return padded.reshape(rows // factor, factor, cols // factor, factor).any(axis=(1, 3))
+
+
 def draw_cells(ax, x, y, mask, color, alpha=0.35):
-    """Fill the grid cells where ``mask`` (shape ``(len(x), len(y))``) is true."""
+    """Fill the grid cells where ``mask`` (shape ``(len(x), len(y))``) is true: a mesh of
+    the cells, or, for a large evenly spaced grid, an image of them pooled to at most
+    :data:`IMAGE_SIDE` blocks a side (what the pixels can show, in a fraction of the time
+    and memory)."""
+    mask = np.asarray(mask, bool)
+    dx, dy = uniform_step(x), uniform_step(y)
+    if mask.size > IMAGE_CELLS and dx is not None and dy is not None:
+        factor = max(1, -(-max(mask.shape) // IMAGE_SIDE))
+        blocks = pooled(mask, factor)
+        left, bottom = x[0] - dx / 2, y[0] - dy / 2
+        extent = (
+            left,
+            left + blocks.shape[0] * factor * dx,
+            bottom,
+            bottom + blocks.shape[1] * factor * dy,
+        )
+        ax.imshow(
+            np.where(blocks, 1.0, np.nan).T,
+            origin="lower",
+            extent=extent,
+            aspect="auto",
+            interpolation="nearest",
+            cmap=ListedColormap([color]),
+            vmin=0,
+            vmax=1,
+            alpha=alpha,
+        )
+        ax.set_xlim(x[0], x[-1])  # imshow widens them to its extent; dress_plane sets them
+        ax.set_ylim(y[0], y[-1])
+        return
     values = np.where(mask, 1.0, np.nan).T
     ax.pcolormesh(
         x,
@@ -101,8 +159,14 @@ def draw_cells(ax, x, y, mask, color, alpha=0.35):
 
 
 def draw_level(ax, x, y, values, level, color, linestyle) -> bool:
-    """Contour of ``values`` (shape ``(len(x), len(y))``) at ``level``; False if none."""
-    values = np.asarray(values, float).T
+    """Contour of ``values`` (shape ``(len(x), len(y))``) at ``level``; False if none. On a
+    grid finer than :data:`IMAGE_SIDE` a side, of every k-th value (the line moves by less
+    than a pixel, and contouring 16M values took 1 s each)."""
+    values = np.asarray(values, float)
+    step = max(1, -(-max(values.shape) // IMAGE_SIDE))
+    if step > 1:
+        x, y, values = x[::step], y[::step], values[::step, ::step]
+    values = values.T
     finite = values[np.isfinite(values)]
     if (
         not finite.size
