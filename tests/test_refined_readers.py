@@ -157,7 +157,11 @@ def test_info_gives_the_integrated_share_and_the_audit(files, capsys):
         data = result.controller(name)
         share = f"{100 * data.integrated / STATES:.1f} % ({data.integrated:,} of {STATES:,})"
         assert f"{name}: integrated {share}" in text
-    assert text.count("audit: clean; round 0: ") + text.count("audit: rounds exhausted") == 2
+    audits = [line for line in text.splitlines() if line.strip().startswith("audit ")]
+    assert len(audits) == 2
+    for line in audits:
+        assert line.strip().startswith(("audit clean", "audit rounds exhausted"))
+        assert "inferred states are wrong (95 % confidence" in line
     assert "over the integrated states: min_u" in text and "chunks" not in text
     assert main(["info", str(full)]) == 0
     text = capsys.readouterr().out

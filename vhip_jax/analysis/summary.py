@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from vhip_jax.analysis.audit_bound import drawn_from, inferred_error_bound, percent_at_most
 from vhip_jax.analysis.comparison import compare_result
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
 from vhip_jax.core.grid import AXIS_NAMES, AXIS_UNITS
@@ -66,21 +67,77 @@ def _progress_of(result, data) -> str:
     return f"round {last['round']} ({last['phase']}) written last, {integrated} so far"
 
 
-def audit_text(audit: dict | None) -> str:
-    """The audit summary of a refined controller in words: the verdict, then per audit
-    round the states sampled and the mismatches (inferred outcome -> integrated outcome)."""
+def _mismatch_words(found: dict) -> str:
+    """``{"SINGULAR->TIMEOUT": 1}`` in words: ``inferred SINGULAR, integrated TIMEOUT 1``
+    (the file's keys run from the inferred outcome to the integrated one)."""
+    parts = []
+    for key, count in found.items():
+        inferred, _, integrated = str(key).partition("->")
+        parts.append(f"inferred {inferred}, integrated {integrated or '?'} {count:,}")
+    return "; ".join(parts)
+
+
+def audit_text(audit: dict | None, inferred: int | None = None, rounds: list | None = None) -> str:
+    """The audit of a refined controller in words: which states it sampled (inferred ones,
+    integrated as a check) and what it found in each round (the outcome inferred and the one
+    integrated), its verdict and what that means, and the upper bound at 95 % confidence on
+    the share of the inferred states that are wrong, from the last round's sample
+    (:mod:`vhip_jax.analysis.audit_bound`). A clean verdict always comes with its bound.
+
+    Args:
+        audit: ``ControllerResult.refine``: ``{"verdict", "rounds": [{"sample",
+            "mismatches": {"INFERRED->INTEGRATED": count}}]}``, None until complete.
+        inferred: the states inferred in the end (grid size less the integrated ones).
+        rounds: ``ControllerResult.rounds``, to count the states the last round drew from.
+    """
     if audit is None:
         return "audit: not finished"
-    rounds = audit.get("rounds", [])
+    entries = audit.get("rounds", [])
     verdict = audit.get("verdict", "none")
-    if verdict == "none" or not rounds:
-        return f"audit: {verdict} (no state sampled)"
+    if inferred == 0:
+        return f"audit {verdict}: no state inferred, every state integrated"
+    if verdict == "none" or not entries:
+        return (
+            f"audit {verdict}: no inferred state was sampled ([refine] audit_rounds = 0 or "
+            "audit = 0), so nothing bounds how many inferred states are wrong"
+        )
     parts = []
-    for number, entry in enumerate(rounds):
+    for number, entry in enumerate(entries):
         found = entry.get("mismatches", {})
-        mismatches = ", ".join(f"{k} {v}" for k, v in found.items()) if found else "no mismatch"
-        parts.append(f"round {number}: {entry.get('sample', 0):,} sampled, {mismatches}")
-    return f"audit: {verdict}; " + "; ".join(parts)
+        text = f"{sum(found.values()):,} of {entry.get('sample', 0):,}"
+        text += " sampled inferred states wrong once integrated" if number == 0 else ""
+        text += f" ({_mismatch_words(found)})" if found else ""
+        parts.append(f"round {number}: {text}" if len(entries) > 1 else text)
+    count = len(entries)
+    if verdict == "clean":
+        meaning = (
+            ""
+            if count == 1
+            else f" (the last of {count} audit rounds found none; the boxes around the "
+            "earlier rounds' were integrated)"
+        )
+    elif verdict == "rounds exhausted":
+        rounds_run = "its one audit round" if count == 1 else f"all {count} audit rounds"
+        meaning = (
+            f" ({rounds_run}, as many as [refine] audit_rounds allows, found wrongly inferred "
+            "states; the boxes around the last round's were integrated, not sampled again)"
+        )
+    else:
+        meaning = ""
+    bound = inferred_error_bound(audit, inferred, drawn_from(rounds, inferred or 0))
+    level = f"{100 * bound['confidence']:g} % confidence"
+    source = "that sample" if count == 1 else f"round {bound['round']}'s sample"
+    if bound["share"] is not None:
+        limit = (
+            f"at most {percent_at_most(bound['share'])} % ({bound['states']:,}) of the "
+            f"{inferred:,} inferred states are wrong ({level}, from {source})"
+        )
+    else:
+        limit = (
+            f"at most {percent_at_most(bound['share_of_drawn'])} % of the states inferred "
+            f"when {source} was drawn are wrong ({level})"
+        )
+    return f"audit {verdict}{meaning}: " + "; ".join(parts) + f"; {limit}"
 
 
 def _foot_line(foot) -> str:
@@ -147,7 +204,8 @@ def describe(result) -> str:
         source = f" (plug-in {data.reference})" if data.reference != name else ""
         lines.append(f"{name}{source}: {_progress_of(result, data)}{rate}")
         if data.refined and result.complete:
-            lines.append("  " + audit_text(data.refine))
+            inferred = result.grid.size - data.integrated
+            lines.append("  " + audit_text(data.refine, inferred, data.rounds))
         counts = entry["outcome_counts"]
         if data.refined and not entry["computed"]:
             lines.append("  outcomes: written when the refinement ends")

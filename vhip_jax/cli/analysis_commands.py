@@ -29,6 +29,17 @@ def cmd_compare(args) -> int:
                 f"--controllers takes two controller names, got {len(args.controllers)}"
                 + (f" ({', '.join(args.controllers)})" if args.controllers else "")
             )
+    if args.mirror:
+        if len(args.result) != 1 or args.controllers is not None:
+            raise UsageError(
+                "--mirror counts the mirror pairs of one result file: give one file, without "
+                "--controllers"
+            )
+        from vhip_jax.analysis.mirror_pairs import mirror_report, mirror_text
+
+        report = mirror_report(read_result_file(args.result[0]))
+        print(json.dumps(report, indent=2) if args.json else mirror_text(report))
+        return 0
     results = [read_result_file(path) for path in args.result]
     if args.controllers is not None:
         report = file_comparison.compare_controllers(results[0], *args.controllers)
@@ -121,6 +132,15 @@ def add_commands(subparsers) -> None:
         help="two controllers A B of the one result file, compared with each other state by "
         "state as two files are (changed outcomes, transition matrix, balanced counts and "
         "IoU; --json keys in vhip_jax.analysis.file_comparison.compare_controllers)",
+    )
+    compare.add_argument(
+        "--mirror",
+        action="store_true",
+        help="count the mirror pairs (x0, z0, xd0, zd0) -> (-x0, z0, -xd0, zd0) whose "
+        "outcomes differ, per controller (full and refined files; a grid symmetric in x0 and "
+        "xd0, a foot with heel == toe and a law marked mirror-symmetric): pairs, pairs off by "
+        "outcome transition, those with an inferred side, those balanced on one side only "
+        "(--json keys in vhip_jax.analysis.mirror_pairs.mirror_report)",
     )
     output = compare.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="one JSON object")

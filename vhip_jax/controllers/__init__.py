@@ -52,6 +52,7 @@ CONTROLLERS: dict[str, Controller] = {
             may_pull=True,
             singularity_margin=orbital_energy_singularity_margin,
             smooth_input=True,
+            mirror_symmetric=True,  # reads x and xd through a = xd / x only
         ),
         Controller(
             name="clipped",
@@ -60,6 +61,7 @@ CONTROLLERS: dict[str, Controller] = {
             closed_form="necessary_7",
             may_pull=False,
             singularity_margin=orbital_energy_singularity_margin,
+            mirror_symmetric=True,
         ),
         Controller(
             name="lip",
@@ -70,6 +72,7 @@ CONTROLLERS: dict[str, Controller] = {
             may_pull=False,
             foot_guard=False,
             smooth_input=True,
+            mirror_symmetric=True,  # u = g / z0 reads neither x nor xd
         ),
         saturated_controller(),
         lip_capture_controller(),
@@ -84,6 +87,8 @@ CONTROLLERS: dict[str, Controller] = {
             cop=lambda state, params: orbital_energy_cop_point(params) + 0.0 * state[0],
             constant_cop=True,
             smooth_input=True,
+            # r* is odd in (x0, xd0) on a symmetric foot, and (20) about it as at the ankle.
+            mirror_symmetric=True,
         ),
         dcm_height_controller(),
     )

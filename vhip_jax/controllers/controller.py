@@ -66,6 +66,12 @@ class Controller:
             in-step extrema (``[solver] in_step_vertex``). False (the default) for a law
             with a kink: there the parabola's vertex overshoots (the clipped law's
             ``min_u`` came out at -4e4 where ``u >= 0``).
+        mirror_symmetric: the law is symmetric under ``x -> -x``: at the mirrored state
+            ``(-x, z, -xd, zd)``, with the start mirrored too (``x_initial``,
+            ``xd_initial`` of ``params``) and on a foot with ``heel == toe``, it commands the
+            same ``u``, the mirrored CoP ``-r`` and the same singularity margin. Then the
+            mirrored starts of a sweep have equal outcomes, and ``vhip-roa compare FILE
+            --mirror`` counts the pairs that differ. False (the default): not known to be.
     """
 
     name: str
@@ -80,6 +86,7 @@ class Controller:
     cop: Callable | None = None
     constant_cop: bool = False
     smooth_input: bool = False
+    mirror_symmetric: bool = False
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or "/" in self.name:
@@ -93,6 +100,11 @@ class Controller:
         for field in ("command", "balance_height"):
             if not callable(getattr(self, field)):
                 raise ConfigError(f"controller {self.name!r}: {field} must be a function")
+        if not isinstance(self.mirror_symmetric, bool):
+            raise ConfigError(
+                f"controller {self.name!r}: mirror_symmetric must be True or False, not "
+                f"{self.mirror_symmetric!r}"
+            )
         if self.cop is not None and not callable(self.cop):
             raise ConfigError(f"controller {self.name!r}: cop must be a function or None")
         if self.singularity_margin is not None and not callable(self.singularity_margin):

@@ -162,4 +162,6 @@ def dcm_height_controller(
         may_pull=False,
         foot_guard=False,
         cop=cop,
+        # D and r0 are odd in (x, xd), the pushes even, the edges swap on a symmetric foot.
+        mirror_symmetric=True,
     )

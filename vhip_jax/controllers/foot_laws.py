@@ -43,6 +43,7 @@ def lip_capture_controller(gain: float = 1.0) -> "Controller":
         may_pull=False,
         foot_guard=False,
         cop=cop,
+        mirror_symmetric=True,  # r = (1 + k) xi is odd in (x, xd), u reads neither
     )
 
 

@@ -88,4 +88,5 @@ def saturated_controller(limits: Limits = Limits()) -> "Controller":
         may_pull=False,
         singularity_margin=orbital_energy_singularity_margin,
         for_limits=saturated_controller,
+        mirror_symmetric=True,  # (20) and |q| read x only through a = xd / x and x^2
     )

@@ -74,6 +74,8 @@ def _controller_group(f, controller: Controller, reference, config, scales):
         paired = None  # a reference of a finite foot: not stored for a point foot
     group.attrs["closed_form"] = paired or ""
     group.attrs["may_pull"] = controller.may_pull
+    # Read by ``compare --mirror``, so that a reader never imports the law to know it.
+    group.attrs["mirror_symmetric"] = controller.mirror_symmetric
     refined = config.refine is not None
     dense = [f for f in RESULT_FIELDS if not refined or f.name in REQUIRED_FIELDS]
     chunk = LARGE_CHUNK if refined else 1 << 13

@@ -304,6 +304,9 @@ class ControllerResult:
         closed_form: name of the closed form its map is compared with, or None.
         may_pull: whether its law may command ``u < 0`` (applied only with
             ``allow_pulling``); True where the file does not say.
+        mirror_symmetric: whether its law is symmetric under ``x -> -x``
+            (``Controller.mirror_symmetric``); None where the file does not say (written
+            before it was recorded): not known to be.
         fields: the result fields the file holds, by name (a :class:`LazyArrays`).
         chunks_done: per chunk, 1 once written.
         seconds: compute time of its chunks [s] (of its rounds for a refined sweep), or
@@ -329,6 +332,7 @@ class ControllerResult:
     seconds: float | None
     path: Path
     may_pull: bool = True
+    mirror_symmetric: bool | None = None
     outcome_names: dict = dataclasses.field(default_factory=dict)
     refined: bool = False
     refine: dict | None = None
@@ -490,6 +494,12 @@ def _closed_form_record(name: str, dataset) -> ClosedForm:
     )
 
 
+def _flag(group, name: str) -> bool | None:
+    """A boolean attribute of a group; None where the file does not have it."""
+    value = group.attrs.get(name)
+    return None if value is None else bool(value)
+
+
 def _pairing(group) -> str | None:
     """The closed form the group's map is compared with (its attribute ``closed_form``);
     None where it is ``""`` or absent (files of versions that did not record it)."""
@@ -585,6 +595,7 @@ def _read_controller(f, path, name, progress, shape) -> ControllerResult:
         options=options,
         closed_form=_pairing(group),
         may_pull=bool(group.attrs.get("may_pull", True)),
+        mirror_symmetric=_flag(group, "mirror_symmetric"),
         fields=fields,
         chunks_done=progress.get(name),
         seconds=seconds,
