@@ -1,5 +1,6 @@
 """``vhip-roa paper`` and ``vhip-roa report`` end to end on small configs."""
 
+import functools
 import json
 
 import h5py
@@ -59,6 +60,16 @@ def band_by_hand(x0, z0, xd0, half_length):
     return (-half_length <= xi) & (xi <= half_length)
 
 
+def recording(function, into: dict):
+    """``function``, keeping what it returns in ``into`` under its name."""
+
+    def recorded(*args, **kwargs):
+        into[function.__name__] = function(*args, **kwargs)
+        return into[function.__name__]
+
+    return recorded
+
+
 def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
     # A 20 cm foot on the Fig 6 plane at z0 = 0.6, 0.8, 1, 1.2 (x0 off the foot edges): rows
     # on both sides of 0.75 zf, below which the union over constant CoPs exceeds (25) shifted.
@@ -88,6 +99,13 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
         "64",
         "-q",
     ]
+    first_claims = {}
+    for name in ("slope_claims", "figure_case_claims", "dilation_claims"):
+        monkeypatch.setattr(paper, name, recording(getattr(paper, name), first_claims))
+
+    def same_claims(name, *args, **kwargs):
+        return first_claims[name]
+
     assert main(argv) == 0
     for name in ("fig3", "fig4", "fig5", "fig6"):
         assert np.var(matplotlib.image.imread(out / f"{name}.png")) > 1e-3
@@ -148,6 +166,10 @@ def test_paper_writes_figures_and_claims(tmp_path, capsys, monkeypatch):
         raise AssertionError(f"a complete sweep was computed again: chunk {task[1:3]}")
 
     monkeypatch.setattr(local_executor, "start_chunks", no_chunk)
+    # The claims' own simulations (bisections, the figure cases, the dilation rays) use no
+    # sweep: the second run takes the first run's, which is half this test's time.
+    for name in ("slope_claims", "figure_case_claims", "dilation_claims"):
+        monkeypatch.setattr(paper, name, functools.partial(same_claims, name))
     (out / "claims.md").unlink()
     assert main(argv) == 0
     assert (out / "claims.md").exists()
