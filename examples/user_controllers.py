@@ -38,6 +38,7 @@ def pd_height(stiffness: float = 40.0, damping: float = 12.0) -> vhip_jax.Contro
         command=command,
         description=f"PD height controller, kp = {stiffness:g} 1/s^2, kd = {damping:g} 1/s",
         may_pull=False,
+        mirror_symmetric=True,  # reads z and zd only
     )
 
 
@@ -58,6 +59,7 @@ orbital_energy_copy = vhip_jax.Controller(
     command=_orbital_energy,
     description="the orbital energy controller (20), a user's copy without singularity margin",
     closed_form="orbital_energy_25",
+    mirror_symmetric=True,  # reads x and xd through a = xd / x only
 )
 
 
@@ -95,4 +97,5 @@ def capture_point(pole: float = 4.0) -> vhip_jax.Controller:
         command=command,
         description=f"capture-point feedback with height regulation, triple pole at -{pole:g} 1/s",
         may_pull=False,
+        mirror_symmetric=True,  # reads x and xd through a = xd / x only
     )

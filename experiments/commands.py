@@ -41,6 +41,12 @@ BENCHMARKS = {
         "the boundary-adaptive sweep ([refine]) against the full sweep and the numba peer "
         "on the full grid: wall times, integrated share, outcome differences",
     ),
+    "refine-checks": Benchmark(
+        "refine_checks",
+        "the refinement's checks (closed form, mirror, lines near x0 = 0) near x0 = 0: "
+        "full, bare and checked refined sweeps per law, wall times, integrated share, "
+        "outcomes and balanced states off the full sweep, mirror pairs off",
+    ),
     "memory": Benchmark(
         "memory",
         "one large sweep (configs/bench_10M.toml, 9.8e6 states) through the CLI: wall "

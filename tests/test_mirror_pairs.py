@@ -10,7 +10,6 @@ import pytest
 
 import vhip_jax
 from vhip_jax.analysis.mirror_pairs import (
-    axis_mirror_problem,
     count_pairs,
     mirror_report,
     pair_counts,
@@ -19,6 +18,7 @@ from vhip_jax.cli import main
 from vhip_jax.controllers import CONTROLLERS, saturated_controller
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.limits import Limits
+from vhip_jax.core.mirror import axis_mirror_problem
 from vhip_jax.core.outcomes import NOT_COMPUTED, Outcome
 
 from helpers import config_text

@@ -3,6 +3,7 @@ trajectories, the same file after ``kill -9`` and ``--resume`` and whatever the 
 devices, and an audit that finds what the lattice missed."""
 
 import json
+from pathlib import Path
 
 import h5py
 import jax
@@ -13,6 +14,7 @@ import vhip_jax
 from helpers import config_text, kill_sweep_when, sweep_on_two_devices
 from vhip_jax.sweep.journal import journal_dir
 
+ROOT = Path(__file__).resolve().parents[1]
 SLICE = {"x0": (-0.5, 0.5, 61), "xd0": (-1.5, 1.5, 61)}
 GRID4D = {"x0": (-0.5, 0.5, 25), "z0": (0.8, 1.2, 3), "xd0": (-1.5, 1.5, 25), "zd0": (-0.3, 0.3, 3)}
 LAWS = ["orbital_energy", "clipped"]
@@ -180,3 +182,30 @@ def test_the_audit_finds_a_planted_island_and_the_file_reports_it(tmp_path, monk
     assert audit["verdict"] == "clean" and audit["rounds"][0]["mismatches"]["PULLED->BALANCED"] > 0
     assert table[0].tolist()[:3] == [0, int(vhip_jax.Outcome.PULLED), 0] and table[0, 3] > 0
     assert simulated[LATTICE_BOX].all()  # the smallest box of the island, in full
+
+
+#: Near x0 = 0, where a law reading a = xd / x is singular and the capture-point law's
+#: balanced set is a band a few states wide along xd0 = -w x0, narrower than the lattice.
+NEAR_ZERO = {"x0": (-0.05, 0.05, 201), "xd0": (-1.5, 1.5, 201)}
+CHECKS_OFF = "closed_form_check = false\nfollow_errors = false\nmirror_check = false\n"
+CHECKS_OFF += "zero_lines = false\n"
+
+
+def test_near_x0_zero_the_checks_give_the_full_sweeps_map(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(ROOT / "examples"))
+    laws = ["orbital_energy", "user_controllers:capture_point"]
+    full = sweep(config_text(laws, grid=NEAR_ZERO), tmp_path / "full.h5")
+    checked = sweep(refined(NEAR_ZERO, 16, 0.002, controllers=laws), tmp_path / "checked.h5")
+    bare = refined(NEAR_ZERO, 16, 0.002, controllers=laws) + CHECKS_OFF
+    bare = sweep(bare, tmp_path / "bare.h5")
+    result = vhip_jax.read_result_file(checked)
+    for law in ("orbital_energy", "capture_point"):
+        reference = outcomes(full, law)
+        np.testing.assert_array_equal(outcomes(checked, law), reference, err_msg=law)
+        assert result.controller(law).integrated < 0.3 * reference.size
+    # Without the checks the band is partly inferred away (and its mirror pairs differ).
+    missed = outcomes(bare, "capture_point") != outcomes(full, "capture_point")
+    assert missed.sum() > 0
+    phases = {r["phase"] for r in result.controller("capture_point").rounds}
+    assert phases & {"errors", "mirror"}
+    assert "closed form" in {r["phase"] for r in result.controller("orbital_energy").rounds}

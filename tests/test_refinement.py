@@ -4,12 +4,19 @@ for, what it infers, and what its audit finds."""
 import numpy as np
 import pytest
 
-from vhip_jax.sweep.refinement import UNKNOWN, Refinement, RefineSettings, lattice_axis
+from vhip_jax.sweep.refinement import (
+    UNKNOWN,
+    RefineChecks,
+    Refinement,
+    RefineSettings,
+    lattice_axis,
+    zero_lines,
+)
 
 
-def run(truth: np.ndarray, settings: RefineSettings, seed: int = 7):
+def run(truth: np.ndarray, settings: RefineSettings, seed: int = 7, checks=None):
     """Refine ``truth`` (outcome codes of a grid): the refinement and every round asked."""
-    refinement = Refinement(truth.shape, settings, seed)
+    refinement = Refinement(truth.shape, settings, seed, checks)
     rounds = [refinement.first_round()]
     while rounds[-1].size:
         rounds.append(refinement.next_round(truth.flat[rounds[-1]]))
@@ -109,3 +116,134 @@ def test_rounds_depend_on_the_seed_only_through_the_audit(shape):
     assert all(np.array_equal(x, y) for x, y in zip(rounds_a[:first_audit], rounds_c))
     assert not np.array_equal(rounds_a[first_audit], rounds_c[first_audit])
     assert (a.final_outcome() != UNKNOWN).all()
+
+
+def twin_islands(shape=(41, 1, 41, 1)) -> np.ndarray:
+    """Outcome 1 everywhere but two mirrored 5 x 5 islands of 0 between lattice points:
+    rows 3-7 and their mirrors 33-37 (n - 1 - i), at xd0 columns 18-22 (their own mirror)."""
+    truth = np.ones(shape, np.int8)
+    truth[3:8, 0, 18:23, 0] = 0
+    truth[33:38, 0, 18:23, 0] = 0
+    np.testing.assert_array_equal(truth, truth[::-1, :, ::-1, :])
+    return truth
+
+
+def test_the_closed_form_check_integrates_every_inferred_disagreement():
+    truth = twin_islands()
+    blind, _ = run(truth, RefineSettings(coarse=16, audit=0))
+    assert (blind.final_outcome() != truth).sum() == 50  # both islands inferred away
+    # The closed form holds the left island (outcome 0 is balance): its inferred states
+    # disagree with it, are integrated, and their box follows.
+    region = np.zeros(truth.shape, bool)
+    region[3:8, 0, 18:23, 0] = True
+    checks = RefineChecks(closed_form=region, balanced=0)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    final = refinement.final_outcome()
+    np.testing.assert_array_equal(final[:20], truth[:20])
+    assert refinement.checked["closed form"] == 25
+    assert (refinement.outcome[0:17, 0, 16:33, 0] != UNKNOWN).all()  # the island's box
+    # The closed form only chose what to integrate: the right island, which it does not
+    # hold, is still inferred away.
+    assert (final[33:38, 0, 18:23, 0] == 1).all()
+
+
+def test_outside_only_checks_the_balanced_states_the_region_leaves_out():
+    truth = twin_islands()
+    region = np.ones(truth.shape, bool)  # everything admitted: no balanced state outside
+    checks = RefineChecks(closed_form=region, balanced=0, outside_only=True)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    assert refinement.checked["closed form"] == 0
+    checks = RefineChecks(closed_form=region, balanced=0)  # all the inferred 1s disagree
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    assert refinement.checked["closed form"] > 1000
+
+
+def test_the_mirror_check_integrates_the_box_of_a_pair_off_until_none_is_left():
+    truth = twin_islands()
+    region = np.zeros(truth.shape, bool)
+    region[3:8, 0, 18:23, 0] = True  # finds the left island only, as above
+    checks = RefineChecks(closed_form=region, balanced=0, mirror=True)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    final = refinement.final_outcome()
+    np.testing.assert_array_equal(final, truth)  # the right island through its mirror
+    assert refinement.checked["mirror"] >= 25
+    np.testing.assert_array_equal(final, final[::-1, :, ::-1, :])
+    assert refinement.phase == "done"
+
+
+def test_the_mirror_check_never_copies_a_side():
+    # An asymmetric truth (an island on the left only): the mirror check integrates the
+    # right side's box and finds its own outcomes there, so the pair stays off.
+    truth = np.ones((41, 1, 41, 1), np.int8)
+    truth[3:8, 0, 18:23, 0] = 0
+    region = np.zeros(truth.shape, bool)
+    region[3:8, 0, 18:23, 0] = True
+    checks = RefineChecks(closed_form=region, balanced=0, mirror=True)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    np.testing.assert_array_equal(refinement.final_outcome(), truth)
+    assert (refinement.outcome[32:41, 0, 16:33, 0] != UNKNOWN).all()  # the mirror box
+
+
+def test_checks_off_in_the_settings_ask_nothing_more():
+    truth = twin_islands()
+    region = np.zeros(truth.shape, bool)
+    region[3:8, 0, 18:23, 0] = True
+    checks = RefineChecks(closed_form=region, balanced=0, mirror=True)
+    off = dict(closed_form_check=False, follow_errors=False, mirror_check=False)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0, **off), checks=checks)
+    assert refinement.checked == {"closed form": 0, "errors": 0, "mirror": 0}
+    assert (refinement.final_outcome() != truth).sum() == 50
+
+
+def test_lines_near_x0_zero_halve_their_distance_to_it():
+    x0 = np.linspace(-0.5, 0.5, 4001)
+    np.testing.assert_array_equal(
+        zero_lines(x0, 16), [1992, 1996, 1998, 1999, 2000, 2001, 2002, 2004, 2008]
+    )
+    np.testing.assert_array_equal(zero_lines(np.linspace(0, 1, 11), 4), [0, 1, 2])
+    assert zero_lines(np.linspace(0.1, 1, 11), 16).size == 0
+    assert zero_lines(np.linspace(-0.5, 0.5, 11), 1).tolist() == [5]  # a lattice of all
+
+
+def test_lines_near_x0_zero_find_a_sliver_along_it():
+    # A sliver of outcome 2 at x0 = +-1, +-2 steps from 0 (a law singular at x = 0), which
+    # a lattice 16 steps wide infers away; the lines beside 0 give it boxes of its width.
+    truth = np.ones((65, 1, 65, 1), np.int8)
+    truth[29:32, 0, 8:60, 0] = 2
+    truth[33:36, 0, 8:60, 0] = 2
+    blind, _ = run(truth, RefineSettings(coarse=16, audit=0))
+    assert (blind.final_outcome() != truth).any()
+    lines = RefineChecks(lattice_lines=(zero_lines(np.linspace(-1, 1, 65), 16),))
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=lines)
+    np.testing.assert_array_equal(refinement.final_outcome(), truth)
+    assert (refinement.outcome != UNKNOWN).mean() < 0.5
+
+
+def band(shape=(129, 1, 129, 1)) -> np.ndarray:
+    """Outcome 1 everywhere but a band of 0 two states wide along the diagonal
+    ``k = i / 2 + 20`` (as the balanced band of a capture-point law along ``xd0 = -w x0``),
+    narrower than a lattice 16 steps wide, so that most of it is inferred away."""
+    truth = np.ones(shape, np.int8)
+    for i in range(shape[0]):
+        truth[i, 0, i // 2 + 20 : i // 2 + 22, 0] = 0
+    return truth
+
+
+def test_an_error_found_is_followed_along_its_feature_to_its_ends():
+    truth = band()
+    blind, _ = run(truth, RefineSettings(coarse=16, audit=0))
+    missed = (blind.final_outcome() != truth).sum()
+    assert missed > 100
+    # The closed form holds a short piece of the band: the check finds it wrongly inferred,
+    # and the errors are followed from there along the band.
+    region = np.zeros(truth.shape, bool)
+    region[60:64] = truth[60:64] == 0
+    checks = RefineChecks(closed_form=region, balanced=0)
+    refinement, _ = run(truth, RefineSettings(coarse=16, audit=0), checks=checks)
+    np.testing.assert_array_equal(refinement.final_outcome(), truth)
+    assert refinement.checked["errors"] > 0
+    assert (refinement.outcome != UNKNOWN).mean() < 0.6  # the boxes along it, not the grid
+    unfollowed, _ = run(
+        truth, RefineSettings(coarse=16, audit=0, follow_errors=False), checks=checks
+    )
+    assert (unfollowed.final_outcome() != truth).sum() > missed // 2

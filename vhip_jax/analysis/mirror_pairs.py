@@ -15,57 +15,19 @@ per-state strings.
 import numpy as np
 
 from vhip_jax.core.errors import VhipError
+from vhip_jax.core.mirror import MIRROR
+from vhip_jax.core.mirror import mirror_problems as grid_mirror_problems
 from vhip_jax.core.outcomes import NOT_COMPUTED, Outcome
-
-#: Relative tolerance [-] on ``value[i] == -value[n - 1 - i]`` along a mirrored axis; also
-#: the absolute one [m, m/s] for values at 0.
-MIRROR_RTOL = 1e-12
-
-#: The mirrored axes, by name, and their position in the grid's shape.
-MIRRORED_AXES = {"x0": 0, "xd0": 2}
-
-#: The mirror, in words.
-MIRROR = "(x0, z0, xd0, zd0) -> (-x0, z0, -xd0, zd0)"
 
 
 class MirrorNotApplicable(VhipError):
     """The file's grid or foot has no mirror pairs to compare (a one-line reason)."""
 
 
-def axis_mirror_problem(name: str, values) -> str | None:
-    """Why the axis ``name`` [m or m/s] is not its own mirror image by index (value ``i``
-    equal to minus value ``n - 1 - i``, to :data:`MIRROR_RTOL` relative, or absolute at
-    0), or None where it is."""
-    values = np.asarray(values, float)
-    twin = values[::-1]
-    gap = np.abs(values + twin)
-    scale = np.maximum(np.abs(values), np.abs(twin))
-    bad = np.flatnonzero((gap > MIRROR_RTOL * scale) & (gap > MIRROR_RTOL))
-    if not bad.size:
-        return None
-    i = int(bad[0])
-    j = len(values) - 1 - i
-    return (
-        f"the {name} axis is not symmetric: {name}[{i}] = {values[i]:.17g} but {name}[{j}] = "
-        f"{values[j]:.17g} (mirror pairs need {name}[i] = -{name}[n - 1 - i])"
-    )
-
-
 def mirror_problems(result) -> list[str]:
     """What keeps the grid and the foot of a :class:`vhip_jax.SweepResult` from having
-    mirror pairs: an axis ``x0`` or ``xd0`` not symmetric, a foot with ``heel != toe``."""
-    problems = [
-        problem
-        for name in MIRRORED_AXES
-        if (problem := axis_mirror_problem(name, result.grid.axes[name])) is not None
-    ]
-    foot = result.foot
-    if foot.heel != foot.toe:
-        problems.append(
-            f"the foot is not symmetric: heel = {foot.heel:g} m, toe = {foot.toe:g} m "
-            "(mirror pairs need heel == toe)"
-        )
-    return problems
+    mirror pairs (:func:`vhip_jax.core.mirror.mirror_problems`)."""
+    return grid_mirror_problems(result.grid.axes, result.foot)
 
 
 def pair_blocks(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -125,8 +125,23 @@ def parse_foot(table) -> Foot:
 
 def parse_refine(table) -> RefineSettings:
     """The ``[refine]`` section: ``coarse`` (an integer >= 1), ``audit`` (a share in
-    ``[0, 1)`` or a count >= 1) and ``audit_rounds`` (an integer >= 0), each optional."""
-    check_keys(table, "refine", ("coarse", "audit", "audit_rounds"))
+    ``[0, 1)`` or a count >= 1), ``audit_rounds`` (an integer >= 0) and the checks
+    ``closed_form_check``, ``follow_errors``, ``mirror_check``, ``zero_lines`` (true
+    or false), each
+    optional."""
+    check_keys(
+        table,
+        "refine",
+        (
+            "coarse",
+            "audit",
+            "audit_rounds",
+            "closed_form_check",
+            "follow_errors",
+            "mirror_check",
+            "zero_lines",
+        ),
+    )
     defaults = RefineSettings()
     coarse = number_in(table, "refine", "coarse", defaults.coarse, positive=True, integer=True)
     audit = table.get("audit", defaults.audit)
@@ -140,4 +155,10 @@ def parse_refine(table) -> RefineSettings:
     rounds = table.get("audit_rounds", defaults.audit_rounds)
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
         raise ConfigError(f"[refine] audit_rounds = {rounds!r}: must be an integer >= 0")
-    return RefineSettings(coarse=int(coarse), audit=float(audit), audit_rounds=rounds)
+    flags = {}
+    for key in ("closed_form_check", "follow_errors", "mirror_check", "zero_lines"):
+        value = table.get(key, getattr(defaults, key))
+        if not isinstance(value, bool):
+            raise ConfigError(f"[refine] {key} = {value!r}: must be true or false")
+        flags[key] = value
+    return RefineSettings(coarse=int(coarse), audit=float(audit), audit_rounds=rounds, **flags)

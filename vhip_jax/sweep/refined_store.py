@@ -16,6 +16,7 @@ import json
 import h5py
 import numpy as np
 
+from vhip_jax.closed_forms import CLOSED_FORMS, REGION
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.result_file_writer import write_flat_range
@@ -81,6 +82,16 @@ class RefinedStore(ResultStore):
                     write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
             f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
             f.flush()
+
+    def paired_region(self, name: str) -> np.ndarray | None:
+        """The closed-form region controller ``name`` is compared with, as written by
+        :meth:`write_closed_forms` (bool, the grid's shape), or None (no region)."""
+        with self._io("reading the closed forms of"):
+            paired = self._file[name].attrs.get("closed_form", "")
+            paired = paired.decode() if isinstance(paired, bytes) else str(paired)
+            if not paired or CLOSED_FORMS[paired].kind != REGION:
+                return None
+            return self._file[CLOSED_FORM_GROUP][paired][...].astype(bool)
 
     def journal_chunk(self, name: str, chunk, arrays: dict, seconds: float) -> None:
         """Keep one finished chunk of a round in the journal, with its indices."""

@@ -13,9 +13,11 @@ import json
 
 import numpy as np
 
+from vhip_jax.core.mirror import mirror_problems
+from vhip_jax.core.outcomes import Outcome
 from vhip_jax.sweep.chunk_task import RoundChunk
 from vhip_jax.sweep.progress import state_bar
-from vhip_jax.sweep.refinement import Refinement
+from vhip_jax.sweep.refinement import Refinement, RefineChecks, zero_lines
 
 
 #: Fingerprint keys that do not change which states a sweep integrates: not in the seed.
@@ -38,6 +40,29 @@ def round_chunks(round_number: int, indices: np.ndarray, chunk_size: int) -> lis
     ]
 
 
+def refine_checks(store, controller) -> RefineChecks:
+    """The checks of one controller's refinement (:class:`RefineChecks`): its closed-form
+    region (with limits, only its outside: the closed forms ignore limits, so the region
+    holds the states the limits remove and only a balanced state outside it is in
+    question), the mirror where grid, foot and law allow it, and the lines near ``x0 = 0``
+    on a point foot."""
+    config = store.config
+    settings, foot = config.refine, config.settings.foot
+    region = store.paired_region(controller.name) if settings.closed_form_check else None
+    limited = region is not None and config.settings.limits.any
+    mirror = controller.mirror_symmetric and not mirror_problems(config.grid.axes, foot)
+    lines = None
+    if settings.zero_lines and foot.is_point:
+        lines = (zero_lines(config.grid.axes["x0"], settings.coarse),)
+    return RefineChecks(
+        closed_form=region,
+        balanced=int(Outcome.BALANCED),
+        mirror=mirror,
+        lattice_lines=lines,
+        outside_only=limited,
+    )
+
+
 def run_refined(store, executor, progress: bool) -> bool:
     """The rounds of every controller, into ``store`` (a
     :class:`~vhip_jax.sweep.refined_store.RefinedStore` whose :meth:`prepare` ran); returns
@@ -45,12 +70,15 @@ def run_refined(store, executor, progress: bool) -> bool:
     config = store.config
     shape, chunk_size = config.grid.shape, config.chunk_size
     seed = audit_seed(store.fingerprint)
-    refinements = {name: Refinement(shape, config.refine, seed) for name in store.names}
-    wanted = {name: r.first_round() for name, r in refinements.items()}
     total_states = config.grid.size * len(store.names)
     store.create()
     with store.writing(), _RoundBar(total_states, progress) as bar:
         store.write_closed_forms()
+        refinements = {
+            c.name: Refinement(shape, config.refine, seed, refine_checks(store, c))
+            for c in store.controllers
+        }
+        wanted = {name: r.first_round() for name, r in refinements.items()}
         round_number = 0
         while any(indices.size for indices in wanted.values()):
             phases = {name: refinements[name].phase for name in store.names}

@@ -23,6 +23,27 @@ The rules, for one controller on a grid of shape ``shape``:
   mismatch is recorded, and every state of every smallest uniform box holding a
   mismatched state is integrated in the next round. Rounds stop at one without a
   mismatch, or after ``audit_rounds``.
+- Checks that cost no sample, before each audit round and before the end (each where the
+  sweep gives what it needs, :class:`RefineChecks`):
+  - *closed form*: every inferred state whose inferred balance disagrees with the closed-form
+    region the law is compared with is integrated, so that each disagreement has a
+    trajectory; where one was inferred wrongly, its smallest uniform boxes are integrated
+    next, as for an audit mismatch. The closed form only chooses states to integrate: no
+    outcome ever comes from it.
+  - *errors followed*: beside every state found wrongly inferred (integrated, with an
+    outcome other than a uniform box holding it says: found by a check, the audit or a
+    face), every still inferred neighbour (the
+    ``3^d`` around it) has its smallest uniform box integrated, round after round until
+    no wrong state has an inferred neighbour: a thin feature found anywhere (a band along
+    the capture-point line, say) is followed to its ends.
+  - *mirror*: on a grid symmetric under ``(x0, xd0) -> (-x0, -xd0)`` (a symmetric foot, a
+    mirror-symmetric law), every pair of mirrored states whose outcomes differ with a side
+    inferred has every state of the smallest uniform boxes holding its inferred side(s)
+    integrated, round after round until no such pair is left. Pairs off with both sides
+    integrated stay (the integration's, counted by ``compare --mirror``).
+- *Lines near ``x0 = 0``* (a point foot, where laws reading ``xd / x`` are singular): the
+  lattice gains the ``x0`` lines at 0 and at 1, 2, 4, ... grid steps from it (fewer than
+  ``coarse``), so that boxes beside the singular line are as narrow as their distance to it.
 """
 
 import dataclasses
@@ -45,11 +66,21 @@ class RefineSettings:
         audit: states of the inferred ones integrated as a check in each audit round: a
             share in ``[0, 1)``, or a count when >= 1.
         audit_rounds: the most audit rounds, >= 0.
+        closed_form_check: integrate every inferred state that disagrees with the law's
+            closed-form region (where it has one).
+        follow_errors: integrate the boxes beside every wrongly inferred state found.
+        mirror_check: integrate the boxes of mirror pairs off (where the grid, the foot and
+            the law are mirror-symmetric).
+        zero_lines: add lattice lines near ``x0 = 0`` (on a point foot).
     """
 
     coarse: int = 16
     audit: float = 0.002
     audit_rounds: int = 3
+    closed_form_check: bool = True
+    follow_errors: bool = True
+    mirror_check: bool = True
+    zero_lines: bool = True
 
     def sample_size(self, inferred: int) -> int:
         """States an audit round draws of ``inferred`` inferred ones."""
@@ -66,25 +97,67 @@ def lattice_axis(n: int, coarse: int) -> np.ndarray:
     return np.unique(np.append(np.arange(0, n, step), n - 1))
 
 
+def zero_lines(x0, coarse: int) -> np.ndarray:
+    """Extra lattice indices of an ``x0`` axis [m] crossing or touching 0: the point
+    nearest 0 and those 1, 2, 4, ... (< ``coarse``) grid steps from it on each side; empty
+    where the axis stays on one side of 0."""
+    x0 = np.asarray(x0, float)
+    if x0.size < 2 or x0.min() > 0 or x0.max() < 0:
+        return np.empty(0, np.int64)
+    nearest = int(np.argmin(np.abs(x0)))
+    steps = [0] + [2**j for j in range(max(1, int(coarse).bit_length())) if 2**j < coarse]
+    lines = np.array([nearest + sign * step for step in steps for sign in (-1, 1)], np.int64)
+    return np.unique(lines[(lines >= 0) & (lines < x0.size)])
+
+
+@dataclasses.dataclass(frozen=True)
+class RefineChecks:
+    """What the sweep gives the refinement of one controller for its checks.
+
+    Attributes:
+        closed_form: per state, whether the closed-form region the law is compared with
+            holds it (bool, the grid's shape), or None (no region, or the check is off).
+        balanced: the outcome code of balance, to read the closed form's verdict against.
+        mirror: whether mirrored states must end alike (grid, foot and law symmetric, the
+            check on): state ``(i, j, k, l)`` mirrors to ``(n - 1 - i, j, m - 1 - k, l)``.
+        lattice_lines: extra lattice indices per axis (``zero_lines`` on ``x0``), or None.
+        outside_only: check only the inferred balanced states outside the region (under
+            limits, which the closed forms ignore, the region is an outer bound).
+    """
+
+    closed_form: np.ndarray | None = None
+    balanced: int = 0
+    mirror: bool = False
+    lattice_lines: tuple | None = None
+    outside_only: bool = False
+
+
 class Refinement:
     """The rounds of the refinement of one controller's outcomes.
 
     Use: ``indices = r.first_round()``; then, while ``indices.size``, integrate them and
     ``indices = r.next_round(outcomes)``. :attr:`phase` names the round asked for last
-    (``"lattice"``, ``"refine"``, ``"faces"``, ``"audit"``, ``"audit refine"``, ``"done"``).
-    The rounds depend only on the shape, the settings, the seed and the outcomes, so a
+    (``"lattice"``, ``"refine"``, ``"faces"``, ``"closed form"``, ``"closed form refine"``,
+    ``"errors"``, ``"mirror"``, ``"audit"``, ``"audit refine"``, ``"done"``). The rounds
+    depend only on the shape, the settings, the checks, the seed and the outcomes, so a
     resumed sweep that replays the outcomes gets the same rounds.
 
     Args:
         shape: the grid's shape.
         settings: the :class:`RefineSettings`.
         seed: the audit's random seed (from the sweep's fingerprint).
+        checks: the :class:`RefineChecks` (none by default).
     """
 
-    def __init__(self, shape, settings: RefineSettings, seed: int):
+    def __init__(self, shape, settings: RefineSettings, seed: int, checks=None):
         self.shape = tuple(int(n) for n in shape)
         self.settings = settings
         self.seed = int(seed)
+        self.checks = checks if checks is not None else RefineChecks()
+        #: States each check integrated, by phase (``"closed form"``, ``"errors"``,
+        #: ``"mirror"``).
+        self.checked = {"closed form": 0, "errors": 0, "mirror": 0}
+        self._box_of = None  # per state, the index of a smallest uniform box holding it
         #: Outcome of every integrated state, ``UNKNOWN`` elsewhere.
         self.outcome = np.full(self.shape, UNKNOWN, np.int8)
         self.phase = "lattice"
@@ -109,6 +182,9 @@ class Refinement:
     def first_round(self) -> np.ndarray:
         """Flat indices of the lattice (level 0), sorted."""
         axes = [lattice_axis(n, self.settings.coarse) for n in self.shape]
+        for axis, extra in enumerate(self.checks.lattice_lines or ()):
+            if extra is not None and len(extra) and self.shape[axis] > 1:
+                axes[axis] = np.union1d(axes[axis], np.asarray(extra, np.int64))
         lows = [a[:-1] if a.size > 1 else a for a in axes]
         highs = [a[1:] if a.size > 1 else a for a in axes]
         self._pending = np.stack([_product(lows), _product(highs)], axis=1)
@@ -134,12 +210,23 @@ class Refinement:
             if conflicts.size:
                 self.phase = "faces"
                 return self._ask(conflicts)
+        if self.phase == "closed form":
+            wrong = self._asked[outcomes != self._inferred_before]
+            self.phase = "closed form refine"
+            wanted = self._unknown_in(self._smallest_boxes(wrong))
+            if wanted.size:
+                return self._ask(wanted)
         if self.phase == "audit" and self.audits[-1]["mismatches"]:
             boxes = self._smallest_boxes(self._asked[outcomes != self._inferred_before])
             self.phase = "audit refine"
             wanted = self._unknown_in(boxes)
             if wanted.size:
                 return self._ask(wanted)
+        wanted, phase = self._checks_wanted()
+        if wanted.size:
+            self.phase = phase
+            self.checked[phase] += int(wanted.size)
+            return self._ask(wanted)
         if self.phase == "audit" or len(self.audits) >= self.settings.audit_rounds:
             return self._done()
         return self._audit()
@@ -242,6 +329,74 @@ class Refinement:
         return np.unique(np.concatenate([*wanted, np.empty(0, np.int64)]))
 
     # ----------------------------------------------------------------------------------
+    # Checks
+
+    def _checks_wanted(self) -> tuple[np.ndarray, str]:
+        """The states the next check round integrates, and its phase; empty when both
+        checks pass. The closed-form check comes first; it finds nothing after its first
+        round (inferred outcomes never change, only their number falls)."""
+        inferred = self.inferred()
+        if self.checks.closed_form is not None and self.settings.closed_form_check:
+            admitted = np.asarray(self.checks.closed_form, bool)
+            known = inferred != UNKNOWN
+            balanced = inferred == self.checks.balanced
+            disagree = balanced & ~admitted if self.checks.outside_only else balanced != admitted
+            disagree &= known
+            wanted = np.flatnonzero(disagree)
+            if wanted.size:
+                self._inferred_before = inferred.flat[wanted]
+                return wanted, "closed form"
+        if self.settings.follow_errors:
+            wanted = self._errors_wanted(inferred)
+            if wanted.size:
+                return wanted, "errors"
+        if self.checks.mirror and self.settings.mirror_check:
+            return self._mirror_wanted(inferred), "mirror"
+        return np.empty(0, np.int64), "mirror"
+
+    def _errors_wanted(self, inferred: np.ndarray) -> np.ndarray:
+        """Every state not integrated in the smallest uniform box of each inferred state
+        beside a state found wrongly inferred."""
+        # A disputed state (on a face of boxes of two outcomes) is wrong for one of them.
+        wrong = (self._first != UNKNOWN) & (self.outcome != self._first) | self._conflict
+        wrong &= self.outcome != UNKNOWN
+        if not wrong.any():
+            return np.empty(0, np.int64)
+        beside = _dilated(wrong) & (inferred != UNKNOWN)
+        return self._unknown_in_boxes_of(np.flatnonzero(beside))
+
+    def _mirror_wanted(self, inferred: np.ndarray) -> np.ndarray:
+        """Every state not integrated in the smallest uniform box holding the inferred
+        side of each mirror pair whose outcomes differ."""
+        final = np.where(self.outcome != UNKNOWN, self.outcome, inferred)
+        twin = final[::-1, :, ::-1, :]
+        is_inferred = inferred != UNKNOWN
+        off = (final != twin) & (final != UNKNOWN) & (twin != UNKNOWN) & is_inferred
+        return self._unknown_in_boxes_of(np.flatnonzero(off))
+
+    def _unknown_in_boxes_of(self, indices: np.ndarray) -> np.ndarray:
+        """The states not integrated in a smallest uniform box of each of the inferred
+        states ``indices`` (one box each: many states, so looked up, not searched)."""
+        if not indices.size:
+            return indices
+        if self._box_of is None:
+            self._box_of = self._paint_smallest_boxes()
+        boxes = self._boxes()[np.unique(self._box_of.flat[indices])]
+        return self._unknown_in(boxes)
+
+    def _paint_smallest_boxes(self) -> np.ndarray:
+        """Per state, the index (in :meth:`_boxes`) of a smallest uniform box holding it,
+        -1 where none does: the boxes painted from the largest to the smallest. They do not
+        change once the splitting is over, so this is done once."""
+        boxes = self._boxes()
+        volume = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1)
+        box_of = np.full(self.shape, -1, np.int32)
+        for number in np.argsort(-volume, kind="stable"):
+            lo, hi = boxes[number]
+            box_of[tuple(slice(a, b + 1) for a, b in zip(lo, hi))] = number
+        return box_of
+
+    # ----------------------------------------------------------------------------------
     # Audit
 
     def _audit(self) -> np.ndarray:
@@ -281,6 +436,23 @@ def _covered(shape, boxes: np.ndarray) -> np.ndarray:
     for axis in np.flatnonzero(wide):
         np.cumsum(counts, axis=axis, dtype=np.int8, out=counts)
     return counts[tuple(slice(0, n) for n in shape)] > 0
+
+
+def _dilated(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one state along every axis, diagonals included (the ``3^d``
+    neighbourhood: one shifted OR per axis and side)."""
+    grown = mask.copy()
+    for axis in range(mask.ndim):
+        if mask.shape[axis] < 2:
+            continue
+        step = grown.copy()
+        front = [slice(None)] * mask.ndim
+        back = [slice(None)] * mask.ndim
+        front[axis], back[axis] = slice(1, None), slice(None, -1)
+        step[tuple(front)] |= grown[tuple(back)]
+        step[tuple(back)] |= grown[tuple(front)]
+        grown = step
+    return grown
 
 
 def _product(axes) -> np.ndarray:

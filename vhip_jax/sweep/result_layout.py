@@ -50,7 +50,17 @@ SIMULATED = "simulated"
 #: Inside PROGRESS_GROUP: a refinement's bookkeeping, one subgroup per controller.
 REFINE_GROUP = "refine"
 #: The phases of a refinement's rounds, by code (``rounds`` column 1).
-REFINE_PHASES = ("lattice", "refine", "faces", "audit", "audit refine")
+REFINE_PHASES = (
+    "lattice",
+    "refine",
+    "faces",
+    "audit",
+    "audit refine",
+    "closed form",
+    "closed form refine",
+    "mirror",
+    "errors",
+)
 #: Elements per HDF5 chunk of the dense int8 arrays of a boundary-adaptive sweep (written
 #: whole at the end, read whole).
 LARGE_CHUNK = 1 << 20
