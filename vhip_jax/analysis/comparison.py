@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from vhip_jax.analysis.disagreement_reasons import reasons_at, reasons_legend, reasons_text
 from vhip_jax.closed_forms import REGION, ClosedForm
 from vhip_jax.core.errors import ResultFileError
 from vhip_jax.core.grid import AXIS_NAMES
@@ -101,8 +102,14 @@ def controller_comparison(result, name: str) -> dict:
     stats = agreement(data["balanced"], values, computed)
     disagree = computed & (data["balanced"].astype(bool) != values.astype(bool))
     entry["disagreements_inferred"] = int(np.sum(disagree & ~simulated))
+    flat = np.flatnonzero(disagree)
+    # Each disagreeing state's reason, from its own trajectory (the closed form only says
+    # which states disagree).
+    reasons = reasons_at(result, name, flat, values.reshape(-1)[flat])
+    entry["disagreements_explained"] = reasons.counts()
+    entry["disagreements_unexplained"] = reasons.unexplained
     # The disagreeing states' coordinates from their indices: no mesh of the whole grid.
-    where = np.unravel_index(np.flatnonzero(disagree), disagree.shape)  # ~10x np.nonzero
+    where = np.unravel_index(flat, disagree.shape)  # ~10x np.nonzero
     x0, z0, xd0, zd0 = (result.grid.axes[axis][at] for axis, at in zip(AXIS_NAMES, where))
     distance = relative_boundary_distance(form, x0, z0, xd0, zd0, result.g, result.z_final)
     entry["confusion"] = {
@@ -138,7 +145,11 @@ def compare_result(result) -> dict:
     is a region, ``confusion`` (``both``, ``simulated_only``, ``closed_form_only``,
     ``neither``), ``agreement`` and ``iou`` (fractions of the computed states; IoU None if
     both regions are empty), ``disagreements`` (count) and ``disagreements_inferred`` (how
-    many of them were inferred), ``boundary_distance`` (``max``
+    many of them were inferred), ``disagreements_explained`` (the disagreeing states by
+    reason, from each one's own trajectory: ``limits``, ``singular``, ``horizon``, every key
+    present, 0 where none; see :mod:`vhip_jax.analysis.disagreement_reasons`) and
+    ``disagreements_unexplained`` (the rest, an int: real mismatches, and inferred
+    disagreeing states, which have no trajectory), ``boundary_distance`` (``max``
     and ``median`` of ``|xd0 - xd0*| / |xd0*|`` over the disagreeing states, None if none
     or if the closed form has no ratio threshold) and ``closed_form_removed`` (the states of
     the closed-form region that did not balance, by outcome: with limits, how much of the
@@ -181,6 +192,28 @@ def inferred_lines(entries: dict) -> list[str]:
     return lines
 
 
+def reason_lines(entries: dict) -> list[str]:
+    """One sentence per controller compared with a region: its disagreeing states, those
+    explained by reason and those unexplained; then what the reasons mean."""
+    lines = []
+    for name, e in entries.items():
+        if "disagreements_explained" not in e:
+            continue
+        head = f"{name} vs {e['closed_form']}: "
+        if not e["disagreements"]:
+            lines.append(head + "no disagreeing state.")
+            continue
+        text = reasons_text(
+            e["disagreements_explained"],
+            e["disagreements_unexplained"],
+            e.get("disagreements_inferred", 0),
+        )
+        lines.append(head + f"{e['disagreements']:,} disagreeing states, {text}.")
+    if lines:
+        lines.append(reasons_legend(any(e.get("inferred") for e in entries.values())))
+    return lines
+
+
 def comparison_markdown(report: dict) -> str:
     """The comparison report as Markdown tables (``vhip-roa compare --markdown``)."""
     lines = [
@@ -209,6 +242,9 @@ def comparison_markdown(report: dict) -> str:
             f"| {c['simulated_only']} | {c['closed_form_only']} | {c['neither']} "
             f"| {fmt(e['boundary_distance']['max'])} | {fmt(e['boundary_distance']['median'])} |"
         )
+    reasons = reason_lines(report["controllers"])
+    if reasons:
+        lines += ["", *reasons]
     inferred = inferred_lines(report["controllers"])
     if inferred:
         lines += ["", *inferred]

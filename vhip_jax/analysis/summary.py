@@ -4,6 +4,7 @@ import numpy as np
 
 from vhip_jax.analysis.audit_bound import drawn_from, inferred_error_bound, percent_at_most
 from vhip_jax.analysis.comparison import compare_result
+from vhip_jax.analysis.disagreement_reasons import reasons_text
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
 from vhip_jax.core.grid import AXIS_NAMES, AXIS_UNITS
 
@@ -229,6 +230,13 @@ def describe(result) -> str:
                 f"IoU {iou}, balanced in both {c['both']}, simulated only "
                 f"{c['simulated_only']}, closed form only {c['closed_form_only']}"
             )
+            if entry["disagreements"]:
+                text = reasons_text(
+                    entry["disagreements_explained"],
+                    entry["disagreements_unexplained"],
+                    entry["disagreements_inferred"],
+                )
+                lines.append(f"  disagreeing with it: {entry['disagreements']:,} states, {text}")
             removed = entry.get("closed_form_removed", {})
             if removed:
                 lines.append(

@@ -109,6 +109,49 @@ def read_flat_range(dataset, start: int, stop: int) -> np.ndarray:
     return values
 
 
+#: Most values [-] one read of :meth:`LazyArrays.read_at` takes from a dense array (32 MB
+#: of float64): its memory stays bounded whatever the grid.
+READ_AT_BOX = 1 << 22
+
+
+def last_positions(index: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """Where each of ``flat`` was stored last in ``index`` (flat indices, unsorted, maybe
+    repeated), -1 where it is not there."""
+    if not len(index):
+        return np.full(len(flat), -1, np.int64)
+    order = np.argsort(index, kind="stable")  # repeats keep their stored order
+    ordered = index[order]
+    at = np.maximum(np.searchsorted(ordered, flat, side="right") - 1, 0)
+    return np.where(ordered[at] == flat, order[at], -1)
+
+
+def _read_dense_at(dataset, flat: np.ndarray, shape: tuple) -> np.ndarray:
+    """``dataset`` (of grid ``shape``) at the flat indices ``flat``, read in boxes of
+    consecutive first-axis values spanning the other axes' range of ``flat``."""
+    values = np.empty(len(flat), dataset.dtype)
+    if not len(flat):
+        return values
+    coordinates = np.unravel_index(flat, shape)
+    low = [int(c.min()) for c in coordinates[1:]]
+    high = [int(c.max()) + 1 for c in coordinates[1:]]
+    plane = int(np.prod([b - a for a, b in zip(low, high)]))
+    rows_per_box = max(1, READ_AT_BOX // max(plane, 1))
+    first = coordinates[0]
+    rows = np.unique(first)
+    start = 0
+    while start < len(rows):
+        # A box of consecutive rows, as many as READ_AT_BOX allows from this one.
+        stop = int(np.searchsorted(rows, rows[start] + rows_per_box))
+        top, bottom = int(rows[start]), int(rows[stop - 1]) + 1
+        box = (slice(top, bottom), *(slice(a, b) for a, b in zip(low, high)))
+        inside = (first >= top) & (first < bottom)
+        block = dataset[box]
+        local = (first[inside] - top, *(c[inside] - a for c, a in zip(coordinates[1:], low)))
+        values[inside] = block[local]
+        start = stop
+    return values
+
+
 class LazyArrays(Mapping):
     """Arrays of a result file by name, each read from the file (reopened by path with
     :func:`open_for_reading`) on first access and kept, so that a reader holds only what it
@@ -215,6 +258,40 @@ class LazyArrays(Mapping):
                 inside, positions = flat_index_in_box(index[:count], self.shape, box)
                 values = np.full(box_shape(box, self.shape), fill, dtype)
                 values[positions] = column[:count][inside]
+                return values
+            except (KeyError, OSError, RuntimeError, ValueError) as error:
+                where = self._dense.get(name) or f"{self._sparse_group}/{name}"
+                raise unreadable(
+                    self.path,
+                    f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
+                    "opened, or is damaged inside",
+                ) from None
+
+    def read_at(self, name: str, flat) -> np.ndarray:
+        """The values of ``name`` at the C-order flat indices ``flat`` (1-D), reading only
+        what holds them: the kept array if it was read before; of a dense array, the boxes of
+        consecutive first-axis values that hold them (:data:`READ_AT_BOX` values each at
+        most, a whole plane of the other axes' span where one is larger); of a sparse one, its
+        stored column (the last value stored for a state, as :meth:`read` takes it; the
+        fill value at the states not integrated)."""
+        flat = np.asarray(flat, np.int64)
+        if name in self._kept:
+            return self._kept[name].reshape(-1)[flat]
+        if name not in self:
+            raise KeyError(name)
+        with self._open(name) as f:
+            try:
+                if name in self._dense:
+                    return _read_dense_at(f[self._dense[name]], flat, self.shape)
+                fill, dtype = self._sparse[name]
+                index = self._integrated_index(f)
+                column = f[self._sparse_group][name]
+                count = min(len(index), column.shape[0])  # a round being appended
+                positions = last_positions(index[:count], flat)
+                values = np.full(len(flat), fill, dtype)
+                found = positions >= 0
+                if found.any():
+                    values[found] = column[:count][positions[found]]
                 return values
             except (KeyError, OSError, RuntimeError, ValueError) as error:
                 where = self._dense.get(name) or f"{self._sparse_group}/{name}"

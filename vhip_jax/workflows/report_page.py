@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vhip_jax.analysis.disagreement_reasons import REASON_WORDS, REASONS, reasons_legend
+
 CROSS_COLUMNS = (
     ("sweep", "sweep"),
     ("differs", "differs from the reference"),
@@ -39,6 +41,8 @@ MEMBER_COLUMNS = (
     "agreement",
     "IoU",
     "disagreeing",
+    "explained",
+    "unexplained",
     "max boundary dist",
     "median boundary dist",
     "time [s]",
@@ -110,7 +114,9 @@ def member_rows(member) -> list[list[str]]:
                 closed,
                 _fmt(entry.get("agreement"), ".4%") if compared else "-",
                 _fmt(entry.get("iou"), ".4f") if compared else "-",
-                str(entry.get("disagreements", "-")),
+                _fmt(entry.get("disagreements")),
+                _explained_cell(entry),
+                _fmt(entry.get("disagreements_unexplained")),
                 _fmt(distance.get("max"), ".3g"),
                 _fmt(distance.get("median"), ".3g"),
                 _fmt(seconds, ".1f"),
@@ -118,6 +124,24 @@ def member_rows(member) -> list[list[str]]:
             ]
         )
     return rows
+
+
+def _explained_cell(entry: dict) -> str:
+    """``"8,815 beyond the horizon, 3,031 singular after a climb"``, ``"0"``, or ``"-"``
+    without a region to compare with."""
+    counts = entry.get("disagreements_explained")
+    if counts is None:
+        return "-"
+    parts = [f"{counts[r]:,} {REASON_WORDS[r]}" for r in REASONS if counts.get(r)]
+    return ", ".join(parts) or "0"
+
+
+def reasons_note(member) -> str | None:
+    """What the explained and unexplained columns mean, where a controller disagrees."""
+    entries = member.comparison["controllers"].values()
+    if not any(e.get("disagreements") for e in entries):
+        return None
+    return reasons_legend(any(e.get("inferred") for e in entries))
 
 
 def refine_note(member) -> str | None:
@@ -239,9 +263,9 @@ def _markdown(members, rows, figures, pairs) -> str:
         ]
         md += ["| " + " | ".join(r) + " |" for r in member_rows(member)]
         md.append("")
-        note = refine_note(member)
-        if note:
-            md += [note, ""]
+        for note in (reasons_note(member), refine_note(member)):
+            if note:
+                md += [note, ""]
     return "\n".join(md)
 
 
@@ -301,9 +325,9 @@ def _html(members, rows, figures, pairs) -> str:
     for index, member in enumerate(members):
         parts.append(f"<h3>{html.escape(_title(index, member))}</h3>")
         parts.append(_table(MEMBER_COLUMNS, member_rows(member)))
-        note = refine_note(member)
-        if note:
-            parts.append(f"<p class=note>{html.escape(note)}</p>")
+        for note in (reasons_note(member), refine_note(member)):
+            if note:
+                parts.append(f"<p class=note>{html.escape(note)}</p>")
     parts.append("</body></html>")
     return "\n".join(parts)
 
