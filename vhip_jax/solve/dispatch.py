@@ -15,6 +15,7 @@ thread-local setting), whatever the process's ``jax_enable_x64``: a float32 swee
 arrays float32 explicitly.
 """
 
+import dataclasses
 import functools
 
 import jax
@@ -23,29 +24,37 @@ import numpy as np
 
 from vhip_jax.core.defaults import LANES_PER_DEVICE
 from vhip_jax.solve.executable_cache import cache_key, load_or_compile
-from vhip_jax.solve.lane_queue import DEFAULT_REFILL_EVERY, DEFAULT_REFILL_LANES, integrate_queue
+from vhip_jax.solve.lane_queue import (
+    DEFAULT_REFILL_EVERY,
+    DEFAULT_REFILL_LANES,
+    integrate_queue_with,
+)
 from vhip_jax.solve.problem import DTYPES
+from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.controllers.plugins import as_controller
 
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 
 
-def _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices):
-    """``(queues (D, capacity, 4), counts (D,), g, z_final) -> results`` of shape
-    ``(D, capacity)``, one queue per device."""
+def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices):
+    """``(queues (D, capacity, 4), counts (D,), g, z_final, numbers) -> results`` of shape
+    ``(D, capacity)``, one queue per device; ``structure`` and ``numbers`` the settings'
+    (:mod:`vhip_jax.solve.run_time_numbers`)."""
     one = functools.partial(
-        integrate_queue,
+        integrate_queue_with,
         controller=controller,
         allow_pulling=allow_pulling,
-        settings=settings,
+        structure=structure,
         lanes=lanes_per_device,
         refill_every=DEFAULT_REFILL_EVERY,
         refill_lanes=DEFAULT_REFILL_LANES,
     )
     # pmap even for one device: the same compiled program for every device count, so that
     # results agree to the last bit (jit and pmap may contract a * b + c differently).
-    return jax.pmap(one, in_axes=(0, 0, None, None), devices=jax.local_devices()[:num_devices])
+    return jax.pmap(
+        one, in_axes=(0, 0, None, None, None), devices=jax.local_devices()[:num_devices]
+    )
 
 
 #: Compiled lane programs kept in memory. Each maps about 750 memory regions, and Linux
@@ -55,21 +64,47 @@ PROGRAMS_KEPT = 16
 
 
 @functools.lru_cache(maxsize=PROGRAMS_KEPT)
-def _queue_program(controller, allow_pulling, settings, lanes_per_device, num_devices):
-    """The compiled :func:`_queue_runner` for its one argument shape: loaded from the
-    executable cache where it was kept (no tracing, no compile), else compiled."""
-    run = _queue_runner(controller, allow_pulling, settings, lanes_per_device, num_devices)
-    dtype = DTYPES[settings.precision]
+def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_devices):
+    """The compiled :func:`_queue_runner` for its one argument shape and the settings'
+    ``structure``: loaded from the executable cache where it was kept (no tracing, no
+    compile), else compiled. The settings' numbers are its last argument."""
+    run = _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices)
+    dtype = DTYPES[structure.precision]
     capacity = QUEUE_DEPTH * lanes_per_device
+    numbers = jax.tree.map(
+        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype),
+        run_time_numbers(_any_numbers(structure), dtype),
+    )
     arguments = (
         jax.ShapeDtypeStruct((num_devices, capacity, 4), dtype),
         jax.ShapeDtypeStruct((num_devices,), jnp.int32),
         jax.ShapeDtypeStruct((), dtype),
         jax.ShapeDtypeStruct((), dtype),
+        numbers,
     )
     devices = jax.local_devices()[:num_devices]
-    key = cache_key(controller, allow_pulling, settings, lanes_per_device, devices, arguments)
+    key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     return load_or_compile(run, arguments, key)
+
+
+def _any_numbers(structure):
+    """Settings of ``structure`` with a number (0) in each of its places: only the shapes
+    and dtypes of their numbers are read."""
+    from vhip_jax.solve.run_time_numbers import RUN_TIME, RunTimeFoot
+
+    def zero(value):
+        return 0 if value is RUN_TIME else value
+
+    return dataclasses.replace(
+        structure,
+        rtol=0.0,
+        atol=0.0,
+        t_max=0.0,
+        max_steps=0,
+        tolerances=type(structure.tolerances)(*map(zero, structure.tolerances)),
+        limits=type(structure.limits)(*map(zero, structure.limits)),
+        foot=RunTimeFoot(0.0, 0.0) if isinstance(structure.foot, RunTimeFoot) else structure.foot,
+    )
 
 
 class PendingStates:
@@ -130,7 +165,9 @@ def dispatch_states(
             f"num_devices = {num_devices}: this process has {available} local JAX device(s); "
             "on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N sets how many"
         )
-    run = _queue_program(controller, allow_pulling, settings, lanes_per_device, num_devices)
+    structure = program_structure(settings)
+    run = _queue_program(controller, allow_pulling, structure, lanes_per_device, num_devices)
+    numbers = run_time_numbers(settings, dtype)
     g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
     capacity = QUEUE_DEPTH * lanes_per_device
     calls = []
@@ -145,7 +182,7 @@ def dispatch_states(
         for d, share in enumerate(shares):
             queues[d, : share.size] = block[share]
         counts = np.array([share.size for share in shares], np.int32)
-        calls.append((start, shares, run(queues, counts, g_, zf_)))
+        calls.append((start, shares, run(queues, counts, g_, zf_, numbers)))
     return PendingStates(len(states), calls)
 
 

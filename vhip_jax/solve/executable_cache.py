@@ -193,7 +193,8 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
         "allow_pulling": allow_pulling,
         "settings": repr(settings),
         "lanes_per_device": lanes_per_device,
-        "arguments": [[list(a.shape), str(a.dtype)] for a in arguments],
+        "arguments": [[list(a.shape), str(a.dtype)] for a in jax.tree.leaves(arguments)],
+        "argument_tree": str(jax.tree.structure(arguments)),
     }
     text = json.dumps(description, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"

@@ -36,6 +36,7 @@ from vhip_jax.solve.problem import (
     trajectory_args,
 )
 from vhip_jax.solve.in_step import reduce_extremum, scan_step
+from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.solver_adapter import pid_adapt, pid_start, previous_float
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
@@ -245,7 +246,7 @@ def _select(mask, new, old):
     return jax.tree.map(one, new, old)
 
 
-_STATIC = ("controller", "allow_pulling", "settings", "lanes", "refill_every", "refill_lanes")
+_STATIC = ("controller", "allow_pulling", "structure", "lanes", "refill_every", "refill_lanes")
 
 
 def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
@@ -282,7 +283,6 @@ def _initial_results(queue, count, g, z_final, parts, controller, block) -> dict
     return jax.lax.fori_loop(0, (count + block - 1) // block, fill, empty)
 
 
-@functools.partial(jax.jit, static_argnames=_STATIC)
 def integrate_queue(
     queue,
     count,
@@ -292,6 +292,41 @@ def integrate_queue(
     controller,
     allow_pulling,
     settings,
+    lanes,
+    refill_every,
+    refill_lanes,
+) -> dict:
+    """Simulate the first ``count`` states of ``queue`` on ``lanes`` vmapped lanes: the
+    compiled :func:`integrate_queue_with` of ``settings``' structure, given its numbers
+    (:mod:`vhip_jax.solve.run_time_numbers`), so that settings differing only in numbers
+    share one compile. Arguments and results as for :func:`integrate_queue_with`, with
+    ``settings`` the whole :class:`SolverSettings`."""
+    return integrate_queue_with(
+        queue,
+        count,
+        g,
+        z_final,
+        run_time_numbers(settings, queue.dtype),
+        controller=controller,
+        allow_pulling=allow_pulling,
+        structure=program_structure(settings),
+        lanes=lanes,
+        refill_every=refill_every,
+        refill_lanes=refill_lanes,
+    )
+
+
+@functools.partial(jax.jit, static_argnames=_STATIC)
+def integrate_queue_with(
+    queue,
+    count,
+    g,
+    z_final,
+    numbers,
+    *,
+    controller,
+    allow_pulling,
+    structure,
     lanes,
     refill_every,
     refill_lanes,
@@ -306,8 +341,12 @@ def integrate_queue(
         count: number of states to simulate (dynamic: one compile per capacity).
         g: gravitational acceleration [m/s^2].
         z_final: desired final height [m].
+        numbers: the settings' numbers (:func:`~vhip_jax.solve.run_time_numbers.
+            run_time_numbers`), given at run time.
         controller: the :class:`vhip_jax.Controller` (static).
-        allow_pulling, settings: as for :func:`vhip_jax.solve.dispatch.simulate_states`.
+        allow_pulling: as for :func:`vhip_jax.solve.dispatch.simulate_states`.
+        structure: the settings' structure (:func:`~vhip_jax.solve.run_time_numbers.
+            program_structure`, static).
         lanes: trajectories integrated side by side.
         refill_every: loop iterations between refills of finished lanes.
         refill_lanes: most lanes refilled at once (the others wait for the next refill).
@@ -324,6 +363,7 @@ def integrate_queue(
             f"lanes, refill_every and refill_lanes must be >= 1, got {lanes}, {refill_every}, "
             f"{refill_lanes}"
         )
+    settings = with_numbers(structure, numbers)
     parts = _parts(controller, allow_pulling, settings)
     capacity = queue.shape[0]
     refill_width = min(refill_lanes, lanes)

@@ -22,6 +22,7 @@ from vhip_jax.solve.problem import (
     trajectory_args,
 )
 from vhip_jax.solve.in_step import scan_step
+from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 from vhip_jax.solve.solver_adapter import pid_start
 
@@ -116,21 +117,25 @@ def simulate_trajectory(
     settings = dataclasses.replace(settings, max_steps=max_points)
     controller = as_controller(controller)
     state0 = jnp.asarray(initial_state, dtype=float)
+    # One program per structure (the step budget, the saved steps' buffer, stays in it).
+    structure = dataclasses.replace(program_structure(settings), max_steps=max_points)
     result = _trajectory_arrays(
         state0,
         jnp.asarray(g, float),
         jnp.asarray(z_final, float),
+        run_time_numbers(settings, state0.dtype),
         controller,
         allow_pulling,
-        settings,
+        structure,
     )
     t, ys, u, leg, r, outcome = (jax.device_get(v) for v in result)
     keep = jnp.isfinite(t)
     return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)), r[keep])
 
 
-@functools.partial(jax.jit, static_argnums=(3, 4, 5))
-def _trajectory_arrays(state0, g, z_final, controller, allow_pulling, settings):
+@functools.partial(jax.jit, static_argnums=(4, 5, 6))
+def _trajectory_arrays(state0, g, z_final, numbers, controller, allow_pulling, structure):
+    settings = dataclasses.replace(with_numbers(structure, numbers), max_steps=structure.max_steps)
     problem = problem_functions(controller, allow_pulling, settings)
     vector_field, _, decide, sample_code, observe = problem
     state0 = start_state(state0)

@@ -1,0 +1,105 @@
+"""The numbers of :class:`SolverSettings` as run-time inputs of one compiled lane program.
+
+What a lane program's code depends on is its *structure*: the method, the precision, the
+in-step samples and vertices, which limits are set (None or not) and whether the foot is a
+point. The *numbers* (``rtol``, ``atol``, ``t_max`` [s], ``max_steps``, the balance
+tolerances, the limits' values and a finite foot's ``heel``, ``toe`` [m]) are arguments of
+the program, so sweeps that differ only in them share one compile (a family over foot
+lengths or force limits, the tests' many small settings).
+
+:func:`program_structure` gives the settings with every number replaced by
+:data:`RUN_TIME` (hashable, the static argument and the executable cache's key);
+:func:`run_time_numbers` the numbers as a pytree of arrays of the program's float dtype
+(``max_steps`` int32); inside the traced program :func:`with_numbers` puts them back, as
+tracers. The arithmetic is the same IEEE arithmetic on the same values: outcomes, step
+counts and float fields are those of a program with the numbers folded in.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from vhip_jax.core.foot import Foot
+from vhip_jax.core.outcomes import BalanceTolerances
+from vhip_jax.solve.settings import SolverSettings
+
+
+class _RunTime:
+    """The placeholder of a number given at run time (one instance: equal and hashable)."""
+
+    def __repr__(self) -> str:
+        return "run_time"
+
+    def __reduce__(self):
+        return "RUN_TIME"
+
+
+#: Stands for every number in a program's structure.
+RUN_TIME = _RunTime()
+
+
+class RunTimeFoot(Foot):
+    """A finite foot whose ``heel`` and ``toe`` [m] are given at run time: never the point
+    foot, whose arithmetic (the ankle as the CoP) is a structure of its own."""
+
+    __slots__ = ()
+
+    @property
+    def is_point(self) -> bool:
+        return False
+
+
+def program_structure(settings: SolverSettings) -> SolverSettings:
+    """``settings`` with every number replaced by :data:`RUN_TIME` (what selects a program)."""
+    limits = settings.limits._replace(
+        **{name: RUN_TIME for name, value in settings.limits._asdict().items() if value is not None}
+    )
+    foot = settings.foot if settings.foot.is_point else RunTimeFoot(RUN_TIME, RUN_TIME)
+    return dataclasses.replace(
+        settings,
+        rtol=RUN_TIME,
+        atol=RUN_TIME,
+        t_max=RUN_TIME,
+        max_steps=RUN_TIME,
+        tolerances=BalanceTolerances(*[RUN_TIME] * len(BalanceTolerances._fields)),
+        limits=limits,
+        foot=foot,
+    )
+
+
+def run_time_numbers(settings: SolverSettings, dtype) -> dict:
+    """The numbers of ``settings`` as arrays of the float ``dtype`` of the program (its
+    precision), ``max_steps`` as int32: the run-time argument of :func:`with_numbers`."""
+
+    def number(value):
+        return np.asarray(value, dtype)
+
+    foot = settings.foot
+    return {
+        "rtol": number(settings.rtol),
+        "atol": number(settings.atol),
+        "t_max": number(settings.t_max),
+        "max_steps": np.asarray(settings.max_steps, np.int32),
+        "tolerances": tuple(number(value) for value in settings.tolerances),
+        "limits": {
+            name: number(value)
+            for name, value in settings.limits._asdict().items()
+            if value is not None
+        },
+        "foot": None if foot.is_point else (number(foot.heel), number(foot.toe)),
+    }
+
+
+def with_numbers(structure: SolverSettings, numbers: dict) -> SolverSettings:
+    """The settings of a program's structure with its numbers (tracers, inside the program)."""
+    foot = structure.foot if numbers["foot"] is None else RunTimeFoot(*numbers["foot"])
+    return dataclasses.replace(
+        structure,
+        rtol=numbers["rtol"],
+        atol=numbers["atol"],
+        t_max=numbers["t_max"],
+        max_steps=numbers["max_steps"],
+        tolerances=BalanceTolerances(*numbers["tolerances"]),
+        limits=structure.limits._replace(**numbers["limits"]),
+        foot=foot,
+    )
