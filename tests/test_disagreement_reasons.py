@@ -1,11 +1,14 @@
 """Every disagreement between a map and its closed form gets a reason from its own
 trajectory (:mod:`vhip_jax.analysis.disagreement_reasons`): near ``x0 = 0`` the horizon
 explains them all, a closed form shifted by 5 % leaves real mismatches unexplained, the
-limits explain what they remove."""
+limits explain what they remove, and the figures draw the explained ones as their own thin
+class, keeping crosses for the rest."""
 
 import h5py
 import numpy as np
 import pytest
+from matplotlib.colors import same_color, to_rgb
+from matplotlib.lines import Line2D
 
 import vhip_jax
 from vhip_jax.analysis.disagreement_reasons import (
@@ -20,6 +23,8 @@ from vhip_jax.analysis.disagreement_reasons import (
 )
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES, Outcome
+from vhip_jax.plotting import fig5_figure, fig6_figure, limits_panels, roa_figures, style
+from vhip_jax.plotting.style import EXPLAINED_COLOR
 
 from helpers import G, Z_FINAL, config_text
 
@@ -188,3 +193,104 @@ def test_read_at_reads_the_fields_at_some_states(near_foot, rng):
         for field in ("outcome", "max_z", "t_end", "num_steps"):
             fresh = vhip_jax.read_result_file(path).controller("orbital_energy").fields
             np.testing.assert_array_equal(fresh.read_at(field, flat), data[field].ravel()[flat])
+
+
+def marks(fig, marker, color=None) -> int:
+    """Points drawn with ``marker`` (in ``color``) on the figure's axes."""
+    return sum(
+        len(line.get_xdata())
+        for ax in fig.axes
+        for line in ax.get_lines()
+        if line.get_marker() == marker and (color is None or same_color(line.get_color(), color))
+    )
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures Fig 6 draws (and its limits panels), kept as they are saved."""
+    figures = []
+    for module in (fig6_figure, limits_panels):
+        monkeypatch.setattr(module, "save_figure", drawn_saver(figures))
+    return figures
+
+
+def legend(fig) -> list:
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    return [text.get_text() for item in legends for text in item.get_texts()]
+
+
+def test_the_figure_draws_the_explained_apart_and_crosses_the_rest(near_foot, tmp_path, drawn):
+    full, refined = near_foot
+    flipped = tmp_path / "flipped.h5"  # a real mismatch at two states: crossed
+    flipped.write_bytes(full.read_bytes())
+    with h5py.File(flipped, "r+") as f:
+        values = f["closed_form/orbital_energy_25"]
+        values[0, 0, :2, 0] = 1 - values[0, 0, :2, 0]
+    for path in (full, refined, flipped):
+        result = vhip_jax.read_result_file(path)
+        roa_figures.plot_result(result, "fig6", tmp_path / f"{path.stem}.png")
+        fig = drawn[-1]
+        labels = " | ".join(legend(fig))
+        explained = unexplained = 0
+        for name in LAWS:
+            entry = entries(path)[name]
+            reasons = entry["disagreements_explained"]
+            head = f"{name} vs {result.controller(name).closed_form} disagree"
+            words = f"beyond the horizon {reasons[HORIZON]:,}"
+            assert f"{head}, explained (" in labels and words in labels
+            count = entry["disagreements_unexplained"]
+            assert f"{head}, unexplained: {count} state" in labels
+            explained += sum(reasons.values())
+            unexplained += count
+        assert marks(fig, "o", EXPLAINED_COLOR) == explained
+        assert marks(fig, "x") == unexplained
+        handles = [h for h in fig.legends[0].legend_handles if isinstance(h, Line2D)]
+        assert any(h.get_color() == EXPLAINED_COLOR for h in handles)
+
+
+def test_the_figure_crosses_a_real_mismatch(plane, tmp_path, drawn):
+    copy = tmp_path / "shifted.h5"
+    copy.write_bytes(plane.read_bytes())
+    with h5py.File(copy, "r+") as f:
+        values = f["closed_form/orbital_energy_25"]
+        values[...] = np.roll(values[()], 1, axis=2)  # one xd0 step up: the boundary moves
+    entry = entries(copy)["orbital_energy"]
+    assert entry["disagreements_unexplained"] > 0
+    roa_figures.plot_result(vhip_jax.read_result_file(copy), "fig6", tmp_path / "s.png")
+    fig = drawn[-1]
+    assert marks(fig, "x") == entry["disagreements_unexplained"]
+    assert marks(fig, "o", EXPLAINED_COLOR) == sum(entry["disagreements_explained"].values())
+
+
+def test_fig5_dots_the_explained_in_3d_and_on_its_z0_slices(tmp_path, drawn, monkeypatch):
+    """Fig 5 near the foot, at three z0: the explained disagreements are dots in 3D and on
+    each z0 slice, none crossed."""
+    monkeypatch.setattr(fig5_figure, "save_figure", drawn_saver(drawn))
+    path = sweep(tmp_path, "fig5", ["orbital_energy"], grid={**NEAR_FOOT, "z0": (0.9, 1.1, 3)})
+    entry = entries(path)["orbital_energy"]
+    explained = sum(entry["disagreements_explained"].values())
+    assert explained > 0 and entry["disagreements_unexplained"] == 0
+    roa_figures.plot_result(vhip_jax.read_result_file(path), "fig5", tmp_path / "fig5.png")
+    fig = drawn[-1]
+    three_d, plane_ax = fig.axes
+    dots = [c for c in three_d.collections if c.get_offsets().shape[0] and is_explained(c)]
+    assert sum(len(c.get_offsets()) for c in dots) == explained
+    assert marks(fig, "o", EXPLAINED_COLOR) == explained  # every z0 value is a slice here
+    assert marks(fig, "x") == 0
+    labels = " | ".join(legend(fig))
+    assert "disagreement, explained (" in labels and "of them explained)" in labels
+
+
+def drawn_saver(figures):
+    save = style.save_figure
+
+    def keep(fig, output):
+        figures.append(fig)
+        return save(fig, output)
+
+    return keep
+
+
+def is_explained(collection) -> bool:
+    colors = collection.get_facecolor()
+    return len(colors) > 0 and np.allclose(colors[0][:3], to_rgb(EXPLAINED_COLOR))

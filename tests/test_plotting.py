@@ -11,6 +11,7 @@ from matplotlib.patches import Patch
 
 import vhip_jax
 from helpers import G, config_text, small_config
+from vhip_jax.analysis.disagreement_reasons import LABELS, UNEXPLAINED, disagreement_reasons
 from vhip_jax.cli import main, plot_commands
 from vhip_jax.cli.types import parse_fix
 from vhip_jax.core.grid_slice import FixedShownAxisError, UnfixedAxisError
@@ -361,14 +362,17 @@ def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path,
         closed = plane(result.closed_form[data.closed_form]).astype(bool)
         outcome = plane(data["outcome"])
         removed = closed & np.isin(outcome, limit_codes)
-        unexplained = (balanced != closed) & ~removed & (outcome >= 0)
+        # Crossed: the disagreements no reason explains (the removed ones have the limits).
+        codes = plane(disagreement_reasons(result, name).grid())
+        unexplained = codes == LABELS.index(UNEXPLAINED)
+        assert not (unexplained & removed).any()
         removed_total += int(removed.sum())
         unexplained_total += int(unexplained.sum())
         assert f"{name}, simulated: balanced ({int(balanced.sum())} state" in " | ".join(labels)
         removed_labels = [t for t in labels if t.startswith(f"{name}: removed by the limits (")]
         assert len(removed_labels) == 1
         assert removed_labels[0].startswith(f"{name}: removed by the limits ({int(removed.sum())} ")
-        what = f"{name} vs {data.closed_form} disagree, not explained by the limits: "
+        what = f"{name} vs {data.closed_form} disagree, unexplained: "
         assert [t for t in labels if t.startswith(what)] == [
             what + ("1 state" if unexplained.sum() == 1 else f"{int(unexplained.sum())} states")
         ]
@@ -531,7 +535,10 @@ def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_fo
         ("lip_capture", band, "capture_band"),
     ):
         count = int((balanced[name] != reference).sum())
-        assert f"{name} vs {form} disagree: {count} state" in " | ".join(labels)
+        reasons = disagreement_reasons(result, name)
+        assert reasons.explained + reasons.unexplained == count
+        what = f"{name} vs {form} disagree, unexplained: {reasons.unexplained} state"
+        assert what in " | ".join(labels)
 
 
 def test_fig6_with_a_foot_under_limits_names_the_foot(tmp_path, drawn):

@@ -10,7 +10,13 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from vhip_jax.closed_forms import REGION
-from vhip_jax.plotting.closed_form_comparison import draw_disagreement
+from vhip_jax.plotting.closed_form_comparison import (
+    UNEXPLAINED_CODE,
+    draw_disagreement,
+    explained_handle,
+    explained_mask,
+    reason_codes,
+)
 from vhip_jax.plotting.plane_drawing import (
     completeness_note,
     default_controller,
@@ -23,6 +29,8 @@ from vhip_jax.plotting.plane_drawing import (
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import (
     AXIS_SYMBOLS,
+    EXPLAINED_COLOR,
+    EXPLAINED_MARKERSIZE,
     axis_label,
     check_output_path,
     save_figure,
@@ -62,11 +70,16 @@ def plot_fig5(result, output, *, controller=None, fixed=None, view=None) -> Path
     ax = fig.add_subplot(grid[0], projection="3d", computed_zorder=False)
     handles = _draw_simulated_surface(ax, axes, balanced, name, line_color(result, name))
     pairing = result.paired_closed_form(name)
+    codes = None  # the disagreements' reasons in the window (x0, xd0, z0)
     if pairing is not None and pairing[0].kind == REGION:
         form, values = pairing
         if form.ratio_threshold is not None:
             handles += _draw_closed_form_surface(ax, result, window, axes, form)
-        count = _draw_disagreement_3d(ax, result, window, axes, name, values)
+        codes = window.take(reason_codes(result, name))
+        codes = np.where(window.take(result.controller(name).computed), codes, -1)
+        count = _draw_disagreement_3d(ax, axes, codes)
+        head = f"{name} vs {form.name} disagree"
+        handles += explained_handle(head, codes)
         handles.append(
             Line2D(
                 [],
@@ -75,7 +88,7 @@ def plot_fig5(result, output, *, controller=None, fixed=None, view=None) -> Path
                 marker="x",
                 linestyle="",
                 markeredgewidth=1.5,
-                label=f"{name} vs {form.name} disagree: {states_text(count)}",
+                label=f"{head}, unexplained: {states_text(count)}",
             )
         )
     window.apply_limits(ax)
@@ -93,7 +106,7 @@ def plot_fig5(result, output, *, controller=None, fixed=None, view=None) -> Path
         title=legend_title(window),
         title_fontsize=8,
     )
-    _draw_z0_slices(fig.add_subplot(grid[1]), result, window, axes, name, balanced)
+    _draw_z0_slices(fig.add_subplot(grid[1]), result, window, axes, name, balanced, codes)
     fig.suptitle(
         f"{name}: states from which balance is achieved, {cut.describe()}\n"
         f"{model_text(result)}" + completeness_note(result),
@@ -107,9 +120,10 @@ def z0_slice_indices(z0, count: int = Z0_SLICES) -> list:
     return sorted({int(round(v)) for v in np.linspace(0, len(z0) - 1, min(count, len(z0)))})
 
 
-def _draw_z0_slices(ax, result, window, axes, name, balanced) -> None:
+def _draw_z0_slices(ax, result, window, axes, name, balanced, codes) -> None:
     """The 2D panel of Fig 5: the ``(x0, xd0)`` plane at a few ``z0``, one colour each, in
-    ``window`` (a :class:`vhip_jax.plotting.view.PlaneWindow`; ``axes``: its grid values)."""
+    ``window`` (a :class:`vhip_jax.plotting.view.PlaneWindow`; ``axes``: its grid values;
+    ``codes``: the disagreements' reasons there, None without a region to compare with)."""
     x0, xd0, z0 = axes["x0"], axes["xd0"], axes["z0"]
     boundary = simulated_boundary(balanced, x0, xd0)
     data = result.controller(name)
@@ -132,10 +146,13 @@ def _draw_z0_slices(ax, result, window, axes, name, balanced) -> None:
                 ax.plot(x0, ratio * x0, "--", color=color, linewidth=1.2)
             else:
                 draw_level(ax, x0, xd0, closed[:, :, k], 0.5, color, "--")
+            explained = explained_mask(codes[:, :, k])
             count = draw_disagreement(
-                ax, x0, xd0, balanced[:, :, k], closed[:, :, k], color, computed[:, :, k]
+                ax, x0, xd0, balanced[:, :, k], closed[:, :, k], color, computed[:, :, k], explained
             )
-            label += f" ({states_text(count)} disagree)"
+            shown = int(explained.sum())
+            label += f" ({states_text(count + shown)} disagree"
+            label += f", {shown:,} of them explained)" if shown else ")"
         handles.append(Line2D([], [], color=color, linewidth=2.5, label=label))
     handles.append(
         Line2D([], [], color="0.2", marker="o", markersize=2.5, label=f"{name}, simulated boundary")
@@ -144,6 +161,8 @@ def _draw_z0_slices(ax, result, window, axes, name, balanced) -> None:
         handles.append(
             Line2D([], [], color="0.2", linestyle="--", label=f"closed form {form.equation}")
         )
+        shown = np.isin(np.arange(axes["z0"].size), indices)[None, None, :]
+        handles += explained_handle("disagreement", np.where(shown, codes, -1))
         handles.append(
             Line2D(
                 [],
@@ -152,7 +171,9 @@ def _draw_z0_slices(ax, result, window, axes, name, balanced) -> None:
                 marker="x",
                 linestyle="",
                 markeredgewidth=1.5,
-                label="disagreement (colour of its z0)".replace("z0", AXIS_SYMBOLS["z0"]),
+                label="disagreement, unexplained (colour of its z0)".replace(
+                    "z0", AXIS_SYMBOLS["z0"]
+                ),
             )
         )
     dress_plane(ax, x0, xd0, window)
@@ -237,12 +258,23 @@ def _draw_closed_form_surface(ax, result, window, axes, form) -> list:
     ]
 
 
-def _draw_disagreement_3d(ax, result, window, axes, name, values) -> int:
-    """Red ``x`` markers where the simulated map and the closed form disagree, in
-    ``window`` (``axes``: its grid values)."""
-    simulated = window.take(result.controller(name)["balanced"]).astype(bool)
-    closed = window.take(values).astype(bool)
-    i, j, k = np.nonzero((simulated != closed) & window.take(result.controller(name).computed))
+def _draw_disagreement_3d(ax, axes, codes) -> int:
+    """Small light dots at the explained disagreements and red ``x`` markers at the
+    unexplained ones of ``codes`` (the window's reason codes, ``axes``: its grid values);
+    returns the count of ``x`` markers."""
+    i, j, k = np.nonzero(explained_mask(codes))
+    if len(i):
+        ax.scatter(
+            axes["x0"][i],
+            axes["xd0"][j],
+            axes["z0"][k],
+            marker="o",
+            color=EXPLAINED_COLOR,
+            s=EXPLAINED_MARKERSIZE**2,
+            linewidths=0,
+            zorder=3,
+        )
+    i, j, k = np.nonzero(codes == UNEXPLAINED_CODE)
     if len(i):
         ax.scatter(
             axes["x0"][i], axes["xd0"][j], axes["z0"][k], marker="x", color="red", s=20, zorder=3

@@ -28,6 +28,12 @@ TITLE_MARGIN = 3.0
 REGION_COLORS = ("#fd8d3c", "#9ecae1", "tab:green", "#bcbddc", "#fdd0a2", "#c7e9c0", "#d9d9d9")
 #: Line and marker colours, in the same order.
 LINE_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive")
+#: Colour of the disagreements explained by their own trajectories
+#: (:mod:`vhip_jax.analysis.disagreement_reasons`), the same in every figure: small, light
+#: dots, so that a numerical edge does not read as a wall of crosses.
+EXPLAINED_COLOR = "#7f7f7f"
+#: Marker size of an explained disagreement [pt].
+EXPLAINED_MARKERSIZE = 2.0
 #: Opacity of a filled simulated region.
 FILL_ALPHA = 0.55
 
