@@ -47,7 +47,9 @@ def stored_mask(path, name):
 def test_a_refined_file_reads_as_dense_arrays_nan_where_inferred(files):
     refined, full = files
     result, reference = vhip_jax.read_result_file(refined), vhip_jax.read_result_file(full)
-    assert result.refined and result.refine == {"coarse": 8, "audit": 0.002, "audit_rounds": 3}
+    checks = dict(closed_form_check=True, follow_errors=True, mirror_check=True, zero_lines=True)
+    assert result.refined
+    assert result.refine == {"coarse": 8, "audit": 0.002, "audit_rounds": 3, **checks}
     for name in CONTROLLERS:
         data, want = result.controller(name), reference.controller(name)
         assert data.refined and list(data.fields) == list(want.fields)
@@ -168,25 +170,67 @@ def test_info_gives_the_integrated_share_and_the_audit(files, capsys):
     assert "chunks" in text and "integrated" not in text and "audit" not in text
 
 
-def test_info_on_an_unfinished_refined_sweep_gives_its_round(files, tmp_path, capsys):
-    """A refined sweep stopped after its third round (as the file is while it runs: the
-    dense outcome written only at the end)."""
-    copy = tmp_path / "stopped.h5"
-    copy.write_bytes(files[0].read_bytes())
-    with h5py.File(copy, "r+") as f:
+def stopped_copy(source, target, rounds=3, columns=True):
+    """``source`` as a refined sweep's file is while it runs, after ``rounds`` rounds: the
+    dense outcome and balanced not written yet, the chunks not done, the integrated columns
+    and the round table holding those rounds only (``columns`` False: as files of versions
+    that did not repeat outcome and balanced in the columns)."""
+    target.write_bytes(source.read_bytes())
+    with h5py.File(target, "r+") as f:
         f.attrs["complete"] = False
         for name in CONTROLLERS:
             f[name]["outcome"][...] = NOT_COMPUTED
+            f[name]["balanced"][...] = 0
+            f["sweep_progress"][name][...] = 0
             for key in ("refine_audit", "refine_integrated"):
                 del f[name].attrs[key]
-            f["sweep_progress/refine"][name]["rounds"].resize((3, 4))
+            table = f["sweep_progress/refine"][name]["rounds"]
+            table.resize((rounds, 4))
+            states = int(table[:, 2].sum())
+            integrated = f[name]["integrated"]
+            for key in list(integrated):
+                if not columns and key in ("outcome", "balanced"):
+                    del integrated[key]
+                else:
+                    integrated[key].resize((states,))
+    return target
+
+
+def test_info_on_an_unfinished_refined_sweep_gives_its_round(files, tmp_path, capsys):
+    """A refined sweep stopped after its third round."""
+    copy = stopped_copy(files[0], tmp_path / "stopped.h5")
     result = vhip_jax.read_result_file(copy)
     assert result.controller("clipped").refine is None
     assert main(["info", str(copy)]) == 0
     text = capsys.readouterr().out
     assert "INCOMPLETE, refinement round 3 under way (round 2 written last: " in text
     assert "clipped: round 2 (refine) written last, integrated " in text
-    assert "outcomes: written when the refinement ends" in text and "chunks" not in text
+    assert "outcomes of the integrated states so far:" in text and "chunks" not in text
+    old = stopped_copy(files[0], tmp_path / "old.h5", columns=False)
+    assert main(["info", str(old)]) == 0
+    assert "outcomes: written when the refinement ends" in capsys.readouterr().out
+
+
+def test_compare_on_a_running_refined_sweep_counts_its_integrated_states(files, tmp_path, capsys):
+    copy = stopped_copy(files[0], tmp_path / "running.h5")
+    result = vhip_jax.read_result_file(copy)
+    assert main(["compare", str(copy), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["complete"] is False
+    finished = vhip_jax.read_result_file(files[0])
+    for name, entry in report["controllers"].items():
+        data = result.controller(name)
+        assert 0 < entry["computed"] == entry["integrated"] == data.integrated < STATES
+        assert entry["inferred"] == 0 and np.isfinite(entry["agreement"])
+        # The states integrated so far hold the outcomes the finished sweep gives them.
+        mask = data.simulated
+        np.testing.assert_array_equal(
+            data["outcome"][mask], finished.controller(name)["outcome"][mask]
+        )
+        assert (data["outcome"][~mask] == NOT_COMPUTED).all()
+    assert main(["compare", str(copy)]) == 0
+    text = capsys.readouterr().out
+    assert "The sweep is running: counts over the states integrated so far" in text
 
 
 def test_compare_counts_every_state_and_says_how_many_were_inferred(files, capsys):

@@ -134,7 +134,9 @@ def controller_comparison(result, name: str) -> dict:
 def compare_result(result) -> dict:
     """Every comparison number of a result file under stable keys (``vhip-roa compare --json``).
 
-    Keys: ``file``, ``complete``, ``grid_shape``, ``g``, ``z_final``, ``allow_pulling`` and
+    Keys: ``file``, ``complete``, ``refined`` (boundary-adaptive; while it runs its counts
+    are over the states integrated so far), ``grid_shape``, ``g``, ``z_final``,
+    ``allow_pulling`` and
     ``controllers``: per controller ``description``, ``reference`` (built-in name or
     plug-in import path), ``closed_form`` (name or None) and ``closed_form_kind``
     (``"region"``, ``"line"`` or None), ``states``, ``computed`` (states with an outcome so
@@ -160,6 +162,7 @@ def compare_result(result) -> dict:
     return {
         "file": str(result.path),
         "complete": result.complete,
+        "refined": bool(result.refined),
         "grid_shape": list(result.grid.shape),
         "g": result.g,
         "z_final": result.z_final,
@@ -248,6 +251,13 @@ def comparison_markdown(report: dict) -> str:
     inferred = inferred_lines(report["controllers"])
     if inferred:
         lines += ["", *inferred]
+    if not report["complete"]:
+        counted = (
+            "the states integrated so far; the refinement infers the others when it ends"
+            if report.get("refined")
+            else "the states computed so far"
+        )
+        lines += ["", f"The sweep is running: counts over {counted}."]
     names = [o.name for o in Outcome]
     if any(NOT_COMPUTED_NAME in e["outcome_counts"] for e in report["controllers"].values()):
         names.append(NOT_COMPUTED_NAME)

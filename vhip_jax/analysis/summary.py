@@ -7,6 +7,7 @@ from vhip_jax.analysis.comparison import compare_result
 from vhip_jax.analysis.disagreement_reasons import reasons_text
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
 from vhip_jax.core.grid import AXIS_NAMES, AXIS_UNITS
+from vhip_jax.core.outcomes import NOT_COMPUTED_NAME
 
 
 def _field_range(name, values, known) -> str:
@@ -211,7 +212,14 @@ def describe(result) -> str:
         if data.refined and not entry["computed"]:
             lines.append("  outcomes: written when the refinement ends")
         else:
-            lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
+            # A running refined sweep: its integrated states' (the rest is not known yet).
+            known = {k: v for k, v in counts.items() if v and k != NOT_COMPUTED_NAME}
+            what = (
+                "outcomes of the integrated states so far"
+                if data.refined and not result.complete
+                else "outcomes"
+            )
+            lines.append(f"  {what}: " + ", ".join(f"{k} {v}" for k, v in known.items()))
         # The fields beside the outcome are known at the integrated states only.
         known = data.simulated if data.refined else data.computed
         ranges = [_range_of(data, field, known) for field in data.fields]

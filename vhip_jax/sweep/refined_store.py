@@ -121,7 +121,7 @@ class RefinedStore(ResultStore):
         with self._io("writing"):
             group = self._file[name][INTEGRATED_GROUP]
             _append(group["index"], np.asarray(indices, np.int64))
-            for field in SPARSE_FIELDS:
+            for field in (*REQUIRED_FIELDS, *SPARSE_FIELDS):
                 _append(group[field], arrays[field])
             table = self._file[PROGRESS_GROUP][REFINE_GROUP][name]
             row = [round_number, REFINE_PHASES.index(phase), len(indices), seconds]

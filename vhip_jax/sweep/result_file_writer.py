@@ -120,15 +120,12 @@ def _integrated_fields(group, config, scales) -> None:
     sparse.attrs["description"] = (
         "fields of the integrated states: index is the C-order flat index into the grid "
         "(x0, z0, xd0, zd0); every other dataset holds one value per index. At inferred "
-        "states the float fields read as NaN."
+        "states the float fields read as NaN. outcome and balanced repeat the dense arrays "
+        "at the integrated states, so that a reader of a running sweep has them."
     )
     for name, dtype, units, long_name in [
         ("index", "i8", "1", "C-order flat index of the integrated state"),
-        *[
-            (f.name, f.dtype, f.units, f.long_name)
-            for f in RESULT_FIELDS
-            if f.name not in REQUIRED_FIELDS
-        ],
+        *[(f.name, f.dtype, f.units, f.long_name) for f in RESULT_FIELDS],
     ]:
         column = sparse.create_dataset(
             name,

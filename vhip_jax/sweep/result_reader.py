@@ -583,14 +583,19 @@ def _pairing(group) -> str | None:
     return _text(group.attrs.get("closed_form", "")) or None
 
 
-def _group_arrays(group, path, shape) -> LazyArrays:
+def _group_arrays(group, path, shape, done: bool = True) -> LazyArrays:
     """The fields of a controller's group, read when asked for: one dense dataset per
     field (the known fields first, then any other), and for a boundary-adaptive sweep the
     columns of ``integrated`` (the mask ``simulated`` is :attr:`ControllerResult.simulated`,
-    not a field)."""
+    not a field). While a boundary-adaptive sweep runs (``done`` False), its dense
+    ``outcome`` and ``balanced`` are not written yet: they read from their columns, at the
+    states integrated so far (files of versions that did not keep the columns: the dense
+    arrays, not computed anywhere)."""
     sparse_group = group.get(INTEGRATED_GROUP)
     refined = isinstance(sparse_group, h5py.Group) and "index" in sparse_group
     skip = {SIMULATED} if refined else set()
+    if refined and not done and all(f in sparse_group for f in REQUIRED_FIELDS):
+        skip |= set(REQUIRED_FIELDS)
     dense = {
         key: group[key].name
         for key in dict.fromkeys([*FIELDS_BY_NAME, *group])
@@ -648,7 +653,8 @@ def _read_controller(f, path, name, progress, shape) -> ControllerResult:
             f"{str(path)!r}: controller {name!r} lacks {', '.join(missing)}; the file is "
             "damaged or not a vhip_jax result file"
         )
-    fields = _group_arrays(group, path, shape)
+    done = progress.get(name)
+    fields = _group_arrays(group, path, shape, done is None or bool(np.all(done)))
     refined = fields.refined
     audit, rounds = _refine_record(f, group, name) if refined else (None, None)
     seconds = f.get(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")
