@@ -41,6 +41,35 @@ import pytest  # noqa: E402
 jax.devices()
 
 
+#: The slowest test files, longest first (their summed durations in a full run of
+#: 2026-12-21). pytest-xdist's ``loadfile`` deals whole files out in collection order, so
+#: these go first and the last minutes do not run on one worker while the other idles.
+LONGEST_FIRST = (
+    "test_plotting.py",
+    "test_refined_sweep.py",
+    "test_paper_and_report.py",
+    "test_lane_queue.py",
+    "test_controller_plugins.py",
+    "test_limits.py",
+    "test_foot_trajectories.py",
+    "test_resume_and_invariance.py",
+    "test_numba_baseline.py",
+    "test_executable_cache.py",
+    "test_finite_foot.py",
+    "test_mirror_symmetry.py",
+    "test_disagreement_reasons.py",
+    "test_cop_height_law.py",
+    "test_report_differences.py",
+    "test_cli.py",
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: number for number, name in enumerate(LONGEST_FIRST)}
+    # A stable sort: the tests of a file keep their order.
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 def pytest_unconfigure(config):
     if _CACHE_OWNER:
         shutil.rmtree(os.environ["VHIP_JAX_TEST_CACHE"], ignore_errors=True)
