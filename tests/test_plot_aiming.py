@@ -91,8 +91,10 @@ def test_xlim_ylim_zoom_and_draw_only_the_window(path, tmp_path, drawn):
     # The legend counts what is drawn, and says so.
     legend = legend_of(drawn[-1])
     assert legend.get_title().get_text() == WINDOW_COUNTS
-    outcomes = [re.fullmatch(r"[A-Z_]+ \((\d+)\)", t.get_text()) for t in legend.get_texts()]
-    assert sum(int(m.group(1)) for m in outcomes if m) == cells.get_array().size
+    outcomes = [
+        re.fullmatch(r"[A-Z_]+ \(([\d,]+) states?\)", t.get_text()) for t in legend.get_texts()
+    ]
+    assert sum(int(m.group(1).replace(",", "")) for m in outcomes if m) == cells.get_array().size
 
     assert plot(path, out, "--figure", "fig6", "--xlim", "-0.2:0", "--ylim", "0:1.5") == 0
     (ax,) = drawn[-1].axes

@@ -14,6 +14,8 @@ from helpers import G, config_text, small_config
 from vhip_jax.analysis.disagreement_reasons import LABELS, UNEXPLAINED, disagreement_reasons
 from vhip_jax.cli import main, plot_commands
 from vhip_jax.cli.types import parse_fix
+from vhip_jax.closed_forms import CLOSED_FORMS
+from vhip_jax.controllers import display_name
 from vhip_jax.core.grid_slice import FixedShownAxisError, UnfixedAxisError
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES
 from vhip_jax.plotting import (
@@ -309,10 +311,11 @@ def test_fig6_regions_do_not_overlap_and_each_colour_is_in_the_legend(result_pat
     orbital = result.controller("orbital_energy")["balanced"][:, k, :, 0].astype(bool)
     clipped = result.controller("clipped")["balanced"][:, k, :, 0].astype(bool)
     labels = legend_labels(fig)
-    both = f"simulated: balanced by orbital_energy and clipped ({int((orbital & clipped).sum())} "
-    only = (
-        f"simulated: balanced by clipped, not by orbital_energy ({int((clipped & ~orbital).sum())} "
-    )
+    # In words: the laws' display names, no registry key.
+    both = "simulated: balanced by orbital energy and clipped orbital energy "
+    both += f"({int((orbital & clipped).sum())} "
+    only = "simulated: balanced by clipped orbital energy, not by orbital energy "
+    only += f"({int((clipped & ~orbital).sum())} "
     assert any(label.startswith(both) for label in labels), labels
     assert any(label.startswith(only) for label in labels), labels
     assert covered.sum() == int((orbital | clipped).sum())
@@ -368,11 +371,15 @@ def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path,
         assert not (unexplained & removed).any()
         removed_total += int(removed.sum())
         unexplained_total += int(unexplained.sum())
-        assert f"{name}, simulated: balanced ({int(balanced.sum())} state" in " | ".join(labels)
-        removed_labels = [t for t in labels if t.startswith(f"{name}: removed by the limits (")]
+        words = display_name(name)
+        assert f"{words}, simulated: balanced ({int(balanced.sum())} state" in " | ".join(labels)
+        removed_labels = [t for t in labels if t.startswith(f"{words}: removed by the limits (")]
         assert len(removed_labels) == 1
-        assert removed_labels[0].startswith(f"{name}: removed by the limits ({int(removed.sum())} ")
-        what = f"{name} vs {data.closed_form} disagree, unexplained: "
+        assert removed_labels[0].startswith(
+            f"{words}: removed by the limits ({int(removed.sum())} "
+        )
+        equation = CLOSED_FORMS[data.closed_form].equation
+        what = f"{words} vs {equation} disagree, unexplained: "
         assert [t for t in labels if t.startswith(what)] == [
             what + ("1 state" if unexplained.sum() == 1 else f"{int(unexplained.sum())} states")
         ]
@@ -499,12 +506,14 @@ def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_fo
     assert 0 < band.sum() < shifted.sum() and point.sum() > 0
     (band_label,) = [t for t in labels if t.startswith("capture band:")]
     assert f"$h$ = 0.1 m, $t$ = 0.1 m ({int(band.sum())} states)" in band_label
-    assert f"orbital energy about r*, (25) shifted ({int(shifted.sum())} states)" in labels
-    assert f"orbital energy, closed form (25) ({int(point.sum())} states)" in labels
+    shifted_words = "(25) shifted: orbital energy's region about the CoP $r^*$"
+    assert f"{shifted_words} ({int(shifted.sum())} states)" in labels
+    assert f"(25): orbital energy's region ({int(point.sum())} states)" in labels
     # The best constant CoP is (25) about r* on this plane (z0 = zf, zd0 = 0).
-    assert f"orbital energy, best constant CoP, (25) union ({int(shifted.sum())} states)" in labels
+    union_words = "(25) union: orbital energy's region at the best constant CoP"
+    assert f"{union_words} ({int(shifted.sum())} states)" in labels
     # The closed forms no drawn controller is compared with are left out.
-    assert not any(t.startswith(("clipped, closed form", "LIP line (15)")) for t in labels)
+    assert not any(t.startswith(("(5), (7):", "(15):")) for t in labels)
     # The band's edges: the capture point at the heel and at the toe.
     edges = [
         line
@@ -526,7 +535,7 @@ def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_fo
     everything = (
         balanced["orbital_energy"] & balanced["orbital_energy_cop"] & balanced["lip_capture"]
     )
-    label = "simulated: balanced by orbital_energy, orbital_energy_cop and lip_capture"
+    label = "simulated: balanced by orbital energy, orbital energy about r* and capture-point LIP"
     assert f"{label} ({int(everything.sum())} states)" in labels
     # Each controller against its closed form, by hand.
     for name, reference, form in (
@@ -537,7 +546,8 @@ def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_fo
         count = int((balanced[name] != reference).sum())
         reasons = disagreement_reasons(result, name)
         assert reasons.explained + reasons.unexplained == count
-        what = f"{name} vs {form} disagree, unexplained: {reasons.unexplained} state"
+        head = f"{display_name(name)} vs {CLOSED_FORMS[form].equation} disagree"
+        what = f"{head}, unexplained: {reasons.unexplained} state"
         assert what in " | ".join(labels)
 
 
@@ -574,26 +584,27 @@ def test_foot_family_figure_draws_shares_against_foot_length(foot_family, tmp_pa
     for name in FOOT_CONTROLLERS:
         balanced = {h: plane(results[h].controller(name)["balanced"]) == 1 for h in HALF_LENGTHS}
         np.testing.assert_allclose(
-            curve(share, name), [100 * balanced[h].sum() / states for h in HALF_LENGTHS]
+            curve(share, display_name(name)),
+            [100 * balanced[h].sum() / states for h in HALF_LENGTHS],
         )
         if name == "lip_capture":  # the band's own law: not beside itself
-            assert not [t for t in legend_labels(fig) if t.startswith("lip_capture:")]
+            assert not [t for t in legend_labels(fig) if t.startswith("capture-point LIP:")]
             continue
         added = [100 * (balanced[h] & ~band[h]).sum() / states for h in HALF_LENGTHS]
         lost = [100 * (band[h] & ~balanced[h]).sum() / states for h in HALF_LENGTHS]
-        np.testing.assert_allclose(curve(differences, f"{name}: balanced outside the band"), added)
-        np.testing.assert_allclose(curve(differences, f"{name}: band states not balanced"), lost)
+        words = display_name(name)
+        np.testing.assert_allclose(curve(differences, f"{words}: balanced outside the band"), added)
+        np.testing.assert_allclose(curve(differences, f"{words}: band states not balanced"), lost)
     # The plane of the largest foot: orbital_energy_cop's sets beside the band.
     largest = results[0.2]
     balanced = plane(largest.controller("orbital_energy_cop")["balanced"]) == 1
     labels = [t.get_text() for t in plane_ax.get_legend().get_texts()]
     kept, outside = int((band[0.2] & balanced).sum()), int((balanced & ~band[0.2]).sum())
-    assert f"band states orbital_energy_cop balances ({kept} states)" in labels
-    assert f"added: orbital_energy_cop balances outside the band ({outside} states)" in labels
+    law = "orbital energy about r*"
+    assert f"band states {law} balances ({kept} states)" in labels
+    assert f"added: {law} balances outside the band ({outside} states)" in labels
     lost = int((band[0.2] & ~balanced).sum())
-    assert f"lost: band states orbital_energy_cop does not balance ({lost} state" in " ".join(
-        labels
-    )
+    assert f"lost: band states {law} does not balance ({lost} state" in " ".join(labels)
     assert "foot [-0.2, 0.2] m" in plane_ax.get_title()
     assert kept > 0 and outside > 0
 

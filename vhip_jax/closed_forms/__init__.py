@@ -55,7 +55,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             ratio_threshold=orbital_energy_ratio_threshold,
             color="darkred",
             linestyle="--",
-            legend="orbital energy, closed form (25)",
+            legend="(25): orbital energy's region",
         ),
         ClosedForm(
             name="necessary_7",
@@ -64,7 +64,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=lambda x0, z0, xd0, zd0, g, z_final: necessary_condition(x0, z0, xd0, zd0, g),
             ratio_threshold=lambda z0, zd0, g, z_final: necessary_ratio_threshold(z0, zd0, g),
             color="navy",
-            legend="clipped, closed form (5), (7): $z_{crit} > 0$",
+            legend="(5), (7): necessary for any law ($z_{crit} > 0$)",
         ),
         ClosedForm(
             name="capture_point_offset",
@@ -74,7 +74,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=lambda x0, z0, xd0, zd0, g, z_final: capture_point_offset(x0, z0, xd0, g),
             units="m",
             linestyle=":",
-            legend=r"LIP line (15): $x_0 + \sqrt{z_0/g}\,\dot x_0 = 0$",
+            legend=r"(15): the LIP's line $x_0 + \sqrt{z_0/g}\,\dot x_0 = 0$",
         ),
         ClosedForm(
             name="capture_band",
@@ -95,7 +95,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=orbital_energy_cop_condition,
             color="purple",
             linestyle="--",
-            legend="orbital energy about r*, (25) shifted",
+            legend="(25) shifted: orbital energy's region about the CoP $r^*$",
             needs_foot=True,
         ),
         ClosedForm(
@@ -106,7 +106,7 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             evaluate=best_constant_cop_condition,
             color="darkorange",
             linestyle=":",
-            legend="orbital energy, best constant CoP, (25) union",
+            legend="(25) union: orbital energy's region at the best constant CoP",
             needs_foot=True,
         ),
     )

@@ -24,7 +24,9 @@ class ClosedForm:
             xd0 ray as a ratio ``xd0* / x0`` (the bisection's reference), or None.
         units: units of the stored values.
         color, linestyle: how plots draw its boundary (matplotlib names).
-        legend: its legend entry on plots (default: equation and description).
+        legend: its legend entry on plots, in words with its equation number, e.g.
+            ``"(25): orbital energy's region"`` (default: equation and description); no
+            registry key.
         needs_foot: ``evaluate`` takes the foot as a seventh argument
             (:class:`vhip_jax.core.foot.Foot`), and the form is computed for sweeps with a
             finite foot only.
@@ -49,5 +51,5 @@ class ClosedForm:
 
     @property
     def label(self) -> str:
-        """Legend text, e.g. ``"orbital energy, closed form (25)"``."""
+        """Legend text, e.g. ``"(25): orbital energy's region"``."""
         return self.legend or f"{self.equation}: {self.description}"

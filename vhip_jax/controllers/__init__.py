@@ -15,6 +15,7 @@ does not start JAX.
 from vhip_jax.controllers.controller import (
     RESERVED_NAMES as RESERVED_NAMES,
     Controller as Controller,
+    default_display_name as default_display_name,
     final_height as final_height,
     initial_height as initial_height,
 )
@@ -46,6 +47,7 @@ CONTROLLERS: dict[str, Controller] = {
     for c in (
         Controller(
             name="orbital_energy",
+            display_name="orbital energy",
             description="orbital energy controller (20), fails as soon as it needs u < 0",
             command=orbital_energy_input,
             closed_form="orbital_energy_25",
@@ -56,6 +58,7 @@ CONTROLLERS: dict[str, Controller] = {
         ),
         Controller(
             name="clipped",
+            display_name="clipped orbital energy",
             description="clipped orbital energy controller (22), u = max(U, 0)",
             command=clipped_orbital_energy_input,
             closed_form="necessary_7",
@@ -65,6 +68,7 @@ CONTROLLERS: dict[str, Controller] = {
         ),
         Controller(
             name="lip",
+            display_name="LIP",
             description="constant-height LIP with a fixed point foot, u = g / z0",
             command=lip_input,
             balance_height=initial_height,
@@ -78,6 +82,7 @@ CONTROLLERS: dict[str, Controller] = {
         lip_capture_controller(),
         Controller(
             name="orbital_energy_cop",
+            display_name="orbital energy about r*",
             description="orbital energy controller (20) about the CoP r* = clip(capture "
             "point, foot) held still",
             command=orbital_energy_cop_input,
@@ -93,6 +98,13 @@ CONTROLLERS: dict[str, Controller] = {
         dcm_height_controller(),
     )
 }
+
+
+def display_name(name: str) -> str:
+    """The legend words of the law called ``name``: the built-in's ``display_name``, else
+    the name in words (:func:`default_display_name`)."""
+    law = CONTROLLERS.get(name)
+    return law.display_name if law is not None else default_display_name(name)
 
 
 def get_controller(name: str) -> Controller:

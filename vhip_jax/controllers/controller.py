@@ -23,6 +23,12 @@ def initial_height(params: ControlParameters):
     return params.z_initial
 
 
+def default_display_name(name: str) -> str:
+    """A controller's name in words for a legend: ``"pd_height"`` -> ``"pd height"`` (a
+    plug-in's, or a law the registry does not know)."""
+    return name.replace("_", " ")
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Controller:
     """A balance controller and what the simulation needs to know about it.
@@ -36,6 +42,9 @@ class Controller:
             [m, m, m/s, m/s] and ``params`` a :class:`vhip_jax.core.model.ControlParameters`;
             traceable by JAX under ``vmap``.
         description: one line for help texts, files and plots.
+        display_name: a short name in words for figures' legends, e.g. ``"clipped orbital
+            energy"`` (default: ``name`` with spaces for underscores): legends never show
+            a registry key.
         balance_height: ``params -> z`` [m], the height of the fixed point the controller
             converges to (default: ``z_final``).
         closed_form: name of the closed form (a key of
@@ -77,6 +86,7 @@ class Controller:
     name: str
     command: Callable
     description: str = ""
+    display_name: str = ""
     balance_height: Callable[[ControlParameters], object] = final_height
     closed_form: str | None = None
     may_pull: bool = True
@@ -97,6 +107,10 @@ class Controller:
             raise ConfigError(
                 f"controller name {self.name!r} is reserved in result files; choose another"
             )
+        if not isinstance(self.display_name, str):
+            raise ConfigError(f"controller {self.name!r}: display_name must be a string")
+        if not self.display_name:  # frozen: set the derived default once
+            object.__setattr__(self, "display_name", default_display_name(self.name))
         for field in ("command", "balance_height"):
             if not callable(getattr(self, field)):
                 raise ConfigError(f"controller {self.name!r}: {field} must be a function")

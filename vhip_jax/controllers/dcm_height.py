@@ -156,6 +156,7 @@ def dcm_height_controller(
 
     return Controller(
         name="dcm_height",
+        display_name="DCM and height",
         description=f"CoP on the DCM and a PD height that pushes where the CoP saturates, "
         f"k = {gain:g}, p = {height_pole:g}, z in [{1 - dip:g}, {1 + rise:g}] zf",
         command=command,

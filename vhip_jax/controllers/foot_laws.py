@@ -36,6 +36,7 @@ def lip_capture_controller(gain: float = 1.0) -> "Controller":
 
     return Controller(
         name="lip_capture",
+        display_name="capture-point LIP",
         description=f"constant-height LIP with its CoP on the capture point, k = {gain:g}",
         command=lip_input,
         balance_height=initial_height,

@@ -82,6 +82,7 @@ def saturated_controller(limits: Limits = Limits()) -> "Controller":
         bounds += f", f <= {high:g}"
     return Controller(
         name="saturated",
+        display_name="saturated orbital energy",
         description=f"orbital energy controller (20) saturated to the leg force ({bounds})",
         command=command,
         closed_form="necessary_7",

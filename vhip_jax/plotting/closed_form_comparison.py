@@ -18,6 +18,7 @@ from vhip_jax.analysis.disagreement_reasons import (
     disagreement_reasons,
 )
 from vhip_jax.closed_forms import LINE, REGION
+from vhip_jax.plotting.legend_words import disagree_head, law_words
 from vhip_jax.plotting.plane_drawing import line_color, region_color
 from vhip_jax.plotting.region_classes import draw_region_classes
 from vhip_jax.plotting.style import EXPLAINED_COLOR, EXPLAINED_MARKERSIZE, states_text
@@ -117,7 +118,7 @@ def explained_handle(head: str, codes) -> list:
 def draw_on_line(ax, x, y, cut, result, name) -> list:
     """A controller compared with a line (the LIP): its balanced states as dots."""
     balanced = cut.take(result.controller(name)["balanced"]).astype(bool)
-    label = f"{name}, simulated: balanced ({states_text(int(balanced.sum()))})"
+    label = f"{law_words(name)}, simulated: balanced ({states_text(int(balanced.sum()))})"
     color = line_color(result, name)
     i, j = np.nonzero(balanced)
     ax.plot(x[i], y[j], "o", color=color, markersize=4, zorder=4)
@@ -148,7 +149,7 @@ def draw_controller_disagreement(ax, x, y, cut, result, name, color, removed=Non
     count = draw_disagreement(
         ax, x, y, cut.take(data["balanced"]), cut.take(values), color, counted, explained
     )
-    head = f"{name} vs {form.name} disagree"
+    head = disagree_head(name, form)
     return [
         *explained_handle(head, np.where(counted, codes, AGREES)),
         Line2D(

@@ -112,7 +112,12 @@ def draw_transitions(ax, x, y, before: np.ndarray, after: np.ndarray) -> int:
         ax.plot(x[i[mask]], y[j[mask]], "s", color=color, markersize=3.5, linestyle="")
         handles.append(
             Line2D(
-                [], [], color=color, marker="s", linestyle="", label=f"{kind}: {int(mask.sum())}"
+                [],
+                [],
+                color=color,
+                marker="s",
+                linestyle="",
+                label=f"{kind}: {states_text(int(mask.sum()))}",
             )
         )
     if not pairs:

@@ -17,6 +17,7 @@ from vhip_jax.plotting.closed_form_comparison import (
     explained_mask,
     reason_codes,
 )
+from vhip_jax.plotting.legend_words import disagree_head, law_words
 from vhip_jax.plotting.plane_drawing import (
     completeness_note,
     default_controller,
@@ -78,7 +79,7 @@ def plot_fig5(result, output, *, controller=None, fixed=None, view=None) -> Path
         codes = window.take(reason_codes(result, name))
         codes = np.where(window.take(result.controller(name).computed), codes, -1)
         count = _draw_disagreement_3d(ax, axes, codes)
-        head = f"{name} vs {form.name} disagree"
+        head = disagree_head(name, form)
         handles += explained_handle(head, codes)
         handles.append(
             Line2D(
@@ -155,11 +156,20 @@ def _draw_z0_slices(ax, result, window, axes, name, balanced, codes) -> None:
             label += f", {shown:,} of them explained)" if shown else ")"
         handles.append(Line2D([], [], color=color, linewidth=2.5, label=label))
     handles.append(
-        Line2D([], [], color="0.2", marker="o", markersize=2.5, label=f"{name}, simulated boundary")
+        Line2D(
+            [],
+            [],
+            color="0.2",
+            marker="o",
+            markersize=2.5,
+            label=f"{law_words(name)}, simulated boundary",
+        )
     )
     if compared:
         handles.append(
-            Line2D([], [], color="0.2", linestyle="--", label=f"closed form {form.equation}")
+            Line2D(
+                [], [], color="0.2", linestyle="--", label=f"{form.label}: boundary at each $z_0$"
+            )
         )
         shown = np.isin(np.arange(axes["z0"].size), indices)[None, None, :]
         handles += explained_handle("disagreement", np.where(shown, codes, -1))
@@ -229,7 +239,7 @@ def _draw_simulated_surface(ax, axes, balanced, name, color) -> list:
             shade=True,
             zorder=2,
         )
-    label = f"{name}, simulated boundary ({int(balanced.sum())} states balanced)"
+    label = f"{law_words(name)}, simulated boundary ({states_text(int(balanced.sum()))} balanced)"
     return [Patch(facecolor=color, alpha=0.55, label=label)]
 
 

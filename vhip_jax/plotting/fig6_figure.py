@@ -8,11 +8,11 @@ from vhip_jax.plotting.fig6_foot import plot_fig6_foot
 from vhip_jax.plotting.limits_panels import plot_fig6_limits
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
-    draw_closed_form,
     finish_plane,
     selected_controllers,
 )
 from vhip_jax.core.grid_slice import resolve_slice
+from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.plotting.style import check_output_path, save_figure
 from vhip_jax.plotting.view import DEFAULT_VIEW, plane_window
 
@@ -56,7 +56,9 @@ def plot_fig6(result, output, *, controllers=None, fixed=None, view=None) -> Pat
     ax = fig.subplots()
     handles = draw_simulated_regions(ax, x, y, window, result, names)
     for form_name, form in result.closed_forms.items():
-        if draw_closed_form(ax, x, y, form, window.take(result.closed_form[form_name])):
+        if draw_plane_closed_form(
+            ax, result, window, form, window.take(result.closed_form[form_name])
+        ):
             handles.append(closed_form_handle(form))
     handles += draw_disagreements(ax, x, y, window, result, names)
     finish_plane(fig, ax, window, result, handles, ncols=2, fontsize=8)

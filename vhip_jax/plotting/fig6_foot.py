@@ -16,9 +16,9 @@ from vhip_jax.closed_forms import CLOSED_FORMS, REGION
 from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
-    draw_closed_form,
     finish_plane,
 )
+from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.plotting.style import save_figure, states_text
 
 #: The closed form drawn by its edges, the foot's.
@@ -44,7 +44,7 @@ def plot_fig6_foot(result, output, names, window, view) -> Path:
     for form_name in foot_plane_forms(result, names):
         form = result.closed_forms[form_name]
         values = window.take(result.closed_form[form_name])
-        if draw_closed_form(ax, x, y, form, values):
+        if draw_plane_closed_form(ax, result, window, form, values):
             count = f" ({states_text(int(np.sum(values.astype(bool))))})"
             label = form.label + (count if form.kind == REGION else "")
             handles.append(closed_form_handle(form, label))

@@ -22,6 +22,7 @@ from vhip_jax.analysis.foot_regions import (
 )
 from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.fig6_foot import draw_band_edges
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import draw_cells, dress_plane, line_color, model_text
 from vhip_jax.plotting.style import check_output_path, save_figure, states_text
 from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
@@ -96,7 +97,7 @@ def plot_foot_family(results, output, *, controllers=None, view=None) -> Path:
     share = axes[0][0]
     for name in names:
         values = [_percent(c["balanced"], c) for c in counts[name]]
-        share.plot(lengths, values, "o-", color=line_color(results[0], name), label=name)
+        share.plot(lengths, values, "o-", color=line_color(results[0], name), label=law_words(name))
     band = [_percent(c["band"], c) for c in counts[names[0]]]
     share.plot(
         lengths, band, "s--", color=BAND_COLOR, mfc="none", ms=9, label="capture band (closed form)"
@@ -135,8 +136,12 @@ def _draw_band_differences(ax, first, lengths, counts: dict):
         color = line_color(first, name)
         added = [_percent(c["added"], c) for c in entries]
         lost = [_percent(c["lost"], c) for c in entries]
-        ax.plot(lengths, added, "o-", color=color, label=f"{name}: balanced outside the band")
-        ax.plot(lengths, lost, "v--", color=color, label=f"{name}: band states not balanced")
+        ax.plot(
+            lengths, added, "o-", color=color, label=f"{law_words(name)}: balanced outside the band"
+        )
+        ax.plot(
+            lengths, lost, "v--", color=color, label=f"{law_words(name)}: band states not balanced"
+        )
     _dress_curve(
         ax, "share of the plane [%]", "what height variation adds to the LIP's band, and takes"
     )
@@ -150,7 +155,7 @@ def _draw_plane(ax, result, window, name):
     computed = window.take(data.computed).astype(bool)
     band = window.take(capture_band_mask(result)) & computed
     balanced = window.take(data["balanced"]).astype(bool) & computed
-    handles = []
+    handles, name = [], law_words(name)
     for mask, color, what in (
         (band & balanced, KEPT_COLOR, f"band states {name} balances"),
         (balanced & ~band, ADDED_COLOR, f"added: {name} balances outside the band"),

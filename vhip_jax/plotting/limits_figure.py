@@ -19,9 +19,10 @@ from matplotlib.patches import Patch
 
 from vhip_jax.analysis.comparison import kept_fraction
 from vhip_jax.core.errors import UsageError
-from vhip_jax.plotting.plane_drawing import draw_cells, draw_closed_form, model_text
+from vhip_jax.plotting.plane_drawing import draw_cells, model_text
+from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.core.grid_slice import resolve_slice
-from vhip_jax.plotting.style import axis_label, check_output_path, save_figure
+from vhip_jax.plotting.style import axis_label, check_output_path, save_figure, states_text
 from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 #: Limit keys a family may vary, with their axis label.
@@ -81,13 +82,13 @@ def plot_limits(results, output, *, controller: str = "orbital_energy", view=Non
         balanced = window.take(result.controller(controller)["balanced"]).astype(bool)
         draw_cells(ax, x, y, balanced, color, alpha=0.85)
         label = "no limit" if values[i] is None else f"{values[i]:g}"
-        handles.append(Patch(facecolor=color, label=f"{label}: {int(balanced.sum())} states"))
+        handles.append(Patch(facecolor=color, label=f"{label}: {states_text(int(balanced.sum()))}"))
     cut = resolve_slice(reference, ("x0", "xd0"), {}, {"z0": reference.z_final, "zd0": 0.0})
     window = plane_window(reference, cut, view)
     pairing = reference.paired_closed_form(controller)
     if pairing is not None:
         form, form_values = pairing
-        if draw_closed_form(ax, window.x, window.y, form, window.take(form_values)):
+        if draw_plane_closed_form(ax, reference, window, form, window.take(form_values)):
             handles.append(
                 Line2D([], [], color=form.color, linestyle=form.linestyle, label=form.label)
             )

@@ -17,15 +17,16 @@ from vhip_jax.plotting.closed_form_comparison import (
     draw_controller_disagreement,
     draw_on_line,
 )
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
     completeness_note,
     draw_cells,
-    draw_closed_form,
     dress_plane,
     line_color,
     model_text,
 )
+from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.plotting.style import save_figure, states_text
 from vhip_jax.plotting.view import legend_title
 
@@ -77,7 +78,7 @@ def _draw_limits_panel(ax, x, y, cut, result, name) -> list:
         balanced = cut.take(data["balanced"]).astype(bool)
         color = line_color(result, name)  # strong: it sits on the grey of the removed states
         draw_cells(ax, x, y, balanced, color, alpha=1.0)
-        label = f"{name}, simulated: balanced ({states_text(int(balanced.sum()))})"
+        label = f"{law_words(name)}, simulated: balanced ({states_text(int(balanced.sum()))})"
         handles = [Patch(facecolor=color, edgecolor="0.5", linewidth=0.5, label=label)]
     pairing = result.paired_closed_form(name)
     if pairing is None:
@@ -86,17 +87,18 @@ def _draw_limits_panel(ax, x, y, cut, result, name) -> list:
     removed = None
     if form.kind == REGION:
         removed = cut.take(removed_by_limits(result, name))
+        what = f"{law_words(name)}: removed by the limits"
         draw_cells(ax, x, y, removed, LIMITS_REMOVED_COLOR, alpha=1.0)
         handles.append(
             Patch(
                 facecolor=LIMITS_REMOVED_COLOR,
                 edgecolor="0.5",
                 linewidth=0.5,
-                label=f"{name}: removed by the limits ({_removed_text(cut, data, removed)})",
+                label=f"{what} ({_removed_text(cut, data, removed)})",
             )
         )
-    if draw_closed_form(ax, x, y, form, cut.take(values)):
-        label = f"closed form {form.equation} ({form.name}), without the limits"
+    if draw_plane_closed_form(ax, result, cut, form, cut.take(values)):
+        label = f"{form.label}, without the limits"
         handles.append(closed_form_handle(form, label))
     handles += draw_controller_disagreement(ax, x, y, cut, result, name, form.color, removed)
     return handles
@@ -106,7 +108,7 @@ def _removed_text(cut, data, removed) -> str:
     """``"500 states: FORCE_LIMIT 480, SLIPPED 20"``."""
     codes = cut.take(data["outcome"])[removed]
     parts = [
-        f"{data.outcome_names.get(code, str(code))} {count}"
+        f"{data.outcome_names.get(code, str(code))} {count:,}"
         for code, count in zip(*np.unique(codes, return_counts=True))
     ]
     return states_text(int(removed.sum())) + (": " + ", ".join(parts) if parts else "")

@@ -5,6 +5,7 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.patches import Patch
 
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import draw_cells
 from vhip_jax.plotting.style import FILL_ALPHA, REGION_COLORS, states_text
 
@@ -60,11 +61,11 @@ def draw_region_classes(ax, x, y, regions: dict, colors: dict) -> list:
         face = fill_color(color)
         draw_cells(ax, x, y, mask, face, alpha=1.0)
         count = states_text(int(mask.sum()))
-        others = [n for n in regions if n not in members]
+        others = [law_words(n) for n in regions if n not in members]
         if len(regions) == 1:
-            label = f"{members[0]}, simulated: balanced ({count})"
+            label = f"{law_words(members[0])}, simulated: balanced ({count})"
         else:
-            label = f"simulated: balanced by {_join(members)}"
+            label = f"simulated: balanced by {_join(law_words(n) for n in members)}"
             label += f", not by {_join(others).replace(' and ', ' or ')}" if others else ""
             label += f" ({count})"
         handles.append(Patch(facecolor=face, label=label))
@@ -74,7 +75,7 @@ def draw_region_classes(ax, x, y, regions: dict, colors: dict) -> list:
                 Patch(
                     facecolor="none",
                     edgecolor="0.6",
-                    label=f"{name}, simulated: balanced (0 states)",
+                    label=f"{law_words(name)}, simulated: balanced (0 states)",
                 )
             )
     return handles

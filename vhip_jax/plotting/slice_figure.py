@@ -14,12 +14,18 @@ from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
     completeness_note,
     default_controller,
-    draw_closed_form,
     model_text,
     selected_controllers,
 )
 from vhip_jax.core.grid_slice import resolve_slice
-from vhip_jax.plotting.style import OUTCOME_COLORS, axis_label, check_output_path, save_figure
+from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
+from vhip_jax.plotting.style import (
+    OUTCOME_COLORS,
+    axis_label,
+    check_output_path,
+    save_figure,
+    states_text,
+)
 from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 
@@ -87,8 +93,8 @@ def plot_slice(
     pairing = result.paired_closed_form(name)
     if pairing is not None:
         form, values = pairing
-        if draw_closed_form(ax, x, y, form, window.take(values), color="white"):
-            draw_closed_form(ax, x, y, form, window.take(values))
+        if draw_plane_closed_form(ax, result, window, form, window.take(values), "white"):
+            draw_plane_closed_form(ax, result, window, form, window.take(values))
             handles.append(closed_form_handle(form))
     window.apply_limits(ax)
     ax.set_xlabel(axis_label(cut.axes[0]))
@@ -219,5 +225,7 @@ def _outcome_handles(codes: np.ndarray) -> list:
         count = int(np.sum(codes == code))
         if count:
             label = NOT_COMPUTED_NAME if code == NOT_COMPUTED else Outcome(code).name
-            handles.append(Patch(facecolor=color, edgecolor="0.5", label=f"{label} ({count})"))
+            handles.append(
+                Patch(facecolor=color, edgecolor="0.5", label=f"{label} ({states_text(count)})")
+            )
     return handles

@@ -228,5 +228,7 @@ def axis_label(name: str) -> str:
 
 
 def states_text(count: int) -> str:
-    """``"1 state"``, ``"12 states"``."""
-    return f"{count} state" if count == 1 else f"{count} states"
+    """``"1 state"``, ``"18,020 states"``: every count of states in a legend, with
+    thousands separators."""
+    count = int(count)
+    return f"{count:,} state" if count == 1 else f"{count:,} states"
