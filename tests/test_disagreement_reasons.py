@@ -22,6 +22,7 @@ from vhip_jax.analysis.disagreement_reasons import (
     disagreement_reasons,
 )
 from vhip_jax.closed_forms import CLOSED_FORMS
+from vhip_jax.controllers import display_name
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES, Outcome
 from vhip_jax.plotting import fig5_figure, fig6_figure, limits_panels, roa_figures, style
 from vhip_jax.plotting.style import EXPLAINED_COLOR
@@ -235,7 +236,8 @@ def test_the_figure_draws_the_explained_apart_and_crosses_the_rest(near_foot, tm
         for name in LAWS:
             entry = entries(path)[name]
             reasons = entry["disagreements_explained"]
-            head = f"{name} vs {result.controller(name).closed_form} disagree"
+            form = CLOSED_FORMS[result.controller(name).closed_form]
+            head = f"{display_name(name)} vs {form.equation} disagree"
             words = f"beyond the horizon {reasons[HORIZON]:,}"
             assert f"{head}, explained (" in labels and words in labels
             count = entry["disagreements_unexplained"]
