@@ -135,7 +135,8 @@ def compare_result(result) -> dict:
     """Every comparison number of a result file under stable keys (``vhip-roa compare --json``).
 
     Keys: ``file``, ``complete``, ``refined`` (boundary-adaptive; while it runs its counts
-    are over the states integrated so far), ``grid_shape``, ``g``, ``z_final``,
+    are over the states integrated so far), ``closed_forms_current`` (the stored closed
+    forms are this code's; None: the file does not say), ``grid_shape``, ``g``, ``z_final``,
     ``allow_pulling`` and
     ``controllers``: per controller ``description``, ``reference`` (built-in name or
     plug-in import path), ``closed_form`` (name or None) and ``closed_form_kind``
@@ -163,6 +164,7 @@ def compare_result(result) -> dict:
         "file": str(result.path),
         "complete": result.complete,
         "refined": bool(result.refined),
+        "closed_forms_current": result.closed_forms_current,
         "grid_shape": list(result.grid.shape),
         "g": result.g,
         "z_final": result.z_final,

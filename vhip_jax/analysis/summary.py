@@ -142,6 +142,22 @@ def audit_text(audit: dict | None, inferred: int | None = None, rounds: list | N
     return f"audit {verdict}{meaning}: " + "; ".join(parts) + f"; {limit}"
 
 
+def closed_forms_line(current: bool | None) -> str:
+    """Whether the closed forms stored in a file are this code's, in words
+    (:attr:`vhip_jax.SweepResult.closed_forms_current`)."""
+    if current is None:
+        return (
+            "closed forms: as the code that swept computed them (the file does not record "
+            "which code: sweep it again to have this code's)"
+        )
+    if current:
+        return "closed forms: as this code computes them"
+    return (
+        "closed forms: as an earlier version of the code computed them (this code's differ: "
+        "sweep again with --force to compare against them)"
+    )
+
+
 def _foot_line(foot) -> str:
     """``foot: point foot``, or ``foot: heel = 0.05 m, toe = 0.1 m (CoP r in [-0.05, 0.1] m)``."""
     if foot.is_point:
@@ -180,6 +196,7 @@ def describe(result) -> str:
         f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "
         f"chunk_size = {a.get('chunk_size')}",
         f"grid: {result.grid.size} states, shape {result.grid.shape}",
+        closed_forms_line(result.closed_forms_current),
     ]
     if result.refine is not None:
         settings = ", ".join(f"{k} = {v}" for k, v in result.refine.items())

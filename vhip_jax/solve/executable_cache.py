@@ -25,7 +25,6 @@ alone, until JAX's cache is cleared too. The folder is created private (mode 070
 are unpickled, so they must be the user's own.
 """
 
-import ast
 import dataclasses
 import functools
 import hashlib
@@ -43,6 +42,7 @@ import jaxlib
 from jax.experimental import serialize_executable
 
 import vhip_jax
+from vhip_jax.core.code_digest import code_digest
 
 #: Plain values a closure or default may hold for its function to be identified by its
 #: source.
@@ -57,32 +57,9 @@ TRACED_ROOTS = tuple(PACKAGE_ROOT / name for name in TRACED_PACKAGES)
 TRACED_LIBRARIES = ("diffrax", "equinox", "lineax", "optimistix", "numpy")
 
 
-def _without_docstrings(tree: ast.AST) -> ast.AST:
-    """``tree`` with the docstring of its module, classes and functions removed."""
-    for node in ast.walk(tree):
-        kinds = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
-        body = getattr(node, "body", None)
-        if isinstance(node, kinds) and body and isinstance(body[0], ast.Expr):
-            if isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
-                node.body = body[1:] or [ast.Pass()]
-    return tree
-
-
-def code_digest(roots=TRACED_ROOTS) -> str:
-    """sha256 of the code of every Python file under ``roots``: its syntax tree without
-    docstrings (comments, blank lines and line numbers are not part of it)."""
-    digest = hashlib.sha256()
-    for root in roots:
-        for path in sorted(Path(root).rglob("*.py")):
-            tree = _without_docstrings(ast.parse(path.read_bytes(), str(path)))
-            digest.update(f"{Path(root).name}/{path.relative_to(root)}".encode())
-            digest.update(ast.dump(tree).encode())
-    return digest.hexdigest()
-
-
 #: Taken when the solver is imported, so that an edit made later in a long-lived process
 #: (a notebook, a Dask worker) cannot file the old program under the new code.
-TRACED_CODE_DIGEST = code_digest()
+TRACED_CODE_DIGEST = code_digest(TRACED_ROOTS)
 
 #: Event JAX records when a compile is served from its persistent cache.
 _JAX_CACHE_HIT = "/jax/compilation_cache/cache_hits"

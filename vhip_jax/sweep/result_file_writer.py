@@ -6,6 +6,7 @@ import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, REGION
 from vhip_jax.controllers import Controller
+from vhip_jax.core.code_digest import closed_forms_digest
 from vhip_jax.core.grid import AXIS_LONG_NAMES, AXIS_NAMES, AXIS_UNITS, flat_range_slabs, slab_shape
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import RESULT_FIELDS
@@ -220,6 +221,8 @@ def create_result_file(path, config, controllers, fingerprint: str, num_chunks: 
         attrs["resolved_config"] = fingerprint
         attrs["vhip_jax_version"] = package_version()
         attrs["format_version"] = FORMAT_VERSION
+        # The closed forms are stored as this code computes them: which code, by digest.
+        attrs["closed_forms_digest"] = closed_forms_digest()
         for name, value in file_attributes(config).items():
             attrs[name] = value
         attrs["complete"] = False

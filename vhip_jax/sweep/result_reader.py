@@ -18,6 +18,7 @@ import numpy as np
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
 from vhip_jax.core.errors import DamagedResultFile, ResultFileBusy, ResultFileError
 from vhip_jax.core.foot import Foot
+from vhip_jax.core.code_digest import closed_forms_digest
 from vhip_jax.core.grid import (
     AXIS_NAMES,
     Grid,
@@ -476,6 +477,17 @@ class SweepResult:
     @property
     def complete(self) -> bool:
         return bool(self.attrs.get("complete", False))
+
+    @property
+    def closed_forms_current(self) -> bool | None:
+        """Whether the closed forms stored in the file are those this code computes (the
+        digest of ``vhip_jax/closed_forms`` at sweep time, root attribute
+        ``closed_forms_digest``, equals this code's); None for a file that does not record
+        it (written before it was kept)."""
+        stored = self.attrs.get("closed_forms_digest")
+        if stored is None:
+            return None
+        return _text(stored) == closed_forms_digest()
 
     @property
     def foot(self) -> Foot:
