@@ -70,3 +70,19 @@ def test_the_digest_ignores_docstrings_and_follows_the_code(tmp_path):
     assert code_digest([module.parent]) == digest
     module.write_text('"""A region."""\n\ndef inside(x):\n    return x < 2\n')
     assert code_digest([module.parent]) != digest
+
+
+def test_a_cached_sweep_with_other_codes_closed_forms_is_swept_again(tmp_path):
+    from vhip_jax.sweep.run import run_or_reuse
+
+    config = vhip_jax.parse_config(config_text(["clipped"], grid=GRID))
+    path = tmp_path / "cached.h5"
+    assert run_or_reuse(config, path, progress=False).how == "computed"
+    assert run_or_reuse(config, path, progress=False).how == "reused"
+    with h5py.File(path, "r+") as f:
+        f.attrs["closed_forms_digest"] = "0" * 64  # as an earlier code wrote it
+    again = run_or_reuse(config, path, progress=False)
+    assert again.how == "computed" and again.stale_closed_forms
+    assert "closed forms as another version of the code computed them" in again.describe()
+    assert vhip_jax.read_result_file(path).closed_forms_current is True
+    assert run_or_reuse(config, path, progress=False).how == "reused"

@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from vhip_jax.core.code_digest import closed_forms_digest
 from vhip_jax.core.errors import ChunksKept, DamagedResultFile, ResultFileError, UsageError
 from vhip_jax.core.output_paths import check_writable_file
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
@@ -154,19 +155,28 @@ class SweepRun(NamedTuple):
         damage: what was wrong with the file found at ``path``
             (:attr:`vhip_jax.core.errors.DamagedResultFile.problem`), which was then
             resumed from its journal or computed anew; None where it was whole or absent.
+        stale_closed_forms: the file found held this sweep, complete, but with closed forms
+            another code computed (or that it does not say): computed anew, so that its
+            closed forms are this code's.
     """
 
     path: Path
     how: str
     damage: str | None = None
+    stale_closed_forms: bool = False
 
     def describe(self) -> str:
         """What was done, in words, e.g. ``"computed (the file found there was damaged:
         truncated at 3,000 of 2,893,535 bytes (HDF5 end of file))"``."""
         words = {"reused": "reused (complete)", "resumed": "resumed", "computed": "computed"}
-        if self.damage is None:
-            return words[self.how]
-        return f"{words[self.how]} (the file found there was damaged: {self.damage})"
+        if self.damage is not None:
+            return f"{words[self.how]} (the file found there was damaged: {self.damage})"
+        if self.stale_closed_forms:
+            return (
+                f"{words[self.how]} (the file found there held its closed forms as another "
+                "version of the code computed them)"
+            )
+        return words[self.how]
 
 
 def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRun:
@@ -176,9 +186,25 @@ def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRu
     damage = _damage(path)
     same = stored_fingerprint(path) == config.fingerprint()
     if same and damage is None and is_complete(path):
-        return SweepRun(path, "reused")  # the file is not even opened for writing
+        if _closed_forms_current(path):
+            return SweepRun(path, "reused")  # the file is not even opened for writing
+        run_sweep(config, path, force=True, progress=progress)
+        return SweepRun(path, "computed", stale_closed_forms=True)
     run_sweep(config, path, resume=same, force=not same, progress=progress)
     return SweepRun(path, "resumed" if same else "computed", damage)
+
+
+def _closed_forms_current(path: Path) -> bool:
+    """Whether the closed forms of the complete file at ``path`` are this code's (its
+    ``closed_forms_digest``); False where the file does not record it."""
+    try:
+        with open_for_reading(path) as f:
+            stored = f.attrs.get("closed_forms_digest")
+    except ResultFileError:
+        return False
+    if isinstance(stored, bytes):
+        stored = stored.decode()
+    return stored == closed_forms_digest()
 
 
 def _damage(path: Path) -> str | None:

@@ -179,7 +179,7 @@ def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
         with writing_to(target.parent):
             target.parent.mkdir(parents=True, exist_ok=True)
         done = run_or_reuse(load_config(source), target, progress=not quiet)
-        if done.damage is not None and not quiet:
+        if (done.damage is not None or done.stale_closed_forms) and not quiet:
             print(f"[report] sweep {source}: {done.describe()} in {done.path}", flush=True)
         return done.path
     if source.suffix in (".h5", ".hdf5"):
