@@ -120,3 +120,22 @@ def states_toward_the_foot(rng, count):
         ],
         axis=1,
     )
+
+
+def keep_drawn(monkeypatch, *modules, draw: bool = False, figures=None) -> list:
+    """The figures the plotting ``modules`` save, kept as they are saved (in ``figures`` if
+    given, a new list otherwise); ``draw``: drawn first, so that their texts are laid out."""
+    from vhip_jax.plotting import style
+
+    figures = [] if figures is None else figures
+    save = style.save_figure
+
+    def keep(fig, output):
+        if draw:
+            fig.canvas.draw()
+        figures.append(fig)
+        return save(fig, output)
+
+    for module in modules:
+        monkeypatch.setattr(module, "save_figure", keep)
+    return figures

@@ -24,10 +24,10 @@ from vhip_jax.analysis.disagreement_reasons import (
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.controllers import display_name
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES, Outcome
-from vhip_jax.plotting import fig5_figure, fig6_figure, limits_panels, roa_figures, style
+from vhip_jax.plotting import fig5_figure, fig6_figure, limits_panels, roa_figures
 from vhip_jax.plotting.style import EXPLAINED_COLOR
 
-from helpers import G, Z_FINAL, config_text
+from helpers import G, Z_FINAL, config_text, keep_drawn
 
 LAWS = ("orbital_energy", "clipped")
 #: A Fig 6 slice near x0 = 0, where the paths that (25) and (7) admit climb kilometres.
@@ -209,10 +209,7 @@ def marks(fig, marker, color=None) -> int:
 @pytest.fixture
 def drawn(monkeypatch):
     """The figures Fig 6 draws (and its limits panels), kept as they are saved."""
-    figures = []
-    for module in (fig6_figure, limits_panels):
-        monkeypatch.setattr(module, "save_figure", drawn_saver(figures))
-    return figures
+    return keep_drawn(monkeypatch, fig6_figure, limits_panels)
 
 
 def legend(fig) -> list:
@@ -267,7 +264,7 @@ def test_the_figure_crosses_a_real_mismatch(plane, tmp_path, drawn):
 def test_fig5_dots_the_explained_in_3d_and_on_its_z0_slices(tmp_path, drawn, monkeypatch):
     """Fig 5 near the foot, at three z0: the explained disagreements are dots in 3D and on
     each z0 slice, none crossed."""
-    monkeypatch.setattr(fig5_figure, "save_figure", drawn_saver(drawn))
+    keep_drawn(monkeypatch, fig5_figure, figures=drawn)
     path = sweep(tmp_path, "fig5", ["orbital_energy"], grid={**NEAR_FOOT, "z0": (0.9, 1.1, 3)})
     entry = entries(path)["orbital_energy"]
     explained = sum(entry["disagreements_explained"].values())
@@ -281,16 +278,6 @@ def test_fig5_dots_the_explained_in_3d_and_on_its_z0_slices(tmp_path, drawn, mon
     assert marks(fig, "x") == 0
     labels = " | ".join(legend(fig))
     assert "disagreement, explained (" in labels and "of them explained)" in labels
-
-
-def drawn_saver(figures):
-    save = style.save_figure
-
-    def keep(fig, output):
-        figures.append(fig)
-        return save(fig, output)
-
-    return keep
 
 
 def is_explained(collection) -> bool:

@@ -9,10 +9,10 @@ from matplotlib.colors import to_rgba
 from matplotlib.contour import ContourSet
 
 import vhip_jax
-from helpers import config_text, small_config
+from helpers import config_text, keep_drawn, small_config
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.controllers import CONTROLLERS, Controller, lip_input
-from vhip_jax.plotting import fig5_figure, fig6_figure, fig6_foot, roa_figures, style
+from vhip_jax.plotting import fig5_figure, fig6_figure, fig6_foot, roa_figures
 from vhip_jax.plotting.ratio_lines import GID_PREFIX, clipped_segment
 from vhip_jax.plotting.style import states_text
 
@@ -48,15 +48,7 @@ def foot_plane(tmp_path_factory):
 @pytest.fixture
 def drawn(monkeypatch):
     """The figures drawn, kept as they are saved."""
-    figures, save = [], style.save_figure
-
-    def keep(fig, output):
-        figures.append(fig)
-        return save(fig, output)
-
-    for module in (fig6_figure, fig6_foot, fig5_figure):
-        monkeypatch.setattr(module, "save_figure", keep)
-    return figures
+    return keep_drawn(monkeypatch, fig6_figure, fig6_foot, fig5_figure)
 
 
 def legend_texts(fig) -> list:

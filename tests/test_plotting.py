@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 import vhip_jax
-from helpers import G, config_text, small_config
+from helpers import G, config_text, keep_drawn, small_config
 from vhip_jax.analysis.disagreement_reasons import LABELS, UNEXPLAINED, disagreement_reasons
 from vhip_jax.cli import main, plot_commands
 from vhip_jax.cli.types import parse_fix
@@ -27,7 +27,6 @@ from vhip_jax.plotting import (
     limits_panels,
     roa_figures,
     slice_figure,
-    style,
 )
 from vhip_jax.plotting.region_classes import draw_region_classes, region_classes
 from vhip_jax.plotting.trajectory_figures import densify
@@ -69,17 +68,8 @@ def limited_path(tmp_path_factory):
 @pytest.fixture
 def drawn(monkeypatch):
     """The figures the plotting functions draw, kept (drawn) as they are saved."""
-    figures = []
-    save = style.save_figure
-
-    def keep(fig, output):
-        fig.canvas.draw()
-        figures.append(fig)
-        return save(fig, output)
-
-    for module in (fig6_figure, fig6_foot, foot_figure, limits_panels, fig5_figure, slice_figure):
-        monkeypatch.setattr(module, "save_figure", keep)
-    return figures
+    modules = (fig6_figure, fig6_foot, foot_figure, limits_panels, fig5_figure, slice_figure)
+    return keep_drawn(monkeypatch, *modules, draw=True)
 
 
 def legend_labels(fig) -> list:

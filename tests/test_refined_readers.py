@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text
+from helpers import config_text, keep_drawn
 from vhip_jax.analysis.beyond_paper import beyond_markdown, extreme_actions
 from vhip_jax.workflows.report import Member
 from vhip_jax.workflows.report_page import refine_note
@@ -330,14 +330,7 @@ def drawn(monkeypatch):
     """The slice figures drawn, kept as they are saved."""
     from vhip_jax.plotting import slice_figure
 
-    figures, save = [], slice_figure.save_figure
-
-    def keep(fig, output):
-        figures.append(fig)
-        return save(fig, output)
-
-    monkeypatch.setattr(slice_figure, "save_figure", keep)
-    return figures
+    return keep_drawn(monkeypatch, slice_figure)
 
 
 def dots(fig) -> list:

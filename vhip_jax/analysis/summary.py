@@ -230,13 +230,12 @@ def describe(result) -> str:
             lines.append("  outcomes: written when the refinement ends")
         else:
             # A running refined sweep: its integrated states' (the rest is not known yet).
-            known = {k: v for k, v in counts.items() if v and k != NOT_COMPUTED_NAME}
-            what = (
-                "outcomes of the integrated states so far"
-                if data.refined and not result.complete
-                else "outcomes"
-            )
-            lines.append(f"  {what}: " + ", ".join(f"{k} {v}" for k, v in known.items()))
+            running = data.refined and not result.complete
+            what = "outcomes of the integrated states so far" if running else "outcomes"
+            shown = {
+                k: v for k, v in counts.items() if v and not (running and k == NOT_COMPUTED_NAME)
+            }
+            lines.append(f"  {what}: " + ", ".join(f"{k} {v}" for k, v in shown.items()))
         # The fields beside the outcome are known at the integrated states only.
         known = data.simulated if data.refined else data.computed
         ranges = [_range_of(data, field, known) for field in data.fields]

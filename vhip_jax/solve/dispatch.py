@@ -15,7 +15,6 @@ thread-local setting), whatever the process's ``jax_enable_x64``: a float32 swee
 arrays float32 explicitly.
 """
 
-import dataclasses
 import functools
 
 import jax
@@ -30,7 +29,7 @@ from vhip_jax.solve.lane_queue import (
     integrate_queue_with,
 )
 from vhip_jax.solve.problem import DTYPES
-from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers
+from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.controllers.plugins import as_controller
 
@@ -72,8 +71,7 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     dtype = DTYPES[structure.precision]
     capacity = QUEUE_DEPTH * lanes_per_device
     numbers = jax.tree.map(
-        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype),
-        run_time_numbers(_any_numbers(structure), dtype),
+        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
     )
     arguments = (
         jax.ShapeDtypeStruct((num_devices, capacity, 4), dtype),
@@ -85,26 +83,6 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     return load_or_compile(run, arguments, key)
-
-
-def _any_numbers(structure):
-    """Settings of ``structure`` with a number (0) in each of its places: only the shapes
-    and dtypes of their numbers are read."""
-    from vhip_jax.solve.run_time_numbers import RUN_TIME, RunTimeFoot
-
-    def zero(value):
-        return 0 if value is RUN_TIME else value
-
-    return dataclasses.replace(
-        structure,
-        rtol=0.0,
-        atol=0.0,
-        t_max=0.0,
-        max_steps=0,
-        tolerances=type(structure.tolerances)(*map(zero, structure.tolerances)),
-        limits=type(structure.limits)(*map(zero, structure.limits)),
-        foot=RunTimeFoot(0.0, 0.0) if isinstance(structure.foot, RunTimeFoot) else structure.foot,
-    )
 
 
 class PendingStates:

@@ -90,6 +90,29 @@ def run_time_numbers(settings: SolverSettings, dtype) -> dict:
     }
 
 
+def numbers_like(structure: SolverSettings, dtype) -> dict:
+    """Numbers of the shapes and dtypes ``structure``'s program takes (zeros in each place:
+    what a program is compiled for before any sweep gives its own)."""
+
+    def zero(value):
+        return 0 if value is RUN_TIME else value
+
+    foot = structure.foot
+    return run_time_numbers(
+        dataclasses.replace(
+            structure,
+            rtol=0.0,
+            atol=0.0,
+            t_max=0.0,
+            max_steps=0,
+            tolerances=structure.tolerances._make(map(zero, structure.tolerances)),
+            limits=structure.limits._make(map(zero, structure.limits)),
+            foot=RunTimeFoot(0.0, 0.0) if isinstance(foot, RunTimeFoot) else foot,
+        ),
+        dtype,
+    )
+
+
 def with_numbers(structure: SolverSettings, numbers: dict) -> SolverSettings:
     """The settings of a program's structure with its numbers (tracers, inside the program)."""
     foot = structure.foot if numbers["foot"] is None else RunTimeFoot(*numbers["foot"])

@@ -210,19 +210,31 @@ class LazyArrays(Mapping):
         and not kept (KeyError for a name the file does not hold)."""
         if name in self._kept:
             return self._kept[name]
+
+        def sparse(fill, dtype, index, stored):
+            values = np.full(int(np.prod(self.shape)), fill, dtype)
+            values[index] = stored
+            return values.reshape(self.shape)
+
+        return self._from_file(name, lambda dataset: dataset[()], sparse)
+
+    def _from_file(self, name: str, dense, sparse):
+        """``dense(dataset)`` of a dense array ``name``, or ``sparse(fill, dtype, index,
+        stored)`` of a sparse one (its fill value and dtype, the flat indices of the
+        integrated states and their stored values, as far as both are written: a round may
+        be being appended); a read that fails is the file's one-line fault (KeyError for a
+        name the file does not hold)."""
         if name not in self:
             raise KeyError(name)
         with self._open(name) as f:
             try:
                 if name in self._dense:
-                    return f[self._dense[name]][()]
+                    return dense(f[self._dense[name]])
                 fill, dtype = self._sparse[name]
                 index = self._integrated_index(f)
                 column = f[self._sparse_group][name]
-                count = min(len(index), column.shape[0])  # a round being appended
-                values = np.full(int(np.prod(self.shape)), fill, dtype)
-                values[index[:count]] = column[:count]
-                return values.reshape(self.shape)
+                count = min(len(index), column.shape[0])
+                return sparse(fill, dtype, index[:count], column[:count])
             except (KeyError, OSError, RuntimeError, ValueError) as error:
                 where = self._dense.get(name) or f"{self._sparse_group}/{name}"
                 raise unreadable(
@@ -246,27 +258,14 @@ class LazyArrays(Mapping):
         one, the integrated states inside the box, on its fill value."""
         if name in self._kept:
             return self._kept[name][box]
-        if name not in self:
-            raise KeyError(name)
-        with self._open(name) as f:
-            try:
-                if name in self._dense:
-                    return f[self._dense[name]][box]
-                fill, dtype = self._sparse[name]
-                index = self._integrated_index(f)
-                column = f[self._sparse_group][name]
-                count = min(len(index), column.shape[0])  # a round being appended
-                inside, positions = flat_index_in_box(index[:count], self.shape, box)
-                values = np.full(box_shape(box, self.shape), fill, dtype)
-                values[positions] = column[:count][inside]
-                return values
-            except (KeyError, OSError, RuntimeError, ValueError) as error:
-                where = self._dense.get(name) or f"{self._sparse_group}/{name}"
-                raise unreadable(
-                    self.path,
-                    f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
-                    "opened, or is damaged inside",
-                ) from None
+
+        def sparse(fill, dtype, index, stored):
+            inside, positions = flat_index_in_box(index, self.shape, box)
+            values = np.full(box_shape(box, self.shape), fill, dtype)
+            values[positions] = stored[inside]
+            return values
+
+        return self._from_file(name, lambda dataset: dataset[box], sparse)
 
     def read_at(self, name: str, flat) -> np.ndarray:
         """The values of ``name`` at the C-order flat indices ``flat`` (1-D), reading only
@@ -278,29 +277,17 @@ class LazyArrays(Mapping):
         flat = np.asarray(flat, np.int64)
         if name in self._kept:
             return self._kept[name].reshape(-1)[flat]
-        if name not in self:
-            raise KeyError(name)
-        with self._open(name) as f:
-            try:
-                if name in self._dense:
-                    return _read_dense_at(f[self._dense[name]], flat, self.shape)
-                fill, dtype = self._sparse[name]
-                index = self._integrated_index(f)
-                column = f[self._sparse_group][name]
-                count = min(len(index), column.shape[0])  # a round being appended
-                positions = last_positions(index[:count], flat)
-                values = np.full(len(flat), fill, dtype)
-                found = positions >= 0
-                if found.any():
-                    values[found] = column[:count][positions[found]]
-                return values
-            except (KeyError, OSError, RuntimeError, ValueError) as error:
-                where = self._dense.get(name) or f"{self._sparse_group}/{name}"
-                raise unreadable(
-                    self.path,
-                    f"cannot read {where!r} ({_hdf5_reason(error)}): it changed since it was "
-                    "opened, or is damaged inside",
-                ) from None
+
+        def sparse(fill, dtype, index, stored):
+            positions = last_positions(index, flat)
+            values = np.full(len(flat), fill, dtype)
+            found = positions >= 0
+            values[found] = stored[positions[found]]
+            return values
+
+        return self._from_file(
+            name, lambda dataset: _read_dense_at(dataset, flat, self.shape), sparse
+        )
 
     def stored(self, name: str) -> np.ndarray:
         """The values a boundary-adaptive sweep stored for the sparse field ``name``: one

@@ -15,7 +15,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from vhip_jax.core.code_digest import closed_forms_digest
 from vhip_jax.core.errors import ChunksKept, DamagedResultFile, ResultFileError, UsageError
 from vhip_jax.core.output_paths import check_writable_file
 from vhip_jax.sweep.config import EXECUTORS, SweepConfig
@@ -24,7 +23,7 @@ from vhip_jax.sweep.output_lock import output_lock
 from vhip_jax.sweep.progress import state_bar
 from vhip_jax.sweep.refined_store import RefinedStore
 from vhip_jax.sweep.refined_sweep import run_refined
-from vhip_jax.sweep.result_reader import open_for_reading
+from vhip_jax.sweep.result_reader import open_for_reading, read_result_file
 from vhip_jax.sweep.store import ResultStore, is_complete, stored_fingerprint
 
 
@@ -195,16 +194,12 @@ def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRu
 
 
 def _closed_forms_current(path: Path) -> bool:
-    """Whether the closed forms of the complete file at ``path`` are this code's (its
-    ``closed_forms_digest``); False where the file does not record it."""
+    """Whether the closed forms of the complete file at ``path`` are this code's
+    (:attr:`SweepResult.closed_forms_current`); False where the file does not record it."""
     try:
-        with open_for_reading(path) as f:
-            stored = f.attrs.get("closed_forms_digest")
+        return read_result_file(path).closed_forms_current is True
     except ResultFileError:
         return False
-    if isinstance(stored, bytes):
-        stored = stored.decode()
-    return stored == closed_forms_digest()
 
 
 def _damage(path: Path) -> str | None:
