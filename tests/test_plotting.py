@@ -326,9 +326,7 @@ def test_region_classes_have_distinct_colours_when_regions_do_not_nest(tmp_path)
         [[True, False, False, False]],
     ]
     ax = Figure().subplots()
-    handles = draw_region_classes(
-        ax, np.arange(1.0), np.arange(4.0), {"a": a, "b": b}, {"a": "tab:orange", "b": "tab:blue"}
-    )
+    handles = draw_region_classes(ax, np.arange(1.0), np.arange(4.0), {"a": a, "b": b})
     colors = [tuple(h.get_facecolor()) for h in handles]
     assert len(set(colors)) == 3
     assert [h.get_label() for h in handles] == [
@@ -374,8 +372,8 @@ def test_fig6_under_limits_draws_what_the_limits_remove_as_a_class(limited_path,
             what + ("1 state" if unexplained.sum() == 1 else f"{int(unexplained.sum())} states")
         ]
     assert removed_total > 0 and unexplained_total > 0  # both classes are exercised
-    # One panel per controller, each titled with it, in its own colour.
-    assert [ax.get_title() for ax in fig.axes] == list(result.controllers)
+    # One panel per controller, each titled with it in words, in its own colour.
+    assert [ax.get_title() for ax in fig.axes] == [display_name(n) for n in result.controllers]
     fills = [
         tuple(h.get_facecolor())
         for ax in fig.axes

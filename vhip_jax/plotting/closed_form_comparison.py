@@ -19,7 +19,7 @@ from vhip_jax.analysis.disagreement_reasons import (
 )
 from vhip_jax.closed_forms import LINE, REGION
 from vhip_jax.plotting.legend_words import disagree_head, law_words
-from vhip_jax.plotting.plane_drawing import line_color, region_color
+from vhip_jax.plotting.plane_drawing import line_color
 from vhip_jax.plotting.region_classes import draw_region_classes
 from vhip_jax.plotting.style import EXPLAINED_COLOR, EXPLAINED_MARKERSIZE, states_text
 
@@ -186,7 +186,7 @@ def draw_simulated_regions(ax, x, y, cut, result, names) -> list:
         for n in names
         if n not in drawn_as_lines
     }
-    handles = draw_region_classes(ax, x, y, regions, {n: region_color(result, n) for n in regions})
+    handles = draw_region_classes(ax, x, y, regions)
     for name in drawn_as_lines:
         handles += draw_on_line(ax, x, y, cut, result, name)
     return handles

@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import dress_plane, draw_level
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import (
@@ -85,7 +86,8 @@ def plot_overlay(members, controller: str, output) -> Path:
     x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
     dress_plane(ax, x, y)
     ax.set_title(
-        f"{controller}: simulated boundary of the balanced states, each sweep at its own slice",
+        f"{law_words(controller)}: simulated boundary of the balanced states, "
+        "each sweep at its own slice",
         fontsize=10,
     )
     fig.legend(handles=handles, loc="outside lower center", ncols=1, fontsize=8)
@@ -146,7 +148,7 @@ def plot_transitions(reference, member, label: str, output) -> Path:
         before = cut.take(outcome_names(reference.controller(name)))
         after = cut.take(outcome_names(member.controller(name)))
         changed = draw_transitions(ax, x, y, before, after)
-        ax.set_title(f"{name}: {changed} states changed", fontsize=10)
+        ax.set_title(f"{law_words(name)}: {states_text(changed)} changed", fontsize=10)
     fig.suptitle(
         f"Outcomes that changed from the reference to {label} ({cut.describe()})", fontsize=10
     )
@@ -168,7 +170,7 @@ def plot_controller_pair(result, first: str, second: str, label: str, output) ->
     after = cut.take(outcome_names(result.controller(second)))
     changed = draw_transitions(ax, x, y, before, after)
     ax.set_title(
-        f"{label}: outcome under {first} -> under {second}\n"
+        f"{label}: outcome under {law_words(first)} -> under {law_words(second)}\n"
         f"{states_text(changed)} differ ({cut.describe()})",
         fontsize=10,
     )

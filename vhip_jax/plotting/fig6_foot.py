@@ -13,18 +13,32 @@ from matplotlib.lines import Line2D
 
 from vhip_jax.analysis.foot_regions import capture_band_mask
 from vhip_jax.closed_forms import CLOSED_FORMS, REGION
-from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
+from vhip_jax.plotting.closed_form_comparison import (
+    compared_with_line,
+    draw_disagreements,
+    draw_simulated_regions,
+)
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
-    finish_plane,
+    completeness_note,
+    dress_plane,
+    model_text,
 )
 from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
+from vhip_jax.plotting.region_classes import panel_groups
 from vhip_jax.plotting.style import save_figure, states_text
+from vhip_jax.plotting.view import legend_title
 
 #: The closed form drawn by its edges, the foot's.
 BAND = "capture_band"
 #: How the foot itself is drawn on the ``xd0 = 0`` axis.
 FOOT_COLOR = "black"
+#: The law each other law is set against where one panel would hold too many classes:
+#: the LIP's capture law, whose region is the band.
+REFERENCE = "lip_capture"
+#: Width of one panel [in].
+PANEL_WIDTH = 7.0
 
 
 def plot_fig6_foot(result, output, names, window, view) -> Path:
@@ -34,11 +48,65 @@ def plot_fig6_foot(result, output, names, window, view) -> Path:
     those the drawn controllers are compared with (each with its count of states in the
     plane), and ``x`` markers where a controller and its closed form disagree.
 
-    ``window`` is the :class:`vhip_jax.plotting.view.PlaneWindow` drawn, ``view`` the
+    Where the laws' classes would be more than five on one panel (four laws on a foot give
+    seven), each law gets a panel of its own against :data:`REFERENCE` (or the first law)
+    (:func:`vhip_jax.plotting.region_classes.panel_groups`). ``window`` is the
+    :class:`vhip_jax.plotting.view.PlaneWindow` drawn, ``view`` the
     :class:`vhip_jax.plotting.view.View` that sizes the figure."""
+    groups = foot_panels(result, names, window)
+    if len(groups) == 1:
+        fig = view.figure((9.0, 9.4))
+        axes = [fig.subplots()]
+    else:
+        fig = view.figure((0.4 + PANEL_WIDTH * len(groups), 9.4))
+        axes = list(fig.subplots(1, len(groups), sharey=True, squeeze=False)[0])
+    for ax, group in zip(axes, groups):
+        handles = draw_foot_panel(ax, result, window, group)
+        dress_plane(ax, window.x, window.y, window)
+        if ax is not axes[0]:
+            ax.set_ylabel("")
+        if len(groups) > 1:
+            law, reference = group[1], group[0]  # panel_groups puts the reference first
+            ax.set_title(f"{law_words(law)} against {law_words(reference)}", fontsize=10)
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.08),
+            fontsize=7.5,
+            title=legend_title(window),
+            title_fontsize=7.5,
+        )
+    title = (
+        f"States from which balance is achieved: {window.describe()}\n{model_text(result)}"
+        + completeness_note(result)
+    )
+    if len(groups) == 1:
+        axes[0].set_title(title)
+    else:
+        fig.suptitle(title)
+    return save_figure(fig, output)
+
+
+def foot_panels(result, names, window) -> list:
+    """The laws of each panel: the laws drawn as regions grouped by
+    :func:`vhip_jax.plotting.region_classes.panel_groups`, with the laws drawn as dots (a
+    line's) in every panel."""
+    dots = [n for n in names if compared_with_line(result, n)]
+    regions = {
+        n: window.take(result.controller(n)["balanced"]).astype(bool)
+        for n in names
+        if n not in dots
+    }
+    if not regions:
+        return [list(names)]
+    return [group + dots for group in panel_groups(regions, REFERENCE)]
+
+
+def draw_foot_panel(ax, result, window, names) -> list:
+    """One panel of :func:`plot_fig6_foot`: the regions of ``names``, the band's edges, the
+    foot, the foot's closed forms and those ``names`` are compared with, and the
+    disagreements of ``names``; its legend handles."""
     x, y = window.x, window.y
-    fig = view.figure((9.0, 9.4))
-    ax = fig.subplots()
     handles = draw_simulated_regions(ax, x, y, window, result, names)
     handles += draw_band_edges(ax, x, result, window)
     for form_name in foot_plane_forms(result, names):
@@ -49,8 +117,7 @@ def plot_fig6_foot(result, output, names, window, view) -> Path:
             label = form.label + (count if form.kind == REGION else "")
             handles.append(closed_form_handle(form, label))
     handles += draw_disagreements(ax, x, y, window, result, names)
-    finish_plane(fig, ax, window, result, handles, ncols=1, fontsize=7.5)
-    return save_figure(fig, output)
+    return handles
 
 
 def foot_plane_forms(result, names) -> list:

@@ -21,6 +21,7 @@ from vhip_jax.analysis.foot_regions import (
     plane_at,
 )
 from vhip_jax.core.errors import UsageError
+from vhip_jax.plotting.class_colors import BOTH_COLOR, CLOSED_FORM_ONLY_COLOR, law_color
 from vhip_jax.plotting.fig6_foot import draw_band_edges
 from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import draw_cells, dress_plane, line_color, model_text
@@ -31,8 +32,6 @@ from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 SHARED_ATTRIBUTES = ("g", "z_final", "allow_pulling")
 #: The law whose sets the plane panel draws, where the files hold it.
 PLANE_CONTROLLER = "orbital_energy_cop"
-#: Fills of the plane panel: band states kept, states added outside it, band states lost.
-KEPT_COLOR, ADDED_COLOR, LOST_COLOR = "#a6d96a", "#74add1", "#d73027"
 BAND_COLOR = "black"
 
 
@@ -155,11 +154,12 @@ def _draw_plane(ax, result, window, name):
     computed = window.take(data.computed).astype(bool)
     band = window.take(capture_band_mask(result)) & computed
     balanced = window.take(data["balanced"]).astype(bool) & computed
-    handles, name = [], law_words(name)
+    # The one table's meanings: both hold, the law alone, the closed form alone.
+    handles, words = [], law_words(name)
     for mask, color, what in (
-        (band & balanced, KEPT_COLOR, f"band states {name} balances"),
-        (balanced & ~band, ADDED_COLOR, f"added: {name} balances outside the band"),
-        (band & ~balanced, LOST_COLOR, f"lost: band states {name} does not balance"),
+        (band & balanced, BOTH_COLOR, f"band states {words} balances"),
+        (balanced & ~band, law_color(name), f"added: {words} balances outside the band"),
+        (band & ~balanced, CLOSED_FORM_ONLY_COLOR, f"lost: band states {words} does not balance"),
     ):
         draw_cells(ax, x, y, mask, color, alpha=1.0)
         handles.append(Patch(facecolor=color, label=f"{what} ({states_text(int(mask.sum()))})"))
@@ -174,6 +174,6 @@ def _draw_plane(ax, result, window, name):
         title_fontsize=7,
     )
     ax.set_title(
-        f"{name} beside the capture band: {result.foot.describe()}\n{window.describe()}",
+        f"{words} beside the capture band: {result.foot.describe()}\n{window.describe()}",
         fontsize=10,
     )

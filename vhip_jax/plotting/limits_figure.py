@@ -23,6 +23,8 @@ from vhip_jax.plotting.plane_drawing import draw_cells, model_text
 from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.style import axis_label, check_output_path, save_figure, states_text
+from vhip_jax.plotting.fig6_foot import draw_band_edges
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 #: Limit keys a family may vary, with their axis label.
@@ -92,12 +94,14 @@ def plot_limits(results, output, *, controller: str = "orbital_energy", view=Non
             handles.append(
                 Line2D([], [], color=form.color, linestyle=form.linestyle, label=form.label)
             )
+    if not reference.foot.is_point:  # the foot bar, as on every foot figure
+        handles += draw_band_edges(ax, window.x, reference, window)
     if window.windowed:
         window.apply_limits(ax)
     ax.set_xlabel(axis_label("x0"))
     ax.set_ylabel(axis_label("xd0"))
     ax.set_title(
-        f"{controller}: balanced states by {LIMIT_KEYS[key]}\n{cut.describe()}, "
+        f"{law_words(controller)}: balanced states by {LIMIT_KEYS[key]}\n{cut.describe()}, "
         f"{model_text(reference)}",
         fontsize=10,
     )

@@ -17,6 +17,8 @@ from vhip_jax.plotting.closed_form_comparison import (
     draw_controller_disagreement,
     draw_on_line,
 )
+from vhip_jax.plotting.class_colors import law_color
+from vhip_jax.plotting.fig6_foot import BAND, PANEL_WIDTH, draw_band_edges
 from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
@@ -46,14 +48,16 @@ def plot_fig6_limits(result, output, names, window, view) -> Path:
     :class:`vhip_jax.plotting.view.View` that sizes the figure.
     """
     x, y = window.x, window.y
-    fig = view.figure((0.4 + 5.0 * len(names), 6.6))
+    # A foot's panel is wider: its legend holds the band's edges and the foot.
+    width = 5.0 if result.foot.is_point else PANEL_WIDTH
+    fig = view.figure((0.4 + width * len(names), 6.6 if result.foot.is_point else 7.4))
     axes = fig.subplots(1, len(names), sharey=True, squeeze=False)
     for ax, name in zip(axes[0], names):
         handles = _draw_limits_panel(ax, x, y, window, result, name)
         dress_plane(ax, x, y, window)
         if ax is not axes[0][0]:
             ax.set_ylabel("")
-        ax.set_title(name, color=line_color(result, name), fontweight="bold")
+        ax.set_title(law_words(name), color=line_color(result, name), fontweight="bold")
         ax.legend(
             handles=handles,
             loc="upper center",
@@ -76,10 +80,12 @@ def _draw_limits_panel(ax, x, y, cut, result, name) -> list:
         handles = draw_on_line(ax, x, y, cut, result, name)
     else:
         balanced = cut.take(data["balanced"]).astype(bool)
-        color = line_color(result, name)  # strong: it sits on the grey of the removed states
+        color = law_color(name)  # the one table's: a law alone, as in every figure
         draw_cells(ax, x, y, balanced, color, alpha=1.0)
         label = f"{law_words(name)}, simulated: balanced ({states_text(int(balanced.sum()))})"
         handles = [Patch(facecolor=color, edgecolor="0.5", linewidth=0.5, label=label)]
+    if not result.foot.is_point:  # the foot and, at zd0 = 0, the capture band's edges
+        handles += draw_band_edges(ax, x, result, cut)
     pairing = result.paired_closed_form(name)
     if pairing is None:
         return handles
@@ -97,7 +103,8 @@ def _draw_limits_panel(ax, x, y, cut, result, name) -> list:
                 label=f"{what} ({_removed_text(cut, data, removed)})",
             )
         )
-    if draw_plane_closed_form(ax, result, cut, form, cut.take(values)):
+    edges = form.name == BAND and not result.foot.is_point  # drawn by its edges above
+    if not edges and draw_plane_closed_form(ax, result, cut, form, cut.take(values)):
         label = f"{form.label}, without the limits"
         handles.append(closed_form_handle(form, label))
     handles += draw_controller_disagreement(ax, x, y, cut, result, name, form.color, removed)

@@ -12,7 +12,7 @@ from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import REGION
 from vhip_jax.core.errors import ResultFileError
-from vhip_jax.plotting.style import LINE_COLORS, REGION_COLORS, axis_label, cycled
+from vhip_jax.plotting.style import LINE_COLORS, axis_label, cycled
 from vhip_jax.plotting.view import legend_title
 
 
@@ -41,11 +41,6 @@ def default_controller(result, preferred: str = "orbital_energy") -> str:
     if not result.controllers:
         raise ResultFileError(f"{str(result.path)!r} holds no controller")
     return next(iter(result.controllers))
-
-
-def region_color(result, name: str) -> str:
-    """Fill colour of controller ``name``'s simulated region (by its place in the file)."""
-    return cycled(REGION_COLORS, list(result.controllers).index(name))
 
 
 def line_color(result, name: str) -> str:

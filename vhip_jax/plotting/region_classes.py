@@ -2,23 +2,16 @@
 each cell filled once, in the colour of the set of controllers that balance it (Fig 6)."""
 
 import numpy as np
-from matplotlib.colors import to_rgb
 from matplotlib.patches import Patch
 
 from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import draw_cells
-from vhip_jax.plotting.style import FILL_ALPHA, REGION_COLORS, states_text
+from vhip_jax.plotting.class_colors import class_color
+from vhip_jax.plotting.style import states_text
 
-#: Colours of classes of balanced states that cannot take a controller's colour (never a
-#: controller's).
-SPARE_COLORS = ("#e7298a", "#66a61e", "#e6ab02", "#a6761d")
-
-
-def fill_color(color, alpha: float = FILL_ALPHA) -> tuple:
-    """``color`` at opacity ``alpha`` over white, as an opaque RGB tuple: a region filled with
-    it shows exactly the colour of its legend entry, whatever lies beneath."""
-    rgb = np.asarray(to_rgb(color))
-    return tuple(float(c) for c in alpha * rgb + (1.0 - alpha))
+#: The most region classes one panel shows (disagreement classes aside): a figure of more
+#: laws draws them in panels, each law against a reference (:func:`panel_groups`).
+MAX_CLASSES = 5
 
 
 def region_classes(regions: dict) -> list:
@@ -44,33 +37,41 @@ def region_classes(regions: dict) -> list:
     return [(members[i], keys == present[i]) for i in order]
 
 
-def draw_region_classes(ax, x, y, regions: dict, colors: dict) -> list:
-    """Fill the non-overlapping classes of :func:`region_classes`, opaque; legend handles.
+def panel_groups(regions: dict, reference: str | None = None) -> list:
+    """The laws of each panel: all of ``regions`` in one panel where their classes
+    (:func:`region_classes`) number at most :data:`MAX_CLASSES`, else one panel per other
+    law against ``reference`` (default: the first law), three classes at most each."""
+    names = list(regions)
+    if len(region_classes(regions)) <= MAX_CLASSES:
+        return [names]
+    reference = reference if reference in regions else names[0]
+    return [[reference, n] for n in names if n != reference]
 
-    A class takes the colour of its smallest controller (the one with the fewest balanced
-    states: where regions nest, the inner one's colour), or a spare colour if a larger
-    class already holds it. Each colour drawn has a legend entry naming its controllers.
-    """
-    sizes = {n: int(np.sum(m)) for n, m in regions.items()}
-    taken, handles = set(), []
-    spare = (c for c in (*REGION_COLORS, *SPARE_COLORS) if c not in colors.values())
+
+def class_label(members, panel, count: int) -> str:
+    """The legend words of the class balanced by exactly ``members`` among ``panel``."""
+    count_text = states_text(count)
+    if len(panel) == 1:
+        return f"{law_words(members[0])}, simulated: balanced ({count_text})"
+    others = [law_words(n) for n in panel if n not in members]
+    label = f"simulated: balanced by {_join(law_words(n) for n in members)}"
+    label += f", not by {_join(others).replace(' and ', ' or ')}" if others else ""
+    return label + f" ({count_text})"
+
+
+def draw_region_classes(ax, x, y, regions: dict) -> list:
+    """Fill the non-overlapping classes of :func:`region_classes`, opaque, each in its
+    colour from the one table (:func:`vhip_jax.plotting.class_colors.class_color`: a law
+    alone in its own colour, every law together in one colour); legend handles, one per
+    class, naming its laws."""
+    handles = []
     for members, mask in region_classes(regions):
-        smallest = min(members, key=lambda n: (sizes[n], -list(regions).index(n)))
-        color = colors[smallest] if colors[smallest] not in taken else next(spare, "0.6")
-        taken.add(color)
-        face = fill_color(color)
+        face = class_color(members, regions)
         draw_cells(ax, x, y, mask, face, alpha=1.0)
-        count = states_text(int(mask.sum()))
-        others = [law_words(n) for n in regions if n not in members]
-        if len(regions) == 1:
-            label = f"{law_words(members[0])}, simulated: balanced ({count})"
-        else:
-            label = f"simulated: balanced by {_join(law_words(n) for n in members)}"
-            label += f", not by {_join(others).replace(' and ', ' or ')}" if others else ""
-            label += f" ({count})"
+        label = class_label(members, list(regions), int(mask.sum()))
         handles.append(Patch(facecolor=face, label=label))
     for name in regions:
-        if not sizes[name]:
+        if not np.any(regions[name]):
             handles.append(
                 Patch(
                     facecolor="none",

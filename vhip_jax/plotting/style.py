@@ -24,9 +24,8 @@ MIN_LEGEND_FONTSIZE = 4.5
 LEGEND_HEIGHT_SHARE = 0.6
 #: Room kept between a fitted title and the figure's edge, or its neighbour's [pt].
 TITLE_MARGIN = 3.0
-#: Fill colours of simulated regions, taken in the order of a file's controllers.
-REGION_COLORS = ("#fd8d3c", "#9ecae1", "tab:green", "#bcbddc", "#fdd0a2", "#c7e9c0", "#d9d9d9")
-#: Line and marker colours, in the same order.
+#: Line and marker colours, taken in the order of a file's controllers (the fills of
+#: region classes: :mod:`vhip_jax.plotting.class_colors`).
 LINE_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive")
 #: Colour of the disagreements explained by their own trajectories
 #: (:mod:`vhip_jax.analysis.disagreement_reasons`), the same in every figure: small, light
@@ -34,8 +33,6 @@ LINE_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown",
 EXPLAINED_COLOR = "#7f7f7f"
 #: Marker size of an explained disagreement [pt].
 EXPLAINED_MARKERSIZE = 2.0
-#: Opacity of a filled simulated region.
-FILL_ALPHA = 0.55
 
 
 def cycled(colors, index: int) -> str:
