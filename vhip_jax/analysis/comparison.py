@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from vhip_jax.analysis.bound_violations import bound_violations
 from vhip_jax.analysis.disagreement_reasons import reasons_at, reasons_legend, reasons_text
 from vhip_jax.closed_forms import REGION, ClosedForm
 from vhip_jax.core.errors import ResultFileError
@@ -95,6 +96,8 @@ def controller_comparison(result, name: str) -> dict:
         "integrated": data.integrated,
         "inferred": int(np.sum(computed & ~simulated)),
         "outcome_counts": outcome_counts(data["outcome"]),
+        # A law that holds its CoP still must balance nothing outside a bound.
+        "bound_violations": bound_violations(result, name),
     }
     if form is None or form.kind != REGION:
         return entry  # a line's values (a float per state) are not even read
@@ -143,7 +146,10 @@ def compare_result(result) -> dict:
     (``"region"``, ``"line"`` or None), ``states``, ``computed`` (states with an outcome so
     far), ``integrated`` (states integrated: all computed ones of a full sweep) and
     ``inferred`` (computed states whose outcome a boundary-adaptive sweep inferred, 0 for a
-    full sweep), ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any; every state,
+    full sweep), ``bound_violations`` (per bound closed form of the file, such as
+    ``constant_cop_bound``, the states balanced outside it by a law that holds its CoP
+    still: 0 for a correct map; empty for other laws and files without a bound),
+    ``outcome_counts`` (by outcome name, ``NOT_COMPUTED`` if any; every state,
     inferred ones included) and, where the closed form
     is a region, ``confusion`` (``both``, ``simulated_only``, ``closed_form_only``,
     ``neither``), ``agreement`` and ``iou`` (fractions of the computed states; IoU None if

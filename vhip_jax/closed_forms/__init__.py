@@ -6,7 +6,8 @@ one entry, and a controller names the one it is compared with. Nothing here is u
 classify a simulated state.
 
 - :mod:`~vhip_jax.closed_forms.point_foot`: (5) and (7), (15), (25), their ratio thresholds;
-- :mod:`~vhip_jax.closed_forms.finite_foot`: the capture band, (25) shifted, (25) union;
+- :mod:`~vhip_jax.closed_forms.finite_foot`: the capture band, (25) shifted, (25) union,
+  (7) union (the bound of any constant-CoP law);
 - :mod:`~vhip_jax.closed_forms.cubic_height`: the exact cubic height trajectory (18), the
   reference of the in-step extrema.
 """
@@ -35,6 +36,9 @@ from vhip_jax.closed_forms.point_foot import (
 )
 from vhip_jax.closed_forms.finite_foot import (
     best_constant_cop_condition as best_constant_cop_condition,
+)
+from vhip_jax.closed_forms.finite_foot import (
+    constant_cop_bound_condition as constant_cop_bound_condition,
 )
 from vhip_jax.closed_forms.finite_foot import (
     orbital_energy_cop_condition as orbital_energy_cop_condition,
@@ -108,6 +112,21 @@ CLOSED_FORMS: dict[str, ClosedForm] = {
             linestyle=":",
             legend="(25) union: orbital energy's region at the best constant CoP",
             needs_foot=True,
+        ),
+        ClosedForm(
+            name="constant_cop_bound",
+            equation="(7) union",
+            description="the bound of any law with a constant CoP: the union over r in the "
+            "foot of (5), (7) shifted by r",
+            evaluate=constant_cop_bound_condition,
+            color="navy",
+            linestyle="-.",
+            legend="(7) union: the outer bound of any law holding its CoP still",
+            needs_foot=True,
+            bound=True,
+            shifted_ratio_threshold=lambda z0, zd0, g, z_final: necessary_ratio_threshold(
+                z0, zd0, g
+            ),
         ),
     )
 }

@@ -30,6 +30,14 @@ class ClosedForm:
         needs_foot: ``evaluate`` takes the foot as a seventh argument
             (:class:`vhip_jax.core.foot.Foot`), and the form is computed for sweeps with a
             finite foot only.
+        bound: the region is an outer bound for a class of laws, not one law's region: a
+            law of that class balances nothing outside it (balanced states outside are
+            violations, :mod:`vhip_jax.analysis.bound_violations`); stored as a region.
+        shifted_ratio_threshold: for a bound on a finite foot whose boundary on a plane of
+            one ``z0``, ``zd0`` is a point-foot ratio line moved to the foot's edges:
+            ``(z0, zd0, g, z_final) -> a0*`` [1/s], the rays ``xd0 = a0* (x0 + heel)`` and
+            ``xd0 = a0* (x0 - toe)`` (drawn from the formula); None otherwise. Not the
+            bisection's ``ratio_threshold``, which is a ratio through the ankle.
     """
 
     name: str
@@ -43,6 +51,8 @@ class ClosedForm:
     linestyle: str = "-"
     legend: str | None = None
     needs_foot: bool = False
+    bound: bool = False
+    shifted_ratio_threshold: Callable | None = None
 
     @property
     def dtype(self) -> str:

@@ -132,3 +132,48 @@ def _holds_below_ground(x, far, near, above, z0, xd0, zd0, g, z_final):
     return orbital_energy_condition(one, z0, -best, zd0, g, z_final) | orbital_energy_condition(
         x - far, z0, xd0, zd0, g, z_final
     )
+
+
+def constant_cop_bound_condition(x0, z0, xd0, zd0, g, z_final, foot):
+    """(7) at the best constant CoP in the foot, the outer bound of every law that holds its
+    CoP still on a finite foot: the union over ``r`` in ``[-heel, toe]`` [m] of (5), (7) at
+    the shifted state ``(x0 - r, z0, xd0, zd0)``, plus the states at rest in ``x`` above the
+    foot with ``z0 > 0`` (a CoP held under the CoM leaves a vertical motion, which an
+    unbounded ``u >= 0`` brings to rest at any height). (7) is necessary for any law with
+    ``u >= 0`` about a CoP held still, so a constant-CoP law balances nothing outside it.
+
+    Exact, not a scan over ``r``. With ``tau = (x0 - r) / -xd0 > 0`` [s] (the CoP ahead of
+    the CoM, on the side it moves to), (7) at the shifted state reads
+    ``q(tau) = z0 + zd0 tau - g tau^2 / 2 > 0``, concave in ``tau``, greatest at
+    ``tau = zd0 / g``: (7) holds for some ``r`` iff it holds at that ``tau`` clipped to the
+    foot's range of ``tau`` (from the CoP nearest the CoM ahead of it to the farthest edge;
+    from ``0``, open, for a CoM above the foot, where it holds in the limit iff ``z0 > 0``).
+    On a plane of one ``z0 > 0`` and ``zd0`` its boundary is two rays of (7)'s ratio
+    ``a0*`` through the foot's edges, ``xd0 = a0* (x0 + heel)`` behind the heel and
+    ``xd0 = a0* (x0 - toe)`` ahead of the toe, and the vertical lines above the edges.
+
+    ``x0`` [m], ``z0`` [m], ``xd0`` [m/s], ``zd0`` [m/s], ``g`` [m/s^2] > 0, ``z_final`` [m]
+    (unused: (7) does not depend on it), ``foot``: :class:`vhip_jax.core.foot.Foot`.
+    Returns a boolean array of the broadcast shape.
+    """
+    x0, z0, xd0, zd0, g = np.broadcast_arrays(
+        *(np.asarray(v, float) for v in (x0, z0, xd0, zd0, g))
+    )
+    heel, toe = float(foot.heel), float(foot.toe)
+    x = np.where(np.abs(x0 + heel) <= FOOT_ROUNDING, -heel, x0)
+    x = np.where(np.abs(x0 - toe) <= FOOT_ROUNDING, toe, x)
+    forward = xd0 > 0
+    ahead = np.where(forward, x < toe, (xd0 < 0) & (x > -heel))
+    near = np.where(forward, np.maximum(x, -heel), np.minimum(x, toe))  # [m]
+    far = np.where(forward, toe, -heel)  # [m]
+    speed = np.abs(xd0)  # [m/s]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau_near = np.abs(near - x) / speed  # [s] 0 above the foot
+        tau_far = np.abs(far - x) / speed
+        tau = np.clip(zd0 / g, tau_near, tau_far)
+        q = z0 + zd0 * tau - 0.5 * g * tau**2  # [m] zcrit at the best CoP
+    # At tau = 0 (above the foot, q decreasing) the bound is not reached: the limit z0 > 0.
+    holds = np.where(tau > 0, q > 0, z0 > 0)
+    above = np.abs(x0 - np.clip(x0, -heel, toe)) <= FOOT_ROUNDING
+    vertical = above & (xd0 == 0) & (z0 > 0)
+    return (ahead & holds) | vertical
