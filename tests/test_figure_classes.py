@@ -14,6 +14,7 @@ from helpers import config_text, keep_drawn
 from vhip_jax.closed_forms import CLOSED_FORMS
 from vhip_jax.controllers import CONTROLLERS
 from vhip_jax.plotting import (
+    family_figures,
     fig6_figure,
     fig6_foot,
     foot_figure,
@@ -196,3 +197,20 @@ def test_titles_carry_no_registry_keys(figures):
         titles = [fig.get_suptitle(), *(ax.get_title() for ax in fig.axes)]
         found = [(key, t) for t in titles for key in CODE_KEYS if key in t]
         assert not found, (figure, found)
+
+
+def test_the_report_figures_of_a_foot_file_draw_the_foot(files, tmp_path, monkeypatch):
+    """The controller pairs and the transitions of a report, on a foot file, and titles in
+    words."""
+    drawn = keep_drawn(monkeypatch, family_figures)
+    result = vhip_jax.read_result_file(files["foot4"])
+    family_figures.plot_controller_pair(
+        result, "orbital_energy", "lip_capture", "foot4", tmp_path / "pair.png"
+    )
+    family_figures.plot_transitions(result, result, "itself", tmp_path / "transitions.png")
+    for fig in drawn:
+        for ax in fig.axes:
+            bars = [line for line in ax.get_lines() if line.get_linewidth() == 5]
+            assert len(bars) == 1 and bars[0].get_xdata().tolist() == [-0.1, 0.1]
+    assert "under orbital energy -> under capture-point LIP" in drawn[0].axes[0].get_title()
+    assert drawn[1].axes[0].get_title() == "orbital energy: 0 states changed"

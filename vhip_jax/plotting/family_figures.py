@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import LINE
+from vhip_jax.plotting.fig6_foot import draw_foot_bar
 from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.plane_drawing import dress_plane, draw_level
 from vhip_jax.core.grid_slice import resolve_slice
@@ -84,6 +85,7 @@ def plot_overlay(members, controller: str, output) -> Path:
             )
     reference = members[0][1]
     x, y = reference.grid.axes["x0"], reference.grid.axes["xd0"]
+    handles += draw_foot_bar(ax, reference.foot)  # the reference's foot, as on every foot figure
     dress_plane(ax, x, y)
     ax.set_title(
         f"{law_words(controller)}: simulated boundary of the balanced states, "
@@ -148,6 +150,7 @@ def plot_transitions(reference, member, label: str, output) -> Path:
         before = cut.take(outcome_names(reference.controller(name)))
         after = cut.take(outcome_names(member.controller(name)))
         changed = draw_transitions(ax, x, y, before, after)
+        draw_foot_bar(ax, member.foot)
         ax.set_title(f"{law_words(name)}: {states_text(changed)} changed", fontsize=10)
     fig.suptitle(
         f"Outcomes that changed from the reference to {label} ({cut.describe()})", fontsize=10
@@ -169,6 +172,7 @@ def plot_controller_pair(result, first: str, second: str, label: str, output) ->
     before = cut.take(outcome_names(result.controller(first)))
     after = cut.take(outcome_names(result.controller(second)))
     changed = draw_transitions(ax, x, y, before, after)
+    draw_foot_bar(ax, result.foot)
     ax.set_title(
         f"{label}: outcome under {law_words(first)} -> under {law_words(second)}\n"
         f"{states_text(changed)} differ ({cut.describe()})",

@@ -148,14 +148,14 @@ def draw_band_edges(ax, x, result, cut) -> list:
             f"({states_text(count)}): edges, the capture point at the heel and the toe"
         )
         handles.append(Line2D([], [], color=form.color, linestyle=form.linestyle, label=label))
+    return handles + draw_foot_bar(ax, foot)
+
+
+def draw_foot_bar(ax, foot) -> list:
+    """The foot ``[-heel, toe]`` [m] as a bar on the ``xd0 = 0`` axis (nothing for a point
+    foot); its legend handle."""
+    if foot.is_point:
+        return []
     ax.plot([-foot.heel, foot.toe], [0, 0], color=FOOT_COLOR, lw=5, solid_capstyle="butt", zorder=6)
-    handles.append(
-        Line2D(
-            [],
-            [],
-            color=FOOT_COLOR,
-            lw=5,
-            label=f"the {foot.describe()}: the CoP's range, at rest above it",
-        )
-    )
-    return handles
+    label = f"the {foot.describe()}: the CoP's range, at rest above it"
+    return [Line2D([], [], color=FOOT_COLOR, lw=5, label=label)]
