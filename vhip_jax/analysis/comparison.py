@@ -177,6 +177,8 @@ def compare_result(result) -> dict:
         "allow_pulling": bool(result.attrs.get("allow_pulling", False)),
         "limits": result.limits.describe(),
         "limits_active": result.limits.any,
+        "control_rate": result.control.rate,
+        "control_delay": result.control.delay,
         "controllers": {name: controller_comparison(result, name) for name in result.controllers},
     }
 

@@ -23,6 +23,11 @@ The reasons, in their order of precedence (the first that holds is the state's r
     CoM kilometres up (``vhip-roa simulate --x0 -0.0005 --xd0 1.0`` reaches 2.8e5 m and times
     out at 200 s): (25) admits such a state, but no simulation of finite horizon and
     tolerance can follow it down again.
+``sampled``
+    The law was sampled (``[controllers] rate``), the closed form admits the state and the
+    sampled law did not balance it: the closed forms are those of the continuous law, and a
+    held input loses states the continuous one keeps (``docs/digital.md``). A state the
+    sampled law balances outside the closed form stays unexplained.
 ``unexplained``
     Everything else, whatever the outcome: a state balanced by the map outside the closed
     form, or one the closed form admits that failed low and early, is a real mismatch. So is
@@ -43,10 +48,10 @@ from vhip_jax.closed_forms import REGION
 from vhip_jax.core.errors import ResultFileError
 from vhip_jax.core.outcomes import LIMIT_OUTCOMES, Outcome
 
-LIMITS, SINGULAR, HORIZON = "limits", "singular", "horizon"
+LIMITS, SINGULAR, HORIZON, SAMPLED = "limits", "singular", "horizon", "sampled"
 UNEXPLAINED = "unexplained"
 #: The reasons that explain a disagreement, in their order of precedence.
-REASONS = (LIMITS, SINGULAR, HORIZON)
+REASONS = (LIMITS, SINGULAR, HORIZON, SAMPLED)
 #: Every label a disagreeing state can get; a state's code is its place here.
 LABELS = (*REASONS, UNEXPLAINED)
 #: The code of a state that does not disagree (in :meth:`DisagreementReasons.grid`).
@@ -56,6 +61,7 @@ REASON_WORDS = {
     LIMITS: "removed by the limits",
     SINGULAR: "singular after a climb",
     HORIZON: "beyond the horizon",
+    SAMPLED: "lost to sampling",
     UNEXPLAINED: "unexplained",
 }
 
@@ -66,6 +72,8 @@ REASON_MEANINGS = {
     SINGULAR: "SINGULAR after its path climbed above 10 z_final",
     HORIZON: "the closed form admits it and it timed out at t_max, or its path climbed "
     "above 10 z_final",
+    SAMPLED: "the closed form admits it and the law, sampled at the control rate, did not "
+    "balance it (the closed forms are the continuous law's)",
     UNEXPLAINED: "anything else, whatever the outcome",
 }
 #: What :data:`REASON_MEANINGS` adds for a boundary-adaptive sweep's unexplained states.
@@ -167,6 +175,7 @@ def reasons_at(result, name: str, flat, admitted) -> DisagreementReasons:
         z_final=result.z_final,
         t_max=_t_max(result),
         limits_active=bool(result.limits.any),
+        sampled=_sampled(result),
     )
     return DisagreementReasons(tuple(result.grid.shape), flat, codes, integrated)
 
@@ -185,7 +194,9 @@ def canonical_outcomes(stored, outcome_names: dict) -> np.ndarray:
     return table[stored.astype(np.int16) + 128]
 
 
-def classify(outcome, admitted, *, max_z, t_end, integrated, z_final, t_max, limits_active):
+def classify(
+    outcome, admitted, *, max_z, t_end, integrated, z_final, t_max, limits_active, sampled=False
+):
     """The label code (place in :data:`LABELS`) of each disagreeing state.
 
     Args:
@@ -196,6 +207,7 @@ def classify(outcome, admitted, *, max_z, t_end, integrated, z_final, t_max, lim
         integrated: whether it was integrated (an inferred state is unexplained).
         z_final: the final height [m]; t_max: the horizon [s] (None: a TIMEOUT is at it).
         limits_active: whether the file was swept under ``[limits]``.
+        sampled: whether the laws were sampled at a control rate.
     """
     outcome = np.asarray(outcome)
     failed = np.asarray(admitted, bool) & (outcome != Outcome.BALANCED)
@@ -208,6 +220,7 @@ def classify(outcome, admitted, *, max_z, t_end, integrated, z_final, t_max, lim
         LIMITS: evidence & limits_active & np.isin(outcome, [int(o) for o in LIMIT_OUTCOMES]),
         SINGULAR: evidence & (outcome == Outcome.SINGULAR) & climbed,
         HORIZON: evidence & (timeout | climbed),
+        SAMPLED: evidence & sampled,
     }
     codes = np.full(outcome.shape, LABELS.index(UNEXPLAINED), np.int8)
     for reason in reversed(REASONS):  # the first of the order written last, so it wins
@@ -247,6 +260,11 @@ def _integrated(data, flat) -> np.ndarray:
     if index is None:
         return np.ones(len(flat), bool)
     return np.isin(flat, index)
+
+
+def _sampled(result) -> bool:
+    """Whether the file's laws were sampled at a control rate (root ``control_rate``)."""
+    return result.attrs.get("control_rate") is not None
 
 
 def _t_max(result) -> float | None:

@@ -191,6 +191,7 @@ def describe(result) -> str:
         f"model: g = {a['g']} m/s^2, z_final = {a['z_final']} m, "
         f"allow_pulling = {bool(a.get('allow_pulling', False))}",
         _foot_line(result.foot),
+        f"control: {result.control.describe()}",
         f"limits: {result.limits.describe()}",
         f"solver: {a.get('solver')}, rtol = {a.get('rtol')}, atol = {a.get('atol')}, "
         f"t_max = {a.get('t_max')} s, max_steps = {a.get('max_steps')}, "

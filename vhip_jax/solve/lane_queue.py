@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from vhip_jax.core.foot import Foot
-from vhip_jax.core.outcomes import IDLE_LANE, UNDECIDED, Outcome
+from vhip_jax.core.outcomes import UNDECIDED, Outcome
 from vhip_jax.core.result_fields import MEASURED_FIELDS, VERTEX_FIELDS
 from vhip_jax.solve.problem import (
     SOLVERS,
@@ -36,6 +36,8 @@ from vhip_jax.solve.problem import (
     trajectory_args,
 )
 from vhip_jax.solve.in_step import reduce_extremum, scan_step
+from vhip_jax.solve.lane_loop import initial_results, run_lanes
+from vhip_jax.solve.sampled_lanes import integrate_sampled
 from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.solve.solver_adapter import pid_adapt, pid_start, previous_float
@@ -237,50 +239,7 @@ def _lane_result(lane: _Lane) -> dict:
     }
 
 
-def _select(mask, new, old):
-    """Per-lane choice between two pytrees whose leaves have the lane axis first."""
-
-    def one(a, b):
-        return jnp.where(mask.reshape(mask.shape + (1,) * (a.ndim - 1)), a, b)
-
-    return jax.tree.map(one, new, old)
-
-
 _STATIC = ("controller", "allow_pulling", "structure", "lanes", "refill_every", "refill_lanes")
-
-
-def _initial_result(state0, g, z_final, parts: _Parts, controller) -> dict:
-    """Result at ``t = 0``: decided there (moving away, at the foot, below ground, undefined
-    input), or ``UNDECIDED``."""
-    state0 = start_state(state0)
-    args = trajectory_args(controller, state0, g, z_final, parts.foot)
-    u, measured = parts.measure(augmented_state(state0, args.cop_initial), args)
-    return {
-        "outcome": parts.decide(state0, args, u),
-        **measured,
-        "t_end": jnp.zeros_like(state0[0]),
-        "num_steps": jnp.int32(0),
-        "final_state": state0,
-    }
-
-
-def _initial_results(queue, count, g, z_final, parts, controller, block) -> dict:
-    """:func:`_initial_result` of the first ``count`` rows, ``block`` rows at a time (so a
-    short queue costs little); rows past the last block are left zero."""
-
-    def one_block(rows):
-        return jax.vmap(lambda state0: _initial_result(state0, g, z_final, parts, controller))(rows)
-
-    def fill(i, results):
-        start = i * block
-        values = one_block(jax.lax.dynamic_slice_in_dim(queue, start, block))
-        return jax.tree.map(
-            lambda out, v: jax.lax.dynamic_update_slice_in_dim(out, v, start, 0), results, values
-        )
-
-    shapes = jax.eval_shape(one_block, queue[:block])
-    empty = jax.tree.map(lambda a: jnp.zeros((queue.shape[0],) + a.shape[1:], a.dtype), shapes)
-    return jax.lax.fori_loop(0, (count + block - 1) // block, fill, empty)
 
 
 def integrate_queue(
@@ -364,92 +323,32 @@ def integrate_queue_with(
             f"{refill_lanes}"
         )
     settings = with_numbers(structure, numbers)
+    if settings.sampled:
+        return integrate_sampled(
+            queue,
+            count,
+            g,
+            z_final,
+            settings,
+            controller=controller,
+            allow_pulling=allow_pulling,
+            lanes=lanes,
+            refill_every=refill_every,
+            refill_lanes=refill_lanes,
+        )
     parts = _parts(controller, allow_pulling, settings)
-    capacity = queue.shape[0]
-    refill_width = min(refill_lanes, lanes)
     t_floor = _clip_floor(settings.t_max, queue.dtype)
     start = jax.vmap(_start_lane, in_axes=(0, None, None, None, None, None))
     step = jax.vmap(_step_lane, in_axes=(0, None, None, None))
-
-    initial = _initial_results(queue, count, g, z_final, parts, controller, lanes)
-    to_solve = (jnp.arange(capacity) < count) & (initial["outcome"] == UNDECIDED)
-    # The rows to integrate, in queue order, then ``capacity`` (no row).
-    (order,) = jnp.nonzero(to_solve, size=capacity, fill_value=capacity)
-    num_to_solve = jnp.sum(to_solve, dtype=jnp.int32)
-
-    def started(position, gets):
-        """Lanes at the start of row ``order[position]`` where ``gets``, idle elsewhere."""
-        slot = jnp.where(gets, order[jnp.minimum(position, capacity - 1)], capacity).astype(
-            jnp.int32
-        )
-        fresh = start(
-            queue[jnp.minimum(slot, capacity - 1)], g, z_final, controller, parts, settings
-        )
-        return fresh._replace(
-            slot=slot, outcome=jnp.where(gets, fresh.outcome, jnp.int8(IDLE_LANE))
-        )
-
-    def write(lane, results):
-        """Store the results of the lanes whose trajectory ended; they become idle."""
-        ended = (lane.outcome != UNDECIDED) & (lane.slot < capacity)
-        # Other lanes write out of bounds, which drops the write.
-        index = jnp.where(ended, lane.slot, capacity)
-        results = jax.tree.map(
-            lambda out, value: out.at[index].set(value, mode="drop"), results, _lane_result(lane)
-        )
-        idle = lane._replace(
-            slot=jnp.where(ended, capacity, lane.slot),
-            outcome=jnp.where(ended, jnp.int8(IDLE_LANE), lane.outcome),
-        )
-        return idle, results
-
-    def refill(lane, taken):
-        """Up to ``refill_width`` idle lanes take the next states; the others wait for the next
-        refill. Starting only those keeps a refill's cost a fraction of a step's."""
-        (lane_index,) = jnp.nonzero(lane.outcome != UNDECIDED, size=refill_width, fill_value=lanes)
-        position = taken + jnp.arange(refill_width, dtype=jnp.int32)
-        gets = (lane_index < lanes) & (position < num_to_solve)
-        # A lane index of ``lanes`` (fewer idle lanes than ``refill_width``) is dropped.
-        lane = jax.tree.map(
-            lambda a, b: a.at[lane_index].set(b, mode="drop"), lane, started(position, gets)
-        )
-        return lane, taken + jnp.sum(gets, dtype=jnp.int32)
-
-    def running(lane):
-        return lane.outcome == UNDECIDED
-
-    def steps(lane):
-        return jax.lax.fori_loop(
-            0,
-            refill_every,
-            lambda _, lane: _select(running(lane), step(lane, parts, settings, t_floor), lane),
-            lane,
-        )
-
-    def cond(carry):
-        lane, taken, _ = carry
-        return jnp.any(running(lane)) | (taken < num_to_solve)
-
-    def body(carry):
-        # The results live outside the ``cond``: carried through one, they were copied
-        # at each refill (a cost that grew with the queue's capacity).
-        lane, taken, results = carry
-        lane, results = write(steps(lane), results)
-        lane, taken = jax.lax.cond(taken < num_to_solve, refill, lambda *c: c, lane, taken)
-        return lane, taken, results
-
-    # Every lane starts idle (zeros, never stepped or written) and is filled by refills, so
-    # that every trajectory starts from the same compiled code (a start at another
-    # width rounds differently).
-    shapes = jax.eval_shape(
-        lambda rows: start(rows, g, z_final, controller, parts, settings), queue[:lanes]
+    initial = initial_results(queue, count, g, z_final, parts, controller, lanes)
+    return run_lanes(
+        queue,
+        count,
+        initial,
+        start=lambda rows: start(rows, g, z_final, controller, parts, settings),
+        step=lambda lane: step(lane, parts, settings, t_floor),
+        result=_lane_result,
+        lanes=lanes,
+        refill_every=refill_every,
+        refill_lanes=refill_lanes,
     )
-    lane = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)._replace(
-        slot=jnp.full(lanes, capacity, jnp.int32),
-        outcome=jnp.full(lanes, IDLE_LANE, jnp.int8),
-    )
-    lane, taken = jax.lax.fori_loop(
-        0, -(-lanes // refill_width), lambda _, c: refill(*c), (lane, jnp.int32(0))
-    )
-    _, _, results = jax.lax.while_loop(cond, body, (lane, taken, initial))
-    return results

@@ -1,9 +1,10 @@
 """The numbers of :class:`SolverSettings` as run-time inputs of one compiled lane program.
 
 What a lane program's code depends on is its *structure*: the method, the precision, the
-in-step samples and vertices, which limits are set (None or not) and whether the foot is a
-point. The *numbers* (``rtol``, ``atol``, ``t_max`` [s], ``max_steps``, the balance
-tolerances, the limits' values and a finite foot's ``heel``, ``toe`` [m]) are arguments of
+in-step samples and vertices, which limits are set (None or not), whether the foot is a
+point, and whether the law is sampled with how many samples of delay. The *numbers*
+(``rtol``, ``atol``, ``t_max`` [s], ``max_steps``, the balance tolerances, the limits'
+values, a finite foot's ``heel``, ``toe`` [m] and the control rate [Hz]) are arguments of
 the program, so sweeps that differ only in them share one compile (a family over foot
 lengths or force limits, the tests' many small settings).
 
@@ -64,6 +65,7 @@ def program_structure(settings: SolverSettings) -> SolverSettings:
         tolerances=BalanceTolerances(*[RUN_TIME] * len(BalanceTolerances._fields)),
         limits=limits,
         foot=foot,
+        control_rate=None if settings.control_rate is None else RUN_TIME,
     )
 
 
@@ -87,6 +89,7 @@ def run_time_numbers(settings: SolverSettings, dtype) -> dict:
             if value is not None
         },
         "foot": None if foot.is_point else (number(foot.heel), number(foot.toe)),
+        "control_rate": None if settings.control_rate is None else number(settings.control_rate),
     }
 
 
@@ -108,6 +111,7 @@ def numbers_like(structure: SolverSettings, dtype) -> dict:
             tolerances=structure.tolerances._make(map(zero, structure.tolerances)),
             limits=structure.limits._make(map(zero, structure.limits)),
             foot=RunTimeFoot(0.0, 0.0) if isinstance(foot, RunTimeFoot) else foot,
+            control_rate=None if structure.control_rate is None else 1.0,
         ),
         dtype,
     )
@@ -125,4 +129,5 @@ def with_numbers(structure: SolverSettings, numbers: dict) -> SolverSettings:
         tolerances=BalanceTolerances(*numbers["tolerances"]),
         limits=structure.limits._replace(**numbers["limits"]),
         foot=foot,
+        control_rate=numbers["control_rate"],
     )

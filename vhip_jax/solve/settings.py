@@ -39,6 +39,12 @@ class SolverSettings:
             (``Controller.smooth_input``); False: the samples alone.
         foot: where the centre of pressure may lie (``[model] foot``; the point foot by
             default).
+        control_rate: the rate [Hz] at which the law is evaluated and its outputs held
+            (``[controllers] rate``, :mod:`vhip_jax.solve.sampled_lanes`); None: the law
+            acts continuously (Runge-Kutta).
+        control_delay: whole samples between the state a sampled law reads and the sample
+            at which its command starts to act (``[controllers] delay``); 0 without
+            ``control_rate``.
     """
 
     solver: str = "tsit5"
@@ -58,6 +64,13 @@ class SolverSettings:
     in_step_samples: int = 3
     in_step_vertex: bool = True
     foot: Foot = Foot()
+    control_rate: float | None = None
+    control_delay: int = 0
+
+    @property
+    def sampled(self) -> bool:
+        """Whether the law is evaluated at a control rate and held (digital control)."""
+        return self.control_rate is not None
 
 
 #: Tighter settings for single trajectories (time series, plots, energy checks).

@@ -17,6 +17,7 @@ import numpy as np
 
 from vhip_jax.closed_forms import CLOSED_FORMS, KINDS, REGION, ClosedForm
 from vhip_jax.core.errors import DamagedResultFile, ResultFileBusy, ResultFileError
+from vhip_jax.core.control_timing import ControlTiming
 from vhip_jax.core.foot import Foot
 from vhip_jax.core.code_digest import closed_forms_digest
 from vhip_jax.core.grid import (
@@ -482,6 +483,17 @@ class SweepResult:
         where the file has neither, as a point-foot sweep writes it."""
         return Foot(
             heel=float(self.attrs.get("foot_heel", 0.0)), toe=float(self.attrs.get("foot_toe", 0.0))
+        )
+
+    @property
+    def control(self) -> ControlTiming:
+        """When the swept laws acted (root attributes ``control_rate`` [Hz] and
+        ``control_delay`` [samples]): continuous where the file has neither, as a
+        continuous sweep writes it."""
+        rate = self.attrs.get("control_rate")
+        return ControlTiming(
+            rate=None if rate is None else float(rate),
+            delay=int(self.attrs.get("control_delay", 0)),
         )
 
     @property

@@ -122,10 +122,39 @@ def choice(options, default: str) -> Parser:
 
 
 def _in_step_samples(value, name, parsed):
-    value = _SOLVER.in_step_samples if value is MISSING else value
+    if value is MISSING:
+        sampled = parsed[("settings", "control_rate")] is not None
+        value = SAMPLED_INTERIOR_POINTS if sampled else _SOLVER.in_step_samples
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 64:
         raise ConfigError(f"{name} = {value!r}: must be an integer from 0 (step ends only) to 64")
     return value
+
+
+def _control_rate(value, name, parsed):
+    if value is MISSING:
+        return None
+    return float(number(value, name, positive=True))
+
+
+def _control_delay(value, name, parsed) -> int:
+    if value is MISSING:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(
+            f"{name} = {value!r}: must be a whole number of samples >= 0 (0: the law reads "
+            "the state of its own sample)"
+        )
+    if value and parsed[("settings", "control_rate")] is None:
+        raise ConfigError(
+            f"{name} = {value} without [controllers] rate: a delay counts samples; give "
+            "the control rate too (rate = 1000 for 1 kHz), or drop delay for continuous control"
+        )
+    return value
+
+
+#: Interior points of a control interval when the law is sampled: its outputs are held, so
+#: the fields move only with the state (measured in docs/digital.md).
+SAMPLED_INTERIOR_POINTS = 1
 
 
 def _tolerances(table, name, parsed) -> BalanceTolerances:
@@ -178,6 +207,24 @@ SETTINGS: tuple[Setting, ...] = (
         ("allow_pulling",),
         flag(False),
         attribute("allow_pulling"),
+    ),
+    Setting(
+        "controllers",
+        "rate",
+        ("settings", "control_rate"),
+        _control_rate,
+        lambda rate: {} if rate is None else {"control_rate": rate},
+        label="[controllers] rate (Hz)",
+        fingerprinted=lambda rate: rate is not None,  # a continuous sweep's as it always was
+    ),
+    Setting(
+        "controllers",
+        "delay",
+        ("settings", "control_delay"),
+        _control_delay,
+        lambda delay: {"control_delay": delay} if delay else {},
+        label="[controllers] delay (samples)",
+        fingerprinted=lambda delay: delay != 0,
     ),
     Setting(
         "solver",
