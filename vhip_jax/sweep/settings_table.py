@@ -214,7 +214,6 @@ SETTINGS: tuple[Setting, ...] = (
         ("settings", "control_rate"),
         _control_rate,
         lambda rate: {} if rate is None else {"control_rate": rate},
-        label="[controllers] rate (Hz)",
         fingerprinted=lambda rate: rate is not None,  # a continuous sweep's as it always was
     ),
     Setting(
@@ -223,7 +222,6 @@ SETTINGS: tuple[Setting, ...] = (
         ("settings", "control_delay"),
         _control_delay,
         lambda delay: {"control_delay": delay} if delay else {},
-        label="[controllers] delay (samples)",
         fingerprinted=lambda delay: delay != 0,
     ),
     Setting(
