@@ -26,9 +26,12 @@ from vhip_jax.plotting.class_colors import (
     BOTH_COLOR,
     CLOSED_FORM_ONLY_COLOR,
     LAW_COLORS,
+    LAW_LINE_COLORS,
     class_color,
     law_color,
+    law_line_color,
 )
+from vhip_jax.plotting.plane_drawing import line_color
 from vhip_jax.plotting.region_classes import MAX_CLASSES, panel_groups
 
 PLANE = {"x0": (-0.4, 0.4, 9), "z0": 1.0, "xd0": (-1.5, 1.5, 11)}
@@ -112,7 +115,7 @@ def test_a_class_name_never_gets_two_colours(figures):
     assert not twice, twice
 
 
-def test_a_law_alone_keeps_its_colour_and_both_laws_one_colour(figures):
+def test_a_law_alone_keeps_its_colour_and_both_laws_one_colour(figures, files):
     """The colour names the class's meaning, not a place in a file: the constant-CoP law
     alone is lavender beside the LIP's capture law and beside the ankle's law alike."""
     for figure in ("foot4", "foot2"):
@@ -127,6 +130,13 @@ def test_a_law_alone_keeps_its_colour_and_both_laws_one_colour(figures):
     assert class_color(["lip"], ["lip", "clipped"]) == law_color("lip")
     assert class_color(["lip", "clipped"], ["lip", "clipped"]) == BOTH_COLOR
     assert law_color("my_plugin") == law_color("my_plugin")  # chosen by name, stable
+    # Lines and markers: one strong shade per law, by name, whatever its place in a file.
+    assert set(LAW_LINE_COLORS) == set(LAW_COLORS)
+    assert len(set(LAW_LINE_COLORS.values())) == len(LAW_LINE_COLORS)
+    for figure in ("foot4", "foot2"):
+        result = vhip_jax.read_result_file(files[figure])
+        for name in result.controllers:
+            assert line_color(result, name) == law_line_color(name)
 
 
 def panel_class_counts(fig) -> dict:

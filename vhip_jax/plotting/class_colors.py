@@ -10,7 +10,8 @@ A class is the set of laws that balance a cell, among the laws of its panel:
 
 A law beside a closed form (the foot family's plane: the band states a law keeps, adds and
 loses) uses the same meanings: :data:`BOTH_COLOR` where both hold, the law's colour where
-it alone does, :data:`CLOSED_FORM_ONLY_COLOR` where the closed form alone does.
+it alone does, :data:`CLOSED_FORM_ONLY_COLOR` where the closed form alone does. A law's
+lines and markers take the strong shade of its fill (:func:`law_line_color`).
 """
 
 import zlib
@@ -29,6 +30,18 @@ LAW_COLORS = {
     "lip_capture": "#fccde5",
     "dcm_height": "#ffed6f",
 }
+#: A built-in law's line and marker colour: the strong shade of its fill.
+LAW_LINE_COLORS = {
+    "orbital_energy": "tab:orange",
+    "clipped": "tab:blue",
+    "saturated": "#1b9e77",
+    "lip": "tab:red",
+    "orbital_energy_cop": "tab:purple",
+    "lip_capture": "tab:pink",
+    "dcm_height": "#b8860b",
+}
+#: Line colours of plug-in laws, chosen by name.
+PLUGIN_LINE_COLORS = ("tab:brown", "tab:olive", "tab:gray", "#17becf", "#6a3d9a")
 #: Colours of plug-in laws, chosen by name (a plug-in keeps its colour in every figure).
 PLUGIN_COLORS = ("#d9b38c", "#c994c7", "#9ebcda", "#e5c494", "#b3b3b3")
 #: Colours of classes of some but not all laws of a panel of three or more, chosen by the set.
@@ -44,6 +57,11 @@ def _chosen(palette, key: str) -> str:
 def law_color(name: str) -> str:
     """The colour of the class "balanced by law ``name`` alone"."""
     return LAW_COLORS.get(name) or _chosen(PLUGIN_COLORS, name)
+
+
+def law_line_color(name: str) -> str:
+    """The line and marker colour of law ``name`` in every figure."""
+    return LAW_LINE_COLORS.get(name) or _chosen(PLUGIN_LINE_COLORS, name)
 
 
 def class_color(members, panel) -> str:

@@ -12,7 +12,8 @@ from matplotlib.lines import Line2D
 
 from vhip_jax.closed_forms import REGION
 from vhip_jax.core.errors import ResultFileError
-from vhip_jax.plotting.style import LINE_COLORS, axis_label, cycled
+from vhip_jax.plotting.class_colors import law_line_color
+from vhip_jax.plotting.style import axis_label
 from vhip_jax.plotting.view import legend_title
 
 
@@ -44,8 +45,10 @@ def default_controller(result, preferred: str = "orbital_energy") -> str:
 
 
 def line_color(result, name: str) -> str:
-    """Line and marker colour of controller ``name`` (by its place in the file)."""
-    return cycled(LINE_COLORS, list(result.controllers).index(name))
+    """Line and marker colour of controller ``name``: its law's, by name, the same in every
+    figure (:func:`vhip_jax.plotting.class_colors.law_line_color`; ``result`` is kept for
+    the callers)."""
+    return law_line_color(name)
 
 
 def model_text(result, *, foot: bool = True) -> str:
