@@ -224,3 +224,23 @@ def test_the_report_figures_of_a_foot_file_draw_the_foot(files, tmp_path, monkey
             assert len(bars) == 1 and bars[0].get_xdata().tolist() == [-0.1, 0.1]
     assert "under orbital energy -> under capture-point LIP" in drawn[0].axes[0].get_title()
     assert drawn[1].axes[0].get_title() == "orbital energy: 0 states changed"
+
+
+def test_a_point_foot_fig6_of_many_classes_gets_panels_too(tmp_path_factory, monkeypatch):
+    """Three laws compared with regions on a point foot, past a panel's classes (one here):
+    one panel per law against the first, each in words, with every closed form."""
+    path = sweep(tmp_path_factory, "three", ["orbital_energy", "clipped", "saturated", "lip"])
+    monkeypatch.setattr(region_classes, "MAX_CLASSES", 1)
+    drawn = keep_drawn(monkeypatch, fig6_figure)
+    out = tmp_path_factory.mktemp("three_png") / "f.png"
+    roa_figures.plot_result(vhip_jax.read_result_file(path), "fig6", out)
+    (fig,) = drawn
+    panels = [ax for ax in fig.axes if ax.get_legend() is not None]
+    assert [ax.get_title() for ax in panels] == [
+        "clipped orbital energy against orbital energy",
+        "saturated orbital energy against orbital energy",
+    ]
+    for ax in panels:
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert any(label.startswith("(25): orbital energy's region") for label in labels)
+        assert any(label.startswith("LIP, simulated: balanced") for label in labels)

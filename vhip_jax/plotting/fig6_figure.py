@@ -4,17 +4,21 @@ of a file as non-overlapping classes of cells, with every closed form of the fil
 from pathlib import Path
 
 from vhip_jax.plotting.closed_form_comparison import draw_disagreements, draw_simulated_regions
-from vhip_jax.plotting.fig6_foot import plot_fig6_foot
+from vhip_jax.plotting.fig6_foot import foot_panels, plot_fig6_foot
+from vhip_jax.plotting.legend_words import law_words
 from vhip_jax.plotting.limits_panels import plot_fig6_limits
 from vhip_jax.plotting.plane_drawing import (
     closed_form_handle,
+    completeness_note,
+    dress_plane,
     finish_plane,
+    model_text,
     selected_controllers,
 )
 from vhip_jax.core.grid_slice import resolve_slice
 from vhip_jax.plotting.ratio_lines import draw_plane_closed_form
 from vhip_jax.plotting.style import check_output_path, save_figure
-from vhip_jax.plotting.view import DEFAULT_VIEW, plane_window
+from vhip_jax.plotting.view import DEFAULT_VIEW, legend_title, plane_window
 
 
 def plot_fig6(result, output, *, controllers=None, fixed=None, view=None) -> Path:
@@ -51,15 +55,50 @@ def plot_fig6(result, output, *, controllers=None, fixed=None, view=None) -> Pat
         return plot_fig6_limits(result, output, names, window, view)
     if not result.foot.is_point:
         return plot_fig6_foot(result, output, names, window, view)
-    x, y = window.x, window.y
+    groups = foot_panels(result, names, window)  # the same panels as on a foot
+    if len(groups) > 1:
+        return _plot_point_panels(result, output, groups, window, view)
     fig = view.figure((8.6, 6.6))
     ax = fig.subplots()
+    handles = _draw_point_panel(ax, result, window, names)
+    finish_plane(fig, ax, window, result, handles, ncols=2, fontsize=8)
+    return save_figure(fig, output)
+
+
+def _draw_point_panel(ax, result, window, names) -> list:
+    """The regions of ``names``, every closed form of the file and the disagreements of
+    ``names`` on one panel; its legend handles."""
+    x, y = window.x, window.y
     handles = draw_simulated_regions(ax, x, y, window, result, names)
     for form_name, form in result.closed_forms.items():
         if draw_plane_closed_form(
             ax, result, window, form, window.take(result.closed_form[form_name])
         ):
             handles.append(closed_form_handle(form))
-    handles += draw_disagreements(ax, x, y, window, result, names)
-    finish_plane(fig, ax, window, result, handles, ncols=2, fontsize=8)
+    return handles + draw_disagreements(ax, x, y, window, result, names)
+
+
+def _plot_point_panels(result, output, groups, window, view) -> Path:
+    """Fig 6 of a point foot whose laws give more than five region classes: one panel per
+    law against the first (:func:`vhip_jax.plotting.region_classes.panel_groups`)."""
+    fig = view.figure((0.4 + 6.0 * len(groups), 7.4))
+    axes = fig.subplots(1, len(groups), sharey=True, squeeze=False)[0]
+    for ax, group in zip(axes, groups):
+        handles = _draw_point_panel(ax, result, window, group)
+        dress_plane(ax, window.x, window.y, window)
+        if ax is not axes[0]:
+            ax.set_ylabel("")
+        ax.set_title(f"{law_words(group[1])} against {law_words(group[0])}", fontsize=10)
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.1),
+            fontsize=7.5,
+            title=legend_title(window),
+            title_fontsize=7.5,
+        )
+    fig.suptitle(
+        f"States from which balance is achieved: {window.describe()}\n{model_text(result)}"
+        + completeness_note(result)
+    )
     return save_figure(fig, output)

@@ -42,7 +42,8 @@ def panel_groups(regions: dict, reference: str | None = None) -> list:
     (:func:`region_classes`) number at most :data:`MAX_CLASSES`, else one panel per other
     law against ``reference`` (default: the first law), three classes at most each."""
     names = list(regions)
-    if len(region_classes(regions)) <= MAX_CLASSES:
+    # n laws give at most 2^n - 1 classes: no need to count them for few laws (a 4001^2 plane).
+    if 2 ** len(names) - 1 <= MAX_CLASSES or len(region_classes(regions)) <= MAX_CLASSES:
         return [names]
     reference = reference if reference in regions else names[0]
     return [[reference, n] for n in names if n != reference]
