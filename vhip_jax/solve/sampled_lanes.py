@@ -27,12 +27,10 @@ import jax
 import jax.numpy as jnp
 
 from vhip_jax.core.foot import cop_saturation
-from vhip_jax.core.model import lever_state
 from vhip_jax.core.outcomes import UNDECIDED, Outcome
 from vhip_jax.core.result_fields import COP_SATURATION, MAX, MEASURED_FIELDS
-from vhip_jax.core.limits import friction_ratio, leg_length
 from vhip_jax.solve.decision import classify_state, first_match, limit_events
-from vhip_jax.solve.held_flow import flow_functions, flow_state
+from vhip_jax.solve.held_flow import flow_functions
 from vhip_jax.solve.in_step import parabola_vertex, reduce_extremum
 from vhip_jax.solve.lane_loop import initial_results, run_lanes
 from vhip_jax.solve.problem import (
@@ -52,12 +50,18 @@ class _SampledLane(NamedTuple):
 
     slot: jnp.ndarray  # queue position of the trajectory; ``capacity`` when idle
     args: TrajectoryArgs
+    outcome: jnp.ndarray  # UNDECIDED while it runs
+    run: "_Run"
+
+
+class _Run(NamedTuple):
+    """What changes from sample to sample."""
+
     state: jnp.ndarray  # (x, z, xd, zd) at the sample, or where the outcome was decided
-    history: jnp.ndarray  # (delay, 4): the states of samples k - delay .. k - 1
+    history: tuple  # the states of samples k - delay .. k - 1, oldest first
     k: jnp.ndarray  # the sample reached (int32)
     t: jnp.ndarray  # its time [s], or the time of the deciding point
     extrema: dict  # running extremum of each measured result field
-    outcome: jnp.ndarray  # UNDECIDED while it runs
 
 
 class _Law(NamedTuple):
@@ -106,11 +110,29 @@ def _classify(law: _Law, state, u, r, margin, args):
     )
 
 
+def _moving_fields(lever, z, u, g) -> dict:
+    """The fields that change inside an interval (``u`` and the CoP are held), from the
+    lever ``x - r`` [m], the height [m] and the held input."""
+    length = jnp.hypot(lever, z)
+    force = u * length / g
+    return {
+        "max_leg_force": force,
+        "min_leg_force": force,
+        "min_leg_length": length,
+        "max_leg_length": length,
+        "max_friction_ratio": jnp.where(u > 0, jnp.abs(lever) / z, 0.0),
+        "max_z": z,
+    }
+
+
 def _measured(state, u, r, saturation, g) -> dict:
-    lever = lever_state(state, r)
-    measured = {field.name: field.measure(lever, u, g) for field in MEASURED_FIELDS}
-    measured[COP_SATURATION] = saturation
-    return measured
+    """Every measured field at a sample."""
+    lever = state[0] if r is None else state[0] - r
+    return {
+        **_moving_fields(lever, state[1], u, g),
+        "min_u": u,
+        COP_SATURATION: saturation,
+    }
 
 
 def _crossing_outcome(law: _Law, args):
@@ -130,46 +152,34 @@ def _start_lane(state0, g, z_final, law: _Law) -> _SampledLane:
     return _SampledLane(
         slot=jnp.int32(0),
         args=args,
-        state=state0,
-        history=jnp.tile(state0, (settings.control_delay, 1)),
-        k=jnp.int32(0),
-        t=jnp.zeros_like(state0[0]),
-        extrema=_measured(state0, u, r, saturation, g),
         outcome=jnp.int8(UNDECIDED),
+        run=_Run(
+            state=state0,
+            history=(state0,) * settings.control_delay,
+            k=jnp.int32(0),
+            t=jnp.zeros_like(state0[0]),
+            extrema=_measured(state0, u, r, saturation, g),
+        ),
     )
 
 
-#: The fields that change inside an interval (``u`` and the CoP are held).
-_MOVING = (
-    "max_leg_force",
-    "min_leg_force",
-    "min_leg_length",
-    "max_leg_length",
-    "max_friction_ratio",
-    "max_z",
-)
-
-
-def _inside_code(law: _Law, point, u, r, z_target, args):
+def _inside_code(law: _Law, lever, z, xd, zd, u, z_target, g):
     """What decides at a point inside an interval, or UNDECIDED: a limit broken under the
     held input, convergence (the tolerance box), the ground. The rest is exact at the
     interval's ends and left to the next sample (see :mod:`.held_flow`)."""
     settings = law.settings
     tolerances = settings.tolerances
-    lever = lever_state(point, r)
     converged = (
-        (jnp.abs(lever[0]) <= tolerances.position)
-        & (jnp.abs(point[1] - z_target) <= tolerances.position)
-        & (jnp.abs(point[2]) <= tolerances.velocity)
-        & (jnp.abs(point[3]) <= tolerances.velocity)
+        (jnp.abs(lever) <= tolerances.position)
+        & (jnp.abs(z - z_target) <= tolerances.position)
+        & (jnp.abs(xd) <= tolerances.velocity)
+        & (jnp.abs(zd) <= tolerances.velocity)
     )
-    return first_match(
-        [
-            *limit_events(lever, u, args.params.g, settings.limits, law.pulling),
-            (converged, Outcome.BALANCED),
-            (point[1] <= 0, Outcome.FELL),
-        ]
-    )
+    events = [(converged, Outcome.BALANCED), (z <= 0, Outcome.FELL)]
+    if settings.limits.any:
+        point = jnp.stack([lever, z, xd, zd])
+        events = limit_events(point, u, g, settings.limits, law.pulling) + events
+    return first_match(events)
 
 
 def _bracketed_vertex(field, before, at, after):
@@ -184,57 +194,79 @@ def _bracketed_vertex(field, before, at, after):
     return vertex, counts & middle
 
 
+#: Samples per step of the lane loop: a sample is cheap, and the loop's own cost per step
+#: (its selects and the check for ended lanes) is shared by several.
+SAMPLES_PER_STEP = 4
+
+
 def _step_lane(lane: _SampledLane, law: _Law) -> _SampledLane:
-    """One sample and the interval after it (one lane)."""
-    settings, args = law.settings, lane.args
+    """:data:`SAMPLES_PER_STEP` samples of one lane, each where the trajectory still runs."""
+    run, outcome = lane.run, lane.outcome
+    for _ in range(SAMPLES_PER_STEP):
+        running = outcome == UNDECIDED
+        run, outcome = jax.tree.map(
+            lambda new, old: jnp.where(running, new, old),
+            _sample(run, lane.args, law),
+            (run, outcome),
+        )
+    return lane._replace(run=run, outcome=outcome)
+
+
+def _sample(run: _Run, args, law: _Law) -> tuple:
+    """``(run, outcome)`` after one sample and the interval after it (one lane)."""
+    settings = law.settings
     g = args.params.g
     period = 1.0 / settings.control_rate
-    observed = lane.history[0] if settings.control_delay else lane.state
+    observed = run.history[0] if settings.control_delay else run.state
     u, r, saturation, margin = _command(law, observed, args)
-    at_sample = _classify(law, lane.state, u, r, margin, args)
-    start_values = _measured(lane.state, u, r, saturation, g)
+    at_sample = _classify(law, run.state, u, r, margin, args)
+    start_values = _measured(run.state, u, r, saturation, g)
     z_target = law.controller.balance_height(args.params)
 
     # The interval: its points in time order, the last one its end.
+    x, z, xd, zd = run.state[0], run.state[1], run.state[2], run.state[3]
+    lever0 = x if r is None else x - r
     num_points = settings.in_step_samples + 1
     fractions = tuple(j / num_points for j in range(1, num_points + 1))
     functions = flow_functions(u, period, fractions, law.pulling)
     crossing = _crossing_outcome(law, args)
     code = jnp.int8(UNDECIDED)
     decided_at = jnp.ones_like(period)  # fraction of the interval
-    decided_state = lane.state
+    decided_point = (lever0, z, xd, zd)
     decided = jnp.bool_(False)
-    lever_before = lever_state(lane.state, r)[0]
+    lever_before = lever0
     values = {name: [start_values[name]] for name in _MOVING}
     counted = []
-    for fraction, at in zip(fractions, functions):
-        point = flow_state(lane.state, u, r, g, fraction * period, at)
-        lever = lever_state(point, r)
+    for fraction, (c, s, d) in zip(fractions, functions):
+        tau = fraction * period
+        ts = tau * s
+        point = (
+            lever0 * c + xd * ts,
+            z * c + zd * ts - g * tau * tau * d,
+            lever0 * u * ts + xd * c,
+            z * u * ts + zd * c - g * ts,
+        )
+        lever = point[0]
         # Crossing x = r comes first: it happened before the point.
         point_code = jnp.where(
-            lever_before * lever[0] < 0, crossing, _inside_code(law, point, u, r, z_target, args)
+            lever_before * lever < 0, crossing, _inside_code(law, *point, u, z_target, g)
         )
         counts = ~decided  # points after the deciding one are not on the path
         fails = counts & (point_code != UNDECIDED)
         code = jnp.where(fails, point_code, code)
         decided_at = jnp.where(fails, fraction, decided_at)
-        decided_state = jnp.where(fails, point, decided_state)
+        decided_point = tuple(jnp.where(fails, a, b) for a, b in zip(point, decided_point))
         decided = decided | fails
         counted.append(counts)
-        length = leg_length(lever)
-        values["max_leg_force"].append(u * length / g)
-        values["min_leg_force"].append(values["max_leg_force"][-1])
-        values["min_leg_length"].append(length)
-        values["max_leg_length"].append(length)
-        values["max_friction_ratio"].append(friction_ratio(lever, u))
-        values["max_z"].append(point[1])
-        lever_before = lever[0]
+        for name, value in _moving_fields(lever, point[1], u, g).items():
+            values[name].append(value)
+        lever_before = lever
         end = point
 
     sample_decides = at_sample != UNDECIDED
     extrema = {}
     for field in MEASURED_FIELDS:
-        running = reduce_extremum(field, lane.extrema[field.name], start_values[field.name])
+        running = reduce_extremum(field, run.extrema[field.name], start_values[field.name])
         if field.name in values:
             series = values[field.name]
             inside = running
@@ -251,34 +283,34 @@ def _step_lane(lane: _SampledLane, law: _Law) -> _SampledLane:
             running = jnp.where(sample_decides, running, inside)
         extrema[field.name] = running
 
-    k = lane.k + 1
-    t_next = (k / settings.control_rate).astype(lane.t.dtype)
+    k = run.k + 1
+    t_next = (k / settings.control_rate).astype(run.t.dtype)
     at_end = jnp.where(t_next >= settings.t_max, Outcome.TIMEOUT, UNDECIDED)
     outcome = jnp.where(sample_decides, at_sample, jnp.where(decided, code, at_end))
-    t = jnp.where(sample_decides, lane.t, jnp.where(decided, lane.t + decided_at * period, t_next))
-    state = jnp.where(sample_decides, lane.state, jnp.where(decided, decided_state, end))
-    history = (
-        jnp.concatenate([lane.history[1:], lane.state[None]])
-        if settings.control_delay
-        else lane.history
-    )
-    return lane._replace(
-        state=state,
-        history=history,
-        k=jnp.where(sample_decides, lane.k, k),
+    t = jnp.where(sample_decides, run.t, jnp.where(decided, run.t + decided_at * period, t_next))
+    moved = tuple(jnp.where(decided, a, b) for a, b in zip(decided_point, end))
+    moved = jnp.stack([moved[0] if r is None else moved[0] + r, *moved[1:]])
+    return _Run(
+        state=jnp.where(sample_decides, run.state, moved),
+        history=(*run.history[1:], run.state) if settings.control_delay else (),
+        k=jnp.where(sample_decides, run.k, k),
         t=t,
         extrema=extrema,
-        outcome=outcome.astype(jnp.int8),
-    )
+    ), outcome.astype(jnp.int8)
+
+
+#: The fields that change inside an interval.
+_MOVING = tuple(_moving_fields(0.0, 1.0, 0.0, 1.0))
 
 
 def _lane_result(lane: _SampledLane) -> dict:
+    run = lane.run
     return {
         "outcome": lane.outcome,
-        **lane.extrema,
-        "t_end": lane.t,
-        "num_steps": lane.k,
-        "final_state": lane.state,
+        **run.extrema,
+        "t_end": run.t,
+        "num_steps": run.k,
+        "final_state": run.state,
     }
 
 
