@@ -42,25 +42,32 @@ jax.devices()
 
 
 #: The slowest test files, longest first (their summed durations in a full run of
-#: 2026-12-21). pytest-xdist's ``loadfile`` deals whole files out in collection order, so
-#: these go first and the last minutes do not run on one worker while the other idles.
+#: 2026-12-22, on a loaded machine). pytest-xdist's ``loadfile`` deals whole files out in
+#: collection order, so these go first and the last minutes do not run on one worker while
+#: the other idles.
 LONGEST_FIRST = (
+    "test_limits.py",
     "test_plotting.py",
-    "test_refined_sweep.py",
-    "test_paper_and_report.py",
     "test_lane_queue.py",
     "test_controller_plugins.py",
-    "test_limits.py",
-    "test_foot_trajectories.py",
-    "test_resume_and_invariance.py",
-    "test_numba_baseline.py",
-    "test_executable_cache.py",
-    "test_finite_foot.py",
+    "test_refined_sweep.py",
+    "test_paper_and_report.py",
+    "test_figure_classes.py",
     "test_mirror_symmetry.py",
-    "test_disagreement_reasons.py",
+    "test_executable_cache.py",
+    "test_resume_and_invariance.py",
+    "test_dask.py",
+    "test_foot_trajectories.py",
+    "test_bench_smoke.py",
     "test_cop_height_law.py",
-    "test_report_differences.py",
-    "test_cli.py",
+    "test_matplotlib_backend.py",
+    "test_read_while_running.py",
+    "test_in_step.py",
+    "test_io_faults.py",
+    "test_command_faults.py",
+    "test_no_global_state.py",
+    "test_numba_baseline.py",
+    "test_finite_foot.py",
 )
 
 
@@ -73,6 +80,24 @@ def pytest_collection_modifyitems(items):
 def pytest_unconfigure(config):
     if _CACHE_OWNER:
         shutil.rmtree(os.environ["VHIP_JAX_TEST_CACHE"], ignore_errors=True)
+
+
+@pytest.fixture(autouse=True)
+def package_batches_at_the_tests_lane_count(monkeypatch):
+    """The package's own batches of a few states (the bisected slopes of ``report``,
+    ``paper`` and ``threshold``, the paper's dilation claims) run at the tests' lane count,
+    ``helpers.LANES``, as the tests' sweeps and simulations do. At the package's default of
+    256 lanes they would compile programs of their own, and a bisection over six rays takes
+    ~20 s there against ~1.3 s at 8 lanes (its lanes step together, the empty ones too).
+    The lane count changes a trajectory's last digits only."""
+    import functools
+
+    from helpers import LANES
+    from vhip_jax.analysis import claims, thresholds
+
+    for module in (claims, thresholds):
+        few_lanes = functools.partial(module.simulate_states, lanes_per_device=LANES)
+        monkeypatch.setattr(module, "simulate_states", few_lanes)
 
 
 @pytest.fixture

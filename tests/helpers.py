@@ -20,6 +20,7 @@ __all__ = [
     "Z_FINAL",
     "FIG6_GRID",
     "ALL_CONTROLLERS",
+    "LANES",
     "config_text",
     "small_config",
     "kill_sweep_when",
@@ -27,6 +28,15 @@ __all__ = [
 
 #: The built-in controllers, in the order the tests name them.
 ALL_CONTROLLERS = ("orbital_energy", "clipped", "lip")
+
+#: Lanes per device of the tests' lane programs, in their configs (``config_text``) and in
+#: their direct simulations (``simulate_states(..., lanes_per_device=LANES)``). A lane program
+#: is compiled per controller, settings structure and lane count, and XLA's compile is most of
+#: the suite's time: one lane count, shared by every test that does not test lane counts,
+#: lets a program compiled by one test file be loaded by the others from the session's cache
+#: (tests/conftest.py). Few lanes: on the CPU a small program compiles and runs faster than the
+#: package's default of 256 lanes, and chunks of a few states still fill it.
+LANES = 8
 
 #: The grid's axes, in the order configs list them.
 AXES = ("x0", "z0", "xd0", "zd0")
@@ -45,6 +55,7 @@ def config_text(
     g=G,
     z_final=Z_FINAL,
     limits: str = "",
+    lanes: int | None = LANES,
 ) -> str:
     """The TOML text of a sweep config (:mod:`vhip_jax.sweep.config_writer`).
 
@@ -55,8 +66,12 @@ def config_text(
         allow_pulling: written as ``allow_pulling = ...`` unless None (the default then).
         g, z_final: the ``[model]`` values [m/s^2, m].
         limits: the body of a ``[limits]`` section (TOML lines), none when empty.
+        lanes: ``[solver] lanes_per_device`` unless ``solver`` sets it (:data:`LANES`); None:
+            not written (the package's default).
     """
     axes = {**FIG6_GRID, **(grid or {})}
+    if lanes is not None:
+        solver = {"lanes_per_device": lanes, **(solver or {})}
     return config_writer.config_text(
         {
             "model": {"g": g, "z_final": z_final},

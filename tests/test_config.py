@@ -8,7 +8,7 @@ import vhip_jax
 from helpers import ALL_CONTROLLERS, config_text
 from vhip_jax.core.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 
-GOOD = config_text(ALL_CONTROLLERS, allow_pulling=False)
+GOOD = config_text(ALL_CONTROLLERS, allow_pulling=False, lanes=None)  # the defaults
 
 
 def test_good_config_parses():

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import LANES
 from vhip_jax.cli import main
 
 PLUGINS = Path(__file__).resolve().parents[1] / "examples"
@@ -124,8 +125,10 @@ def test_the_copy_balances_where_the_builtin_does_off_the_slice(plugins_on_path,
         ],
         axis=1,
     )
-    builtin = vhip_jax.simulate_states(states, 9.8, 1.0, controller="orbital_energy")
-    copy = vhip_jax.simulate_states(states, 9.8, 1.0, controller=COPY)
+    builtin = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="orbital_energy", lanes_per_device=LANES
+    )
+    copy = vhip_jax.simulate_states(states, 9.8, 1.0, controller=COPY, lanes_per_device=LANES)
     balanced = builtin["outcome"] == vhip_jax.Outcome.BALANCED
     np.testing.assert_array_equal(copy["outcome"] == vhip_jax.Outcome.BALANCED, balanced)
     assert balanced.sum() > 40
@@ -276,6 +279,10 @@ def test_a_plugin_returning_an_int_or_a_bool_sweeps_as_its_float_twin(tmp_path, 
     assert left == ["int_plugins.py", "ints.h5", "ints.toml"], left  # no lock, no journal
     # In float64, a float32 output is cast up like the others.
     states = np.array([[0.1, 1.0, -0.3, 0.0]])
-    got = vhip_jax.simulate_states(states, 9.8, 1.0, controller="int_plugins:one_f32")
-    ref = vhip_jax.simulate_states(states, 9.8, 1.0, controller="int_plugins:one_float")
+    got = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="int_plugins:one_f32", lanes_per_device=LANES
+    )
+    ref = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="int_plugins:one_float", lanes_per_device=LANES
+    )
     np.testing.assert_array_equal(got["final_state"], ref["final_state"])

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text
+from helpers import LANES, config_text
 from vhip_jax import Outcome
 from vhip_jax.closed_forms import capture_point_offset
 from vhip_jax.core.foot import Foot, saturated_cop
@@ -130,12 +130,19 @@ def test_a_state_at_rest_above_the_cop_is_balanced_at_once():
     # Above the ankle (r = 0) and above either edge (r = 2 x saturates to the edge).
     states = np.array([[0.0, ZF, 0.0, 0.0], [0.1, ZF, 0.0, 0.0], [-0.1, ZF, 0.0, 0.0]])
     settings = vhip_jax.SolverSettings(foot=FOOT)
-    out = vhip_jax.simulate_states(states, G, ZF, controller="dcm_height", settings=settings)
+    out = vhip_jax.simulate_states(
+        states, G, ZF, controller="dcm_height", settings=settings, lanes_per_device=LANES
+    )
     assert (out["outcome"] == Outcome.BALANCED).all()
     assert (out["num_steps"] == 0).all() and (out["t_end"] == 0).all()
     # At rest above a point of the foot that is not its CoP (r = 2 x): it moves to the ankle.
     inside = vhip_jax.simulate_states(
-        np.array([[0.04, ZF, 0.0, 0.0]]), G, ZF, controller="dcm_height", settings=settings
+        np.array([[0.04, ZF, 0.0, 0.0]]),
+        G,
+        ZF,
+        controller="dcm_height",
+        settings=settings,
+        lanes_per_device=LANES,
     )
     assert inside["outcome"][0] == Outcome.BALANCED and inside["num_steps"][0] > 0
 
@@ -160,7 +167,9 @@ def test_a_symmetric_foot_keeps_the_mirror_symmetry(rng):
     axes = np.meshgrid(np.r_[-x0[::-1], x0], [ZF], np.r_[-xd0[::-1], xd0], [0.0], indexing="ij")
     grid = np.stack(axes, axis=-1)
     settings = vhip_jax.SolverSettings(foot=FOOT)
-    out = vhip_jax.simulate_states(grid.reshape(-1, 4), G, ZF, controller=LAW, settings=settings)
+    out = vhip_jax.simulate_states(
+        grid.reshape(-1, 4), G, ZF, controller=LAW, settings=settings, lanes_per_device=LANES
+    )
     outcome = out["outcome"].reshape(grid.shape[:-1])
     np.testing.assert_array_equal(outcome, outcome[::-1, :, ::-1, :])
     steps = out["num_steps"].reshape(grid.shape[:-1])

@@ -11,7 +11,7 @@ pytest.importorskip("distributed")
 CONFIG = small_config(
     ["clipped"],
     grid={"x0": (-0.5, 0.5, 12), "xd0": (-1.5, 1.5, 20), "zd0": (0.0, 0.2, 2)},
-    solver={"chunk_size": 120, "lanes_per_device": 64},
+    solver={"chunk_size": 120},
 )
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text
+from helpers import LANES, config_text
 from vhip_jax import Outcome
 from vhip_jax.closed_forms import capture_point_offset
 from vhip_jax.core.foot import Foot
@@ -114,23 +114,29 @@ def test_a_state_at_rest_above_the_cop_is_balanced_at_once():
     states = np.array([[0.03, 1.0, 0.0, 0.0], [-0.05, 1.0, 0.0, 0.0]])
     settings = vhip_jax.SolverSettings(foot=Foot(0.05, 0.1))
     out = vhip_jax.simulate_states(
-        states, 9.8, 1.0, controller="orbital_energy_cop", settings=settings
+        states, 9.8, 1.0, controller="orbital_energy_cop", settings=settings, lanes_per_device=LANES
     )
     assert (out["outcome"] == Outcome.BALANCED).all() and (out["num_steps"] == 0).all()
     # Without a foot the same states are off the ankle: they fall.
-    point = vhip_jax.simulate_states(states, 9.8, 1.0, controller="orbital_energy_cop")
+    point = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="orbital_energy_cop", lanes_per_device=LANES
+    )
     assert (point["outcome"] != Outcome.BALANCED).all()
 
 
 def test_the_cop_is_held_inside_the_foot_and_its_saturation_recorded():
     states = np.array([[0.0, 1.0, 0.03, 0.0], [-0.3, 1.0, 0.5, 0.0]])
     settings = vhip_jax.SolverSettings(foot=Foot(0.05, 0.1))
-    out = vhip_jax.simulate_states(states, 9.8, 1.0, controller="lip_capture", settings=settings)
+    out = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="lip_capture", settings=settings, lanes_per_device=LANES
+    )
     # Inside the band the law's own CoP (2 xi) stays in the foot; far outside it saturates.
     assert out["outcome"][0] == Outcome.BALANCED
     assert out["max_cop_saturation"][0] == pytest.approx(2 * (0.03 / np.sqrt(9.8)) - 0.1, abs=0.1)
     assert out["max_cop_saturation"][1] > 0.1
-    plain = vhip_jax.simulate_states(states, 9.8, 1.0, controller="orbital_energy")
+    plain = vhip_jax.simulate_states(
+        states, 9.8, 1.0, controller="orbital_energy", lanes_per_device=LANES
+    )
     assert (plain["max_cop_saturation"] == 0).all()
 
 
@@ -142,7 +148,9 @@ def test_a_symmetric_foot_keeps_the_mirror_symmetry(law, rng):
     grid = np.stack(axes, axis=-1)
     # A symmetric foot, so that the mirrored starts meet the same foot.
     settings = vhip_jax.SolverSettings(foot=Foot(0.1, 0.1))
-    out = vhip_jax.simulate_states(grid.reshape(-1, 4), 9.8, 1.0, controller=law, settings=settings)
+    out = vhip_jax.simulate_states(
+        grid.reshape(-1, 4), 9.8, 1.0, controller=law, settings=settings, lanes_per_device=LANES
+    )
     outcome = out["outcome"].reshape(grid.shape[:-1])
     np.testing.assert_array_equal(outcome, outcome[::-1, :, ::-1, :])
     assert (outcome == Outcome.BALANCED).any()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import states_toward_the_foot
+from helpers import LANES, states_toward_the_foot
 from vhip_jax.closed_forms.cubic_height import extrema_along_cubic
 from vhip_jax.core.result_fields import FIELDS_BY_NAME
 from vhip_jax.solve.in_step import parabola_vertex
@@ -60,6 +60,7 @@ def test_the_vertices_take_the_default_samples_within_1e3_of_the_exact_cubic(rng
             controller="orbital_energy",
             settings=settings,
             allow_pulling=True,
+            lanes_per_device=LANES,
         )
         balanced = result["outcome"] == vhip_jax.Outcome.BALANCED
         exact = extrema_along_cubic(states[balanced], G, Z_FINAL, samples=20001)
@@ -75,6 +76,8 @@ def test_a_law_with_a_kink_keeps_the_samples_alone(rng):
     assert not vhip_jax.get_controller("clipped").smooth_input
     assert vhip_jax.get_controller("orbital_energy").smooth_input
     states = states_toward_the_foot(rng, 200)
-    result = vhip_jax.simulate_states(states, G, Z_FINAL, controller="clipped")
+    result = vhip_jax.simulate_states(
+        states, G, Z_FINAL, controller="clipped", lanes_per_device=LANES
+    )
     assert np.all(result["min_u"] >= 0)
     assert np.sum(result["min_u"] == 0) >= 10  # the clip acts on these paths

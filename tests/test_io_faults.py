@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import LANES
 from vhip_jax.cli import main
 from vhip_jax.sweep import store as store_module
 from vhip_jax.sweep.journal import Journal
 
-CONFIG = """
+CONFIG = (
+    """
 [model]
 g = 9.8
 z_final = 1.0
@@ -32,8 +34,9 @@ zd0 = { value = 0.0 }
 
 [solver]
 chunk_size = 512
-lanes_per_device = 16
 """
+    + f"lanes_per_device = {LANES}\n"
+)
 
 
 def _fields(path):

@@ -9,19 +9,18 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import G, Z_FINAL
+from helpers import LANES, G, Z_FINAL
 from vhip_jax.core.result_fields import SOLVER_FIELDS
 from vhip_jax.solve.lane_queue import integrate_queue
 from vhip_jax.solve.problem import augmented_state, problem_functions, trajectory_args
 from vhip_jax.solve.trajectory import solve_outcome, solve_trajectory
 
 SETTINGS = vhip_jax.SolverSettings()
+# LANES, the tests' lane count, is fewer than the states of every sample: lanes are refilled.
+assert LANES < 12
 #: The per-state results of the lane loop (``integrate_queue``, ``simulate_states``),
 #: ``outcome`` first.
 FIELDS = (*SOLVER_FIELDS, "final_state")
-#: Lanes per device of the tests' lane programs: fewer than the states of every sample, so
-#: lanes are refilled.
-LANES = 8
 
 
 def sample_states(rng, count):
@@ -75,7 +74,7 @@ def test_extrema_are_those_of_the_accepted_steps(rng):
     on, they can only reach further (tests/test_limits.py checks them against the cubic)."""
     states = sample_states(rng, 12)
     ends_only = dataclasses.replace(SETTINGS, in_step_samples=0)
-    # 8 lanes for 12 states (lanes are refilled), the compile shape of the tests above.
+    # LANES lanes for 12 states (lanes are refilled), the compile shape of the tests above.
     batch = vhip_jax.simulate_states(
         states, G, Z_FINAL, controller="clipped", lanes_per_device=LANES, settings=ends_only
     )
@@ -129,7 +128,7 @@ def test_every_queued_state_is_simulated_once_whatever_the_refill_pace(rng):
             controller=vhip_jax.get_controller("orbital_energy"),
             allow_pulling=False,
             settings=SETTINGS,
-            lanes=8,
+            lanes=LANES,
             refill_every=refill_every,
             refill_lanes=refill_lanes,
         )
@@ -164,7 +163,7 @@ def test_step_budget_and_horizon_end_a_trajectory_as_in_diffeqsolve():
             Z_FINAL,
             controller="orbital_energy",
             settings=settings,
-            lanes_per_device=4,
+            lanes_per_device=LANES,
         )
         trajectory = vhip_jax.simulate_trajectory(
             state,

@@ -9,7 +9,7 @@ import pytest
 
 import vhip_jax
 from vhip_jax.closed_forms.cubic_height import extrema_along_cubic as exact_extrema
-from helpers import config_text, states_toward_the_foot
+from helpers import LANES, config_text, states_toward_the_foot
 from vhip_jax import closed_forms
 from vhip_jax.core.limits import Limits
 
@@ -20,7 +20,13 @@ OUTCOME = vhip_jax.Outcome
 def simulate(states, controller="orbital_energy", limits=Limits(), **options):
     settings = dataclasses.replace(vhip_jax.SolverSettings(), limits=limits)
     return vhip_jax.simulate_states(
-        states, G, Z_FINAL, controller=controller, settings=settings, **options
+        states,
+        G,
+        Z_FINAL,
+        controller=controller,
+        settings=settings,
+        lanes_per_device=LANES,
+        **options,
     )
 
 
@@ -55,7 +61,13 @@ def test_step_ends_alone_miss_the_extrema(rng):
     states = states_toward_the_foot(rng, 300)
     settings = dataclasses.replace(vhip_jax.SolverSettings(), in_step_samples=0)
     result = vhip_jax.simulate_states(
-        states, G, Z_FINAL, controller="orbital_energy", settings=settings, allow_pulling=True
+        states,
+        G,
+        Z_FINAL,
+        controller="orbital_energy",
+        settings=settings,
+        allow_pulling=True,
+        lanes_per_device=LANES,
     )
     balanced = result["outcome"] == OUTCOME.BALANCED
     exact = exact_extrema(states[balanced], G, Z_FINAL, samples=20001)

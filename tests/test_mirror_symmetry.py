@@ -10,7 +10,7 @@ import pytest
 import vhip_jax
 from vhip_jax import Outcome
 
-from helpers import G, Z_FINAL
+from helpers import LANES, G, Z_FINAL
 
 PLUGINS = Path(__file__).resolve().parents[1] / "examples"
 #: A capture-point feedback reading ``a = xd / x`` and clipped at 0 (a user's plug-in).
@@ -49,7 +49,9 @@ def mirror(values) -> np.ndarray:
 def test_mirrored_starts_get_equal_outcomes(controller, plugins_on_path, rng):
     grid = symmetric_grid(rng)
     np.testing.assert_array_equal(mirror(grid[..., 0]), -grid[..., 0])
-    result = vhip_jax.simulate_states(grid.reshape(-1, 4), G, Z_FINAL, controller=controller)
+    result = vhip_jax.simulate_states(
+        grid.reshape(-1, 4), G, Z_FINAL, controller=controller, lanes_per_device=LANES
+    )
     outcome = result["outcome"].reshape(grid.shape[:-1])
     steps = result["num_steps"].reshape(grid.shape[:-1])
     differ = outcome != mirror(outcome)
@@ -94,7 +96,9 @@ def starts_at_the_foot():
 )
 def test_starts_at_the_foot_get_outcomes_whose_meaning_holds(controller, expected, plugins_on_path):
     states = starts_at_the_foot()
-    sweep = vhip_jax.simulate_states(states, G, Z_FINAL, controller=controller)
+    sweep = vhip_jax.simulate_states(
+        states, G, Z_FINAL, controller=controller, lanes_per_device=LANES
+    )
     assert [Outcome(c) for c in sweep["outcome"]] == expected
     # A single trajectory decides as the sweep does.
     single = [

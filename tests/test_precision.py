@@ -3,7 +3,7 @@
 import numpy as np
 
 import vhip_jax
-from helpers import G, Z_FINAL, small_config
+from helpers import LANES, G, Z_FINAL, small_config
 from vhip_jax.analysis.comparison import relative_boundary_distance
 
 GRID = {"x0": (-0.5, 0.5, 11), "xd0": (-1.5, 1.5, 15)}
@@ -15,7 +15,12 @@ def test_float32_matches_float64_away_from_the_boundary():
         config = small_config(["clipped"], grid=GRID, solver={"precision": precision})
         states = config.grid.states(0, config.grid.size)
         results[precision] = vhip_jax.simulate_states(
-            states, G, Z_FINAL, controller="clipped", settings=config.settings, lanes_per_device=64
+            states,
+            G,
+            Z_FINAL,
+            controller="clipped",
+            settings=config.settings,
+            lanes_per_device=LANES,
         )
     assert results["float32"]["min_u"].dtype == np.float32
     assert results["float64"]["min_u"].dtype == np.float64  # without jax_enable_x64 on

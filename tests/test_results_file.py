@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import FIG6_GRID, G, Z_FINAL, small_config
+from helpers import FIG6_GRID, LANES, G, Z_FINAL, small_config
 from vhip_jax.core.grid import AXIS_LONG_NAMES, AXIS_NAMES, flat_range_slabs, slab_shape
 
 #: What a point-foot sweep stores: the closed forms of a finite foot are left out.
@@ -115,7 +115,7 @@ def test_layout(result_path):
             assert key in f.attrs, key
         assert "batch_size" not in f.attrs  # renamed lanes_per_device
         assert (f.attrs["g"], f.attrs["z_final"]) == (G, Z_FINAL)
-        assert (f.attrs["chunk_size"], f.attrs["lanes_per_device"]) == (32, 32)
+        assert (f.attrs["chunk_size"], f.attrs["lanes_per_device"]) == (32, LANES)
         assert f.attrs["resolved_config"] == CONFIG.fingerprint(executor="local")
         assert f.attrs["complete"]
 

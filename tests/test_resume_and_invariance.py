@@ -25,7 +25,7 @@ def config(chunk=96, grid=None):
     return small_config(
         ["clipped", "orbital_energy"],
         grid={**GRID, **(grid or {})},
-        solver={"chunk_size": chunk, "lanes_per_device": 64},
+        solver={"chunk_size": chunk},
     )
 
 

@@ -13,7 +13,7 @@ from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
 
 GRID = {"x0": (-0.5, 0.5, 5), "xd0": (-1.5, 1.5, 5)}
-SOLVER = {"lanes_per_device": 16, "chunk_size": 25}
+SOLVER = {"chunk_size": 25}
 MODULE = """
 import vhip_jax
 
