@@ -83,7 +83,7 @@ def test_simulate_unknown_controller(capsys):
 
 def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):
     config = tmp_path / "small.toml"
-    config.write_text(CONFIG)
+    config.write_text(config_text(["lip"], solver={"chunk_size": 32}))  # one program to cache
     cache = tmp_path / "cache"
     environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(cache)}
     environment.pop("JAX_COMPILATION_CACHE_DIR", None)  # the session's, set by conftest

@@ -6,6 +6,7 @@ import pytest
 
 import vhip_jax
 from experiments import builders
+from helpers import LANES
 
 SETTINGS = vhip_jax.SolverSettings(in_step_samples=0)  # the peer tests step ends only
 
@@ -13,6 +14,12 @@ SETTINGS = vhip_jax.SolverSettings(in_step_samples=0)  # the peer tests step end
 @pytest.fixture(scope="module")
 def peer():
     return builders.load_peer()
+
+
+@pytest.fixture(scope="module")
+def shared_peer():
+    """The shared peer, loaded (and so compiled by numba) once for both laws."""
+    return builders.load_peer(builders.SHARED_PEER)
 
 
 @pytest.fixture(scope="module")
@@ -26,10 +33,9 @@ def states():
 
 @pytest.mark.skipif(not builders.SHARED_PEER.is_file(), reason="no shared peer beside the checkout")
 @pytest.mark.parametrize("law", builders.LAWS)
-def test_it_takes_the_shared_peers_steps_to_its_outcomes(peer, states, law):
-    shared = builders.load_peer(builders.SHARED_PEER)
+def test_it_takes_the_shared_peers_steps_to_its_outcomes(peer, shared_peer, states, law):
     codes, steps = builders.run_peer(peer, states, law, SETTINGS)
-    shared_codes, shared_steps = builders.run_peer(shared, states, law, SETTINGS)
+    shared_codes, shared_steps = builders.run_peer(shared_peer, states, law, SETTINGS)
     np.testing.assert_array_equal(codes, shared_codes)
     np.testing.assert_array_equal(steps, shared_steps)
 
@@ -37,7 +43,12 @@ def test_it_takes_the_shared_peers_steps_to_its_outcomes(peer, states, law):
 @pytest.mark.parametrize("law", builders.LAWS)
 def test_it_reaches_the_sweeps_outcomes(peer, states, law):
     swept = vhip_jax.simulate_states(
-        states, builders.G, builders.Z_FINAL, controller=law, settings=SETTINGS
+        states,
+        builders.G,
+        builders.Z_FINAL,
+        controller=law,
+        settings=SETTINGS,
+        lanes_per_device=LANES,
     )
     codes, steps = builders.run_peer(peer, states, law, SETTINGS)
     assert np.count_nonzero(codes == vhip_jax.Outcome.BALANCED) > 30  # balancing states

@@ -113,12 +113,10 @@ def test_a_4d_grid_keeps_the_balanced_set(tmp_path):
 
 
 def test_chunk_size_and_device_count_do_not_change_the_file(slice_files, tmp_path):
-    _, adaptive = slice_files
-    # At most as many lanes as a chunk has states: the lane count is the chunk's at most.
-    lanes = {"lanes_per_device": 32}
-    big = sweep(refined(SLICE, solver=lanes), tmp_path / "big.h5")
-    small = sweep(refined(SLICE, solver={**lanes, "chunk_size": 37}), tmp_path / "small.h5")
-    assert_same_file(big, small, bitwise=False)
+    _, adaptive = slice_files  # one chunk of the whole grid
+    # More states a chunk than lanes (helpers.LANES): the chunk size leaves the lane count.
+    small = sweep(refined(SLICE, solver={"chunk_size": 37}), tmp_path / "small.h5")
+    assert_same_file(adaptive, small, bitwise=False)
     # The test process has one device: the other count runs in a process with two.
     config_path = tmp_path / "two_devices.toml"
     config_path.write_text(refined(SLICE))
@@ -131,8 +129,8 @@ def test_chunk_size_and_device_count_do_not_change_the_file(slice_files, tmp_pat
 def test_kill_mid_refinement_then_resume_gives_the_same_file(slice_files, tmp_path):
     _, reference = slice_files
     config_path = tmp_path / "sweep.toml"
-    config_path.write_text(refined(SLICE, solver={"chunk_size": 40, "lanes_per_device": 16}))
-    # lanes_per_device changes the last bits: the reference is swept alike first.
+    config_path.write_text(refined(SLICE, solver={"chunk_size": 40}))
+    # The chunk size changes the last bits: the reference is swept alike first.
     expected = sweep(config_path.read_text(), tmp_path / "expected.h5")
     out = tmp_path / "killed.h5"
     journal = journal_dir(out)
