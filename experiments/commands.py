@@ -86,6 +86,21 @@ BENCHMARKS = {
         "time and peak memory of open_result, outcome_names, info, compare and plot",
         one_device_per_core=False,
     ),
+    "sampled-cost": Benchmark(
+        "sampled_cost",
+        "the Fig 6 sweep sampled at control rates against the continuous one, warm, net "
+        "of a tiny sweep's time: wall times, ratios, samples and balanced states",
+    ),
+    "digital-share": Benchmark(
+        "digital_share",
+        "(digital control) the share of each law's continuous region kept against the "
+        "control rate, at delays 0, 1, 2; the critical velocity at x0 = -0.4 against the rate",
+    ),
+    "digital-checks": Benchmark(
+        "digital_checks",
+        "(digital control) at 20 kHz (20) and (22) against (25) and (7) for |a| <= 25, "
+        "and the point-foot LIP's map at 20 Hz, 200 Hz, 2 kHz against the continuous one",
+    ),
     "render-report": Benchmark(
         "render_report",
         "(a tool) a screenshot of a report page in headless Chromium",
