@@ -268,6 +268,16 @@ def describe(result) -> str:
                     "  closed-form states that did not balance: "
                     + ", ".join(f"{k} {v}" for k, v in removed.items())
                 )
+            for bound, outside in entry.get("bound_violations", {}).items():
+                verdict = (
+                    "none"
+                    if not outside
+                    else f"{outside:,} (a wrong map, or a law that does not hold its CoP still)"
+                )
+                lines.append(
+                    f"  balanced outside the bound {bound} (any law holding its CoP still): "
+                    f"{verdict}"
+                )
             if result.limits.any and c["simulated_only"]:
                 lines.append(
                     f"  ERROR: {c['simulated_only']} states balance outside the closed form, "
