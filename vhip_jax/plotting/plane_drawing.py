@@ -52,10 +52,16 @@ def line_color(result, name: str) -> str:
 
 
 def model_text(result, *, foot: bool = True) -> str:
-    """``"g = 9.8 m/s², zf = 1 m"`` from the result's attributes, and (unless ``foot`` is
-    false) the foot where it is finite (``", foot [-0.05, 0.1] m"``)."""
+    """``"g = 9.8 m/s², zf = 1 m"`` from the result's attributes, (unless ``foot`` is false)
+    the foot where it is finite (``", foot [-0.05, 0.1] m"``), and the control where it is
+    sampled (``", sampled at 100 Hz (10 ms)"``, docs/digital.md)."""
     text = f"$g$ = {result.g:g} m/s$^2$, $z_f$ = {result.z_final:g} m"
-    return text if result.foot.is_point or not foot else f"{text}, {result.foot.describe()}"
+    if foot and not result.foot.is_point:
+        text = f"{text}, {result.foot.describe()}"
+    control = getattr(result, "control", None)  # a stand-in without one: continuous
+    if control is not None and not control.continuous:
+        text = f"{text}, {control.describe()}"
+    return text
 
 
 def completeness_note(result) -> str:
