@@ -6,6 +6,7 @@ value and the value measured by simulation.
 """
 
 import json
+import tomllib
 from pathlib import Path
 
 from vhip_jax.analysis.claims import (
@@ -23,6 +24,7 @@ from vhip_jax.analysis.beyond_paper import (
     limited_regions,
 )
 from vhip_jax.analysis.comparison import compare_result, comparison_markdown
+from vhip_jax.analysis.digital_control import digital_markdown, sampled_rows
 from vhip_jax.analysis.foot_regions import BAND_HEIGHT_RATIO
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.core.errors import UsageError
@@ -30,7 +32,8 @@ from vhip_jax.core.output_paths import check_writable_folder, writing_to
 from vhip_jax.plotting.roa_figures import plot_result
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.solve.trajectory import simulate_runs
-from vhip_jax.sweep.config import load_config
+from vhip_jax.sweep.config import SweepConfig, load_config, parse_config
+from vhip_jax.sweep.config_writer import config_text
 from vhip_jax.sweep.shipped_configs import resolve_config
 from vhip_jax.sweep.result_reader import read_result_file
 from vhip_jax.sweep.run import run_or_reuse
@@ -43,6 +46,10 @@ FOOT_CONFIGS = (
     ("foot_10cm", "configs/foot/z0_range_10cm.toml", "A 10 cm foot (heel = toe = 5 cm)"),
     ("foot_hrp4", "configs/foot/hrp4.toml", "HRP-4's sole (heel = toe = 11.2 cm), friction 0.7"),
 )
+#: The control rate [Hz] of "Beyond the paper: digital control": the Fig 6 sweep again with
+#: every law sampled at it (for the shipped Fig 6, configs/digital/fig6_100hz.toml: at 100 Hz
+#: a balanced state runs ~450 samples, so the sweep costs about what the continuous one does).
+DIGITAL_RATE = 100.0
 
 
 def _say(message: str, quiet: bool):
@@ -57,6 +64,7 @@ def reproduce_paper(
     fig5_config="configs/fig5.toml",
     limits_config="configs/limits/realistic.toml",
     dilation_rays: int = 2048,
+    digital_rate: float = DIGITAL_RATE,
     quiet: bool = False,
 ) -> Path:
     """Write the paper's figures and claims under ``output_dir``; returns ``claims.md``.
@@ -64,7 +72,8 @@ def reproduce_paper(
     Beyond the paper, the claims end with the peaks of the balancing actions in the Fig 5
     sweep, the regions left under the limits of ``limits_config`` (same grid) and, on the
     finite feet of ``FOOT_CONFIGS``, what (20) about a constant CoP keeps of the LIP's
-    capture band and adds to it at each CoM height.
+    capture band and adds to it at each CoM height, and what the Fig 6 sweep's laws keep of
+    (25) and (7) when they are sampled at ``digital_rate`` [Hz] and held in between.
     """
     output_dir = check_writable_folder(output_dir)
     data_dir = output_dir / "data"
@@ -74,6 +83,10 @@ def reproduce_paper(
     sweeps = (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
     for name, config_path in sweeps:
         results[name] = _sweep(name, config_path, data_dir, quiet)
+    digital_config = sampled_config(_config_file("fig6", fig6_config), digital_rate)
+    results["digital"] = _run(
+        "digital", digital_config, f"{fig6_config} at {digital_rate:g} Hz", data_dir, quiet
+    )
     feet = {}
     for name, config_path, title in FOOT_CONFIGS:
         feet[name] = (config_path, title, _sweep(name, config_path, data_dir, quiet))
@@ -82,6 +95,8 @@ def reproduce_paper(
     plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
     limited = read_result_file(results["limits"])
     plot_result(limited, "fig6", output_dir / "beyond_limits.png")
+    sampled = read_result_file(results["digital"])
+    plot_result(sampled, "fig6", output_dir / "beyond_digital.png")
     foot_sweeps = []
     for name, (config_path, title, path) in feet.items():
         result = read_result_file(path)
@@ -118,6 +133,11 @@ def reproduce_paper(
         "extreme_actions": extreme_actions(fig5),
         "limited_regions": limited_regions(limited, fig5),
         "finite_foot": foot_sweeps,
+        "digital": {
+            "control": sampled.control.describe(),
+            "config": f"{fig6_config} with [controllers] rate = {digital_rate:g}",
+            "rows": sampled_rows(sampled, read_result_file(results["fig6"])),
+        },
     }
     text = claims_markdown(claims)
     text += "\n## Simulated maps against the closed forms\n"
@@ -131,6 +151,8 @@ def reproduce_paper(
     for sweep in foot_sweeps:
         for figure, z0 in sweep["figures"].items():
             text += f"\n![{sweep['title']}, z0 = {z0:g} m]({figure})\n"
+    digital = beyond["digital"]
+    text += "\n" + digital_markdown(digital["rows"], digital["control"], "beyond_digital.png")
     text += (
         "\n## Figures\n\n![Fig 3](fig3.png)\n![Fig 4](fig4.png)\n![Fig 5](fig5.png)\n"
         "![Fig 6](fig6.png)\n"
@@ -153,10 +175,23 @@ def reproduce_paper(
 def _sweep(name: str, config_path, data_dir: Path, quiet: bool) -> Path:
     """Sweep ``name`` of ``config_path`` into ``data_dir/name.h5``, saying whether it was
     reused, resumed or computed."""
-    config = load_config(_config_file(name, config_path))
+    return _run(name, load_config(_config_file(name, config_path)), config_path, data_dir, quiet)
+
+
+def _run(name: str, config: SweepConfig, words, data_dir: Path, quiet: bool) -> Path:
+    """Sweep ``config`` (``words``: where it comes from) into ``data_dir/name.h5``."""
     done = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
-    _say(f"[paper] sweep {config_path}: {done.describe()} in {done.path}", quiet)
+    _say(f"[paper] sweep {words}: {done.describe()} in {done.path}", quiet)
     return done.path
+
+
+def sampled_config(config_path: Path, rate: float) -> SweepConfig:
+    """The sweep of the config file ``config_path`` with every law sampled at ``rate``
+    [Hz], without delay (``[controllers] rate``; docs/digital.md)."""
+    tables = tomllib.loads(Path(config_path).read_text())
+    tables["controllers"] = {**tables["controllers"], "rate": rate}
+    tables["controllers"].pop("delay", None)
+    return parse_config(config_text(tables))
 
 
 def _config_file(name: str, config_path) -> Path:
