@@ -86,6 +86,11 @@ BENCHMARKS = {
         "time and peak memory of open_result, outcome_names, info, compare and plot",
         one_device_per_core=False,
     ),
+    "refine-boundaries": Benchmark(
+        "refine_boundaries",
+        'what [refine] boundaries = "balance" saves: the refinement replayed on full-grid '
+        "outcome arrays in both modes, integrated share and wrong states",
+    ),
     "sampled-cost": Benchmark(
         "sampled_cost",
         "the Fig 6 sweep sampled at control rates against the continuous one, warm, net "

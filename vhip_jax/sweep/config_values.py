@@ -10,7 +10,7 @@ import math
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.foot import Foot
 from vhip_jax.core.limits import Limits
-from vhip_jax.sweep.refinement import RefineSettings
+from vhip_jax.sweep.refinement import BOUNDARIES, RefineSettings
 
 
 class _Missing:
@@ -140,6 +140,7 @@ def parse_refine(table) -> RefineSettings:
             "follow_errors",
             "mirror_check",
             "zero_lines",
+            "boundaries",
         ),
     )
     defaults = RefineSettings()
@@ -161,4 +162,16 @@ def parse_refine(table) -> RefineSettings:
         if not isinstance(value, bool):
             raise ConfigError(f"[refine] {key} = {value!r}: must be true or false")
         flags[key] = value
-    return RefineSettings(coarse=int(coarse), audit=float(audit), audit_rounds=rounds, **flags)
+    boundaries = table.get("boundaries", defaults.boundaries)
+    if boundaries not in BOUNDARIES:
+        raise ConfigError(
+            f"[refine] boundaries = {boundaries!r}: allowed: {', '.join(map(repr, BOUNDARIES))} "
+            "(every outcome boundary, or only balanced / not balanced)"
+        )
+    return RefineSettings(
+        coarse=int(coarse),
+        audit=float(audit),
+        audit_rounds=rounds,
+        boundaries=boundaries,
+        **flags,
+    )

@@ -54,6 +54,10 @@ import numpy as np
 
 #: Outcome code of a state not integrated yet (as the result files' fill value).
 UNKNOWN = -1
+#: The values of ``[refine] boundaries``.
+BOUNDARIES = ("outcome", "balance")
+#: Outcome codes a failing corner may have (int8 codes 0 .. 127).
+_CODES = 128
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,6 +76,14 @@ class RefineSettings:
         mirror_check: integrate the boxes of mirror pairs off (where the grid, the foot and
             the law are mirror-symmetric).
         zero_lines: add lattice lines near ``x0 = 0`` (on a point foot).
+        boundaries: ``"outcome"`` (every outcome boundary is refined: a box is uniform when
+            its corners have one outcome) or ``"balance"`` (only the balanced / not
+            balanced boundary: a box is uniform when its corners all balance or all fail;
+            the audit, the checks and the faces compare balance only). In ``"balance"``
+            mode an inferred failing state takes the failure most frequent among the
+            corners of its box (the smallest code on a tie), and on a face of boxes of
+            several failures the smallest code; the ``simulated`` field says which states'
+            kinds were resolved by integration.
     """
 
     coarse: int = 16
@@ -81,6 +93,15 @@ class RefineSettings:
     follow_errors: bool = True
     mirror_check: bool = True
     zero_lines: bool = True
+    boundaries: str = "outcome"
+
+    def as_fingerprint(self) -> dict:
+        """The settings as the fingerprint holds them: ``boundaries`` only where it is not
+        ``"outcome"``, so that a config without the key keeps the fingerprint it had."""
+        entries = dataclasses.asdict(self)
+        if self.boundaries == "outcome":
+            del entries["boundaries"]
+        return entries
 
     def sample_size(self, inferred: int) -> int:
         """States an audit round draws of ``inferred`` inferred ones."""
@@ -154,6 +175,7 @@ class Refinement:
         self.settings = settings
         self.seed = int(seed)
         self.checks = checks if checks is not None else RefineChecks()
+        self._by_balance = settings.boundaries == "balance"
         #: States each check integrated, by phase (``"closed form"``, ``"errors"``,
         #: ``"mirror"``).
         self.checked = {"closed form": 0, "errors": 0, "mirror": 0}
@@ -211,13 +233,14 @@ class Refinement:
                 self.phase = "faces"
                 return self._ask(conflicts)
         if self.phase == "closed form":
-            wrong = self._asked[outcomes != self._inferred_before]
+            wrong = self._asked[self._key(outcomes) != self._key(self._inferred_before)]
             self.phase = "closed form refine"
             wanted = self._unknown_in(self._smallest_boxes(wrong))
             if wanted.size:
                 return self._ask(wanted)
         if self.phase == "audit" and self.audits[-1]["mismatches"]:
-            boxes = self._smallest_boxes(self._asked[outcomes != self._inferred_before])
+            missed = self._key(outcomes) != self._key(self._inferred_before)
+            boxes = self._smallest_boxes(self._asked[missed])
             self.phase = "audit refine"
             wanted = self._unknown_in(boxes)
             if wanted.size:
@@ -249,6 +272,23 @@ class Refinement:
     # ----------------------------------------------------------------------------------
     # Splitting
 
+    def _key(self, outcomes) -> np.ndarray:
+        """What the refinement compares of outcomes: the outcome itself, or in ``"balance"``
+        mode whether it is balance (``UNKNOWN`` stays ``UNKNOWN``)."""
+        outcomes = np.asarray(outcomes)
+        if not self._by_balance:
+            return outcomes
+        key = (outcomes == self.checks.balanced).astype(np.int8)
+        return np.where(outcomes == UNKNOWN, np.int8(UNKNOWN), key)
+
+    def _painted(self, corners: np.ndarray) -> np.ndarray:
+        """The outcome of each uniform box from its corners ``(B, 2^d)``: the first
+        corner's; in ``"balance"`` mode the most frequent outcome (the smallest on a tie)."""
+        if not self._by_balance or not corners.size:
+            return corners[:, 0] if corners.size else np.empty(0, np.int8)
+        counts = np.stack([np.sum(corners == code, axis=1) for code in np.unique(corners)], 1)
+        return np.unique(corners)[np.argmax(counts, axis=1)].astype(np.int8)
+
     def _ask(self, indices) -> np.ndarray:
         self._asked = np.unique(np.asarray(indices, np.int64))
         return self._asked
@@ -272,9 +312,10 @@ class Refinement:
         while self._pending.shape[0]:
             boxes = self._pending
             corners = self.outcome.flat[self._corners(boxes)]
-            uniform = np.all(corners == corners[:, :1], axis=1)
+            keys = self._key(corners)
+            uniform = np.all(keys == keys[:, :1], axis=1)
             self._uniform_boxes.append(boxes[uniform])
-            self._uniform_outcomes.append(corners[uniform, 0])
+            self._uniform_outcomes.append(self._painted(corners[uniform]))
             mixed = boxes[~uniform]
             self._pending = _halves(mixed[np.any(mixed[:, 1] - mixed[:, 0] > 1, axis=1)])
             if self._pending.shape[0]:
@@ -296,12 +337,16 @@ class Refinement:
         boxes = self._boxes()
         outcomes = np.concatenate([*self._uniform_outcomes, np.empty(0, np.int8)])
         first = np.full(self.shape, UNKNOWN, np.int8)
-        claims = np.zeros(self.shape, np.int8)  # distinct outcomes holding each state
-        for value in np.unique(outcomes):
+        claims = {}  # per key, the states boxes of it hold
+        values = np.unique(outcomes)
+        # In "balance" mode the smallest failure code wins a face: painted last.
+        for value in values[::-1] if self._by_balance else values:
             covered = _covered(self.shape, boxes[outcomes == value])
             first[covered] = value
-            claims += covered
-        self._first, self._conflict = first, claims > 1
+            key = int(self._key(value))
+            claims[key] = claims[key] | covered if key in claims else covered
+        count = sum(c.astype(np.int8) for c in claims.values()) if claims else 0
+        self._first, self._conflict = first, np.asarray(count) > 1
         self._inferred = None
         return np.flatnonzero(self._conflict & (self.outcome == UNKNOWN))
 
@@ -358,7 +403,8 @@ class Refinement:
         """Every state not integrated in the smallest uniform box of each inferred state
         beside a state found wrongly inferred."""
         # A disputed state (on a face of boxes of two outcomes) is wrong for one of them.
-        wrong = (self._first != UNKNOWN) & (self.outcome != self._first) | self._conflict
+        differs = self._key(self.outcome) != self._key(self._first)
+        wrong = (self._first != UNKNOWN) & differs | self._conflict
         wrong &= self.outcome != UNKNOWN
         if not wrong.any():
             return np.empty(0, np.int64)
@@ -368,7 +414,7 @@ class Refinement:
     def _mirror_wanted(self, inferred: np.ndarray) -> np.ndarray:
         """Every state not integrated in the smallest uniform box holding the inferred
         side of each mirror pair whose outcomes differ."""
-        final = np.where(self.outcome != UNKNOWN, self.outcome, inferred)
+        final = self._key(np.where(self.outcome != UNKNOWN, self.outcome, inferred))
         twin = final[::-1, :, ::-1, :]
         is_inferred = inferred != UNKNOWN
         off = (final != twin) & (final != UNKNOWN) & (twin != UNKNOWN) & is_inferred
@@ -415,7 +461,7 @@ class Refinement:
     def _record_audit(self, outcomes: np.ndarray) -> None:
         mismatches = self.audits[-1]["mismatches"]
         for guess, found in zip(self._inferred_before, outcomes):
-            if guess != found:
+            if self._key(guess) != self._key(found):
                 key = (int(guess), int(found))
                 mismatches[key] = mismatches.get(key, 0) + 1
 

@@ -338,7 +338,10 @@ def parse_settings(data: dict) -> dict:
 
 
 def jsonable(value):
-    """A value as the fingerprint holds it (a dataclass as its dict)."""
+    """A value as the fingerprint holds it (a dataclass as its dict, or as its own
+    ``as_fingerprint`` says)."""
+    if hasattr(value, "as_fingerprint"):
+        return value.as_fingerprint()
     return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
 
 
