@@ -7,7 +7,7 @@ from test_refinement import run
 
 from vhip_jax import parse_config
 from vhip_jax.core.errors import ConfigError
-from vhip_jax.sweep.refinement import UNKNOWN, RefineChecks, RefineSettings
+from vhip_jax.sweep.refinement import UNKNOWN, RefineChecks, Refinement, RefineSettings
 
 
 def two_failures(shape=(65, 1, 65, 1)) -> np.ndarray:
@@ -89,3 +89,22 @@ def test_boundaries_in_a_config():
     assert "boundaries" not in plain.fingerprint()
     with pytest.raises(ConfigError, match="boundaries = 'kinds': allowed: 'outcome', 'balance'"):
         parse_config(CONFIG + 'boundaries = "kinds"')
+
+
+def test_coarse_per_axis():
+    """``coarse = { x0 = 8, z0 = 2, xd0 = 8, zd0 = 2 }``: each axis its own lattice, so a
+    short axis is not a lattice of its two ends."""
+    config = parse_config(CONFIG + "coarse = { x0 = 8, z0 = 2, xd0 = 8, zd0 = 2 }")
+    assert config.refine.coarse == (8, 2, 8, 2)
+    truth = two_failures((33, 5, 33, 5))
+    settings = RefineSettings(coarse=(8, 2, 8, 2), audit_rounds=0)
+    asked = np.unravel_index(Refinement(truth.shape, settings, 0).first_round(), truth.shape)
+    refinement = run(truth, settings)[0]
+    assert sorted(set(asked[1])) == [0, 2, 4] and sorted(set(asked[0])) == [0, 8, 16, 24, 32]
+    np.testing.assert_array_equal(refinement.final_outcome(), truth)
+    # One integer is the old setting, fingerprint included.
+    assert parse_config(CONFIG + "coarse = 8").refine.as_fingerprint()["coarse"] == 8
+    with pytest.raises(ConfigError, match="missing zd0"):
+        parse_config(CONFIG + "coarse = { x0 = 8, z0 = 2, xd0 = 8 }")
+    with pytest.raises(ConfigError, match=r"coarse.z0 = 0: must be > 0"):
+        parse_config(CONFIG + "coarse = { x0 = 8, z0 = 0, xd0 = 8, zd0 = 2 }")

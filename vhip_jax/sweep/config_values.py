@@ -9,6 +9,7 @@ import math
 
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.foot import Foot
+from vhip_jax.core.grid import AXIS_NAMES
 from vhip_jax.core.limits import Limits
 from vhip_jax.sweep.refinement import BOUNDARIES, RefineSettings
 
@@ -123,6 +124,24 @@ def parse_foot(table) -> Foot:
     return Foot(**lengths)
 
 
+def _coarse(value):
+    """``[refine] coarse``: an integer >= 1, or a table of one per axis (each axis named,
+    e.g. ``{ x0 = 16, z0 = 4, xd0 = 16, zd0 = 4 }``), as the tuple ``(x0, z0, xd0, zd0)``."""
+    if isinstance(value, dict):
+        check_keys(value, "refine.coarse", AXIS_NAMES)
+        missing = [name for name in AXIS_NAMES if name not in value]
+        if missing:
+            raise ConfigError(
+                f"[refine] coarse = {value!r}: give a spacing for every axis, missing "
+                f"{', '.join(missing)} (or one integer for all)"
+            )
+        return tuple(
+            int(number(value[name], f"[refine] coarse.{name}", positive=True, integer=True))
+            for name in AXIS_NAMES
+        )
+    return int(number(value, "[refine] coarse", positive=True, integer=True))
+
+
 def parse_refine(table) -> RefineSettings:
     """The ``[refine]`` section: ``coarse`` (an integer >= 1), ``audit`` (a share in
     ``[0, 1)`` or a count >= 1), ``audit_rounds`` (an integer >= 0) and the checks
@@ -144,7 +163,7 @@ def parse_refine(table) -> RefineSettings:
         ),
     )
     defaults = RefineSettings()
-    coarse = number_in(table, "refine", "coarse", defaults.coarse, positive=True, integer=True)
+    coarse = _coarse(table.get("coarse", defaults.coarse))
     audit = table.get("audit", defaults.audit)
     if isinstance(audit, bool) or not isinstance(audit, (int, float)) or not audit >= 0:
         raise ConfigError(
@@ -169,7 +188,7 @@ def parse_refine(table) -> RefineSettings:
             "(every outcome boundary, or only balanced / not balanced)"
         )
     return RefineSettings(
-        coarse=int(coarse),
+        coarse=coarse,
         audit=float(audit),
         audit_rounds=rounds,
         boundaries=boundaries,

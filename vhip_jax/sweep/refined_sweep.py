@@ -53,7 +53,7 @@ def refine_checks(store, controller) -> RefineChecks:
     mirror = controller.mirror_symmetric and not mirror_problems(config.grid.axes, foot)
     lines = None
     if settings.zero_lines and foot.is_point:
-        lines = (zero_lines(config.grid.axes["x0"], settings.coarse),)
+        lines = (zero_lines(config.grid.axes["x0"], settings.coarse_along(0)),)
     return RefineChecks(
         closed_form=region,
         balanced=int(Outcome.BALANCED),

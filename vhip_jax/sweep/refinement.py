@@ -66,7 +66,9 @@ class RefineSettings:
 
     Attributes:
         coarse: lattice spacing of level 0 [grid steps], >= 1 (``min(coarse, n - 1)`` on
-            an axis with ``n`` points).
+            an axis with ``n`` points); one for every axis, or a tuple of four, one per
+            axis ``(x0, z0, xd0, zd0)``, so that a short axis of a 4D grid is not forced to
+            a lattice of two points.
         audit: states of the inferred ones integrated as a check in each audit round: a
             share in ``[0, 1)``, or a count when >= 1.
         audit_rounds: the most audit rounds, >= 0.
@@ -86,7 +88,7 @@ class RefineSettings:
             kinds were resolved by integration.
     """
 
-    coarse: int = 16
+    coarse: int | tuple[int, int, int, int] = 16
     audit: float = 0.002
     audit_rounds: int = 3
     closed_form_check: bool = True
@@ -94,6 +96,10 @@ class RefineSettings:
     mirror_check: bool = True
     zero_lines: bool = True
     boundaries: str = "outcome"
+
+    def coarse_along(self, axis: int) -> int:
+        """The level-0 spacing along axis ``axis`` (0 .. 3: x0, z0, xd0, zd0) [grid steps]."""
+        return self.coarse[axis] if isinstance(self.coarse, tuple) else self.coarse
 
     def as_fingerprint(self) -> dict:
         """The settings as the fingerprint holds them: ``boundaries`` only where it is not
@@ -203,7 +209,9 @@ class Refinement:
 
     def first_round(self) -> np.ndarray:
         """Flat indices of the lattice (level 0), sorted."""
-        axes = [lattice_axis(n, self.settings.coarse) for n in self.shape]
+        axes = [
+            lattice_axis(n, self.settings.coarse_along(axis)) for axis, n in enumerate(self.shape)
+        ]
         for axis, extra in enumerate(self.checks.lattice_lines or ()):
             if extra is not None and len(extra) and self.shape[axis] > 1:
                 axes[axis] = np.union1d(axes[axis], np.asarray(extra, np.int64))
