@@ -110,7 +110,10 @@ def slipping(limits: Limits, state, u):
     """Whether the force leaves the friction cone: ``u > 0`` and ``|x| > mu z``."""
     if limits.friction is None:
         return False
-    return (u > 0) & (abs(state[0]) > limits.friction * state[1])
+    # An infinite mu is no friction bound (a program with limits whose config sets none):
+    # below the ground, inf * z would be -inf and "slip".
+    bounded = limits.friction < math.inf
+    return bounded & (u > 0) & (abs(state[0]) > limits.friction * state[1])
 
 
 def friction_ratio(state, u):

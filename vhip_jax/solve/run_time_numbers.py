@@ -50,11 +50,28 @@ class RunTimeFoot(Foot):
         return False
 
 
+#: The value of a bound that ``[limits]`` leaves out, in a program with limits: one that
+#: no state breaks (every comparison with it is false, as without the bound).
+ABSENT_BOUNDS = {
+    "leg_force_min": -np.inf,
+    "leg_force_max": np.inf,
+    "vertical_force_min": -np.inf,
+    "vertical_force_max": np.inf,
+    "leg_length_min": -np.inf,
+    "leg_length_max": np.inf,
+    "friction": np.inf,
+}
+
+
 def program_structure(settings: SolverSettings) -> SolverSettings:
-    """``settings`` with every number replaced by :data:`RUN_TIME` (what selects a program)."""
-    limits = settings.limits._replace(
-        **{name: RUN_TIME for name, value in settings.limits._asdict().items() if value is not None}
-    )
+    """``settings`` with every number replaced by :data:`RUN_TIME` (what selects a program).
+
+    Sweeps under any ``[limits]`` share one program: every bound is in it, those left out
+    given at run time as :data:`ABSENT_BOUNDS` (a family over limits, whichever bounds its
+    members set, compiles once per law)."""
+    limits = settings.limits
+    if limits.any:
+        limits = limits._make([RUN_TIME] * len(limits._fields))
     foot = settings.foot if settings.foot.is_point else RunTimeFoot(RUN_TIME, RUN_TIME)
     return dataclasses.replace(
         settings,
@@ -84,10 +101,11 @@ def run_time_numbers(settings: SolverSettings, dtype) -> dict:
         "max_steps": np.asarray(settings.max_steps, np.int32),
         "tolerances": tuple(number(value) for value in settings.tolerances),
         "limits": {
-            name: number(value)
+            name: number(ABSENT_BOUNDS[name] if value is None else value)
             for name, value in settings.limits._asdict().items()
-            if value is not None
-        },
+        }
+        if settings.limits.any
+        else {},
         "foot": None if foot.is_point else (number(foot.heel), number(foot.toe)),
         "control_rate": None if settings.control_rate is None else number(settings.control_rate),
     }
