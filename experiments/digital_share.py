@@ -130,10 +130,14 @@ def critical_lines(rates, t_max: float) -> list[str]:
     values = []
     lines = [
         "critical velocity xd0* at x0 = -0.4 m, z0 = zf, zd0 = 0, orbital_energy, delay 0",
-        f"continuous: {continuous:.6f} m/s (multisection on simulated outcomes)",
+        f"continuous: {continuous:.6f} m/s (multisection on simulated outcomes); sampled: "
+        "in 0.9 .. 1.1 times it (NaN: no boundary there)",
     ]
     for rate in rates:
-        values.append(critical_velocity(float(rate), t_max=t_max))
+        # Near the continuous one: at low rates the ray's balanced states end below the
+        # default bracket's fast end (a = xd0 / x0 = 5 is lost at 100 Hz).
+        bracket = (0.9 * continuous, 1.1 * continuous)
+        values.append(critical_velocity(float(rate), bracket=bracket, t_max=t_max))
         change = values[-1] / continuous - 1
         lines.append(f"{rate:g} Hz: {values[-1]:.6f} m/s ({100 * change:+.3f} %)")
         print(lines[-1], flush=True)
@@ -167,6 +171,16 @@ def main(argv=None, prog=None) -> int:
         help="horizon [s] (20: a balanced state settles in ~5 s; a delayed law's undecided "
         "oscillation would run t_max x rate samples)",
     )
+    parser.add_argument(
+        "--rows-from",
+        type=Path,
+        nargs="+",
+        default=[],
+        help="rows of earlier runs (their JSON): a family whose laws they hold is not swept",
+    )
+    parser.add_argument(
+        "--critical-from", type=Path, help="the critical-velocity lines of an earlier record"
+    )
     parser.add_argument("--no-critical", action="store_true", help="skip the critical velocity")
     parser.add_argument(
         "--figure", type=Path, default=Path("results/digital/share_vs_rate.png"), help="PNG"
@@ -181,10 +195,11 @@ def main(argv=None, prog=None) -> int:
     header = json.dumps(builders.machine_header())
     print(header, flush=True)
     started = time.perf_counter()
-    rows = []
+    rows = [row for path in args.rows_from for row in json.loads(path.read_text())]
+    done = {row["law"] for row in rows}
     with tempfile.TemporaryDirectory() as folder:
         for family, laws in FAMILIES.items():
-            if args.laws and not set(laws) & set(args.laws):
+            if args.laws and not set(laws) & set(args.laws) or set(laws) <= done:
                 continue
             rows += run_family(
                 family, models[family], sizes, rates, args.delays, Path(folder), args.t_max
@@ -212,7 +227,10 @@ def main(argv=None, prog=None) -> int:
         f"sweeps: {sweeps:.0f} s (compiles included)",
         "",
     ]
-    if not args.no_critical:
+    if args.critical_from:
+        text = args.critical_from.read_text().splitlines()
+        lines += text[next(k for k, line in enumerate(text) if line.startswith("critical")) :]
+    elif not args.no_critical:
         lines += critical_lines(CRITICAL_RATES, args.t_max)
     args.record.parent.mkdir(parents=True, exist_ok=True)
     args.record.write_text("\n".join(lines) + "\n")
