@@ -49,7 +49,8 @@ def test_a_refined_file_reads_as_dense_arrays_nan_where_inferred(files):
     result, reference = vhip_jax.read_result_file(refined), vhip_jax.read_result_file(full)
     checks = dict(closed_form_check=True, follow_errors=True, mirror_check=True, zero_lines=True)
     assert result.refined
-    assert result.refine == {"coarse": 8, "audit": 0.002, "audit_rounds": 3, **checks}
+    settings = {"coarse": 8, "audit": 0.002, "audit_rounds": 3, "boundaries": "outcome"}
+    assert result.refine == {**settings, **checks}
     for name in CONTROLLERS:
         data, want = result.controller(name), reference.controller(name)
         assert data.refined and list(data.fields) == list(want.fields)
