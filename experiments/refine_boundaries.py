@@ -9,9 +9,11 @@ balanced / not balanced one (``"balance"``). Printed per law and grid: the share
 integrated, the balanced states inferred wrongly, and the outcomes inferred wrongly::
 
     python -m experiments refine-boundaries [--grids 100,10,100,10 128,20,128,20]
+        [--coarse 16 16,4,16,4]
 """
 
 import argparse
+import itertools
 import tempfile
 from pathlib import Path
 
@@ -34,9 +36,10 @@ def full_outcomes(shape, workdir: Path) -> dict:
         return {law: f[law]["outcome"][()] for law in LAWS}
 
 
-def replay(truth: np.ndarray, boundaries: str) -> dict:
-    """The refinement of ``truth`` in mode ``boundaries``: integrated share, wrong states."""
-    settings = RefineSettings(boundaries=boundaries)
+def replay(truth: np.ndarray, boundaries: str, coarse=16) -> dict:
+    """The refinement of ``truth`` in mode ``boundaries`` with the lattice spacing
+    ``coarse`` (one, or one per axis): integrated share, wrong states."""
+    settings = RefineSettings(boundaries=boundaries, coarse=coarse)
     refinement = Refinement(truth.shape, settings, seed=0, checks=RefineChecks(mirror=True))
     asked = refinement.first_round()
     while asked.size:
@@ -57,16 +60,23 @@ def main(argv=None, prog=None) -> int:
         default=["100,10,100,10", "128,20,128,20"],
         help="4D grid shapes (x0, z0, xd0, zd0), comma-separated",
     )
+    parser.add_argument(
+        "--coarse",
+        nargs="+",
+        default=["16"],
+        help="lattice spacings to compare: an integer, or four comma-separated (per axis)",
+    )
     args = parser.parse_args(argv)
+    spacings = [tuple(int(n) for n in c.split(",")) if "," in c else int(c) for c in args.coarse]
     print(builders.machine_header())
     with tempfile.TemporaryDirectory() as folder:
         for text in args.grids:
             shape = tuple(int(n) for n in text.split(","))
             outcomes = full_outcomes(shape, Path(folder))
-            for law, truth in outcomes.items():
-                rows = {mode: replay(truth, mode) for mode in ("outcome", "balance")}
+            for (law, truth), coarse in itertools.product(outcomes.items(), spacings):
+                rows = {mode: replay(truth, mode, coarse) for mode in ("outcome", "balance")}
                 print(
-                    f"{'x'.join(map(str, shape))} {law}: "
+                    f"{'x'.join(map(str, shape))} {law}, coarse {coarse}: "
                     + "; ".join(
                         f"{mode}: {r['integrated']:.1%} integrated, "
                         f"{r['balanced_wrong']} balanced wrong, {r['outcome_wrong']} outcomes "
