@@ -8,13 +8,16 @@ while the state follows :func:`vhip_jax.solve.held_flow.held_flow`. The input he
 so the force stays along the leg as the CoM moves.
 
 The decision rule (:func:`vhip_jax.solve.decision.classify_state`) is applied at every
-sample with the new command, and inside every interval at ``in_step_samples`` evenly spaced
-points and at its end with the held one, on the exact flow; the earliest point decides.
-Crossing ``x = r`` between two points of an interval (their levers differ in sign) is
-reaching the foot: SINGULAR for a law undefined there, PASSED_FOOT for a law defined there
-with the CoP held still (nothing for a moving CoP, as in the continuous rule). For
-``u >= 0`` the interval's ends decide FELL and the crossing exactly (see
-:mod:`.held_flow`); the limits, the tolerance box and the extrema are taken at the points,
+sample with the new command. Inside every interval, at ``in_step_samples`` evenly spaced
+points and at its end, on the exact flow with the held command, what can happen between
+samples is tested: a limit broken, the tolerance box (BALANCED), the ground, and crossing
+``x = r`` between two points (their levers differ in sign), which is reaching the foot:
+SINGULAR for a law undefined there, PASSED_FOOT for a law defined there with the CoP held
+still (nothing for a moving CoP, as in the continuous rule). The earliest point decides; the
+rest of the rule (moving away, the singularity margin, ``u < 0``) needs a new command and
+waits for the next sample. For ``u >= 0`` the interval's ends decide FELL and the crossing
+exactly (see :mod:`.held_flow`); the limits, the tolerance box and the extrema are taken at
+the points,
 the extrema refined by the vertex of the parabola through each three neighbouring points
 (every field is smooth inside an interval, whatever the law). A trajectory costs one law
 evaluation per sample and runs until it is decided or ``t_max`` (TIMEOUT): ``max_steps``
@@ -299,8 +302,15 @@ def _sample(run: _Run, args, law: _Law) -> tuple:
     ), outcome.astype(jnp.int8)
 
 
-#: The fields that change inside an interval.
-_MOVING = tuple(_moving_fields(0.0, 1.0, 0.0, 1.0))
+#: The fields that change inside an interval (the keys of :func:`_moving_fields`).
+_MOVING = (
+    "max_leg_force",
+    "min_leg_force",
+    "min_leg_length",
+    "max_leg_length",
+    "max_friction_ratio",
+    "max_z",
+)
 
 
 def _lane_result(lane: _SampledLane) -> dict:
