@@ -40,6 +40,18 @@ def limit_events(state, u, g, limits: Limits, allow_pulling: bool) -> list:
     return events
 
 
+def in_balance_box(lever, z, xd, zd, z_target, tolerances):
+    """Whether a state is within the tolerances of the fixed point: the lever ``x - r`` and
+    ``z - z_target`` [m] within ``tolerances.position``, ``xd`` and ``zd`` [m/s] within
+    ``tolerances.velocity``."""
+    return (
+        (jnp.abs(lever) <= tolerances.position)
+        & (jnp.abs(z - z_target) <= tolerances.position)
+        & (jnp.abs(xd) <= tolerances.velocity)
+        & (jnp.abs(zd) <= tolerances.velocity)
+    )
+
+
 def first_match(conditions) -> jnp.ndarray:
     """The outcome of the first condition that holds, or UNDECIDED (int8)."""
     code = jnp.int8(UNDECIDED)
@@ -119,12 +131,7 @@ def classify_state(
         at_foot_outcome = Outcome.SINGULAR
     if allow_pulling:
         moving_away = moving_away & (jnp.abs(lever) > tolerances.escape_distance)
-    converged = (
-        (jnp.abs(lever) <= tolerances.position)
-        & (jnp.abs(z - z_target) <= tolerances.position)
-        & (jnp.abs(xd) <= tolerances.velocity)
-        & (jnp.abs(zd) <= tolerances.velocity)
-    )
+    converged = in_balance_box(lever, z, xd, zd, z_target, tolerances)
     # First match wins: order from "the numbers are broken" to "the state is decided".
     conditions = [
         (~jnp.all(jnp.isfinite(state)), Outcome.SOLVER_FAILED),

@@ -32,7 +32,7 @@ import jax.numpy as jnp
 from vhip_jax.core.foot import cop_saturation
 from vhip_jax.core.outcomes import UNDECIDED, Outcome
 from vhip_jax.core.result_fields import COP_SATURATION, MAX, MEASURED_FIELDS
-from vhip_jax.solve.decision import classify_state, first_match, limit_events
+from vhip_jax.solve.decision import classify_state, first_match, in_balance_box, limit_events
 from vhip_jax.solve.held_flow import flow_functions
 from vhip_jax.solve.in_step import parabola_vertex, reduce_extremum
 from vhip_jax.solve.lane_loop import initial_results, run_lanes
@@ -113,29 +113,26 @@ def _classify(law: _Law, state, u, r, margin, args):
     )
 
 
-def _moving_fields(lever, z, u, g) -> dict:
-    """The fields that change inside an interval (``u`` and the CoP are held), from the
-    lever ``x - r`` [m], the height [m] and the held input."""
-    length = jnp.hypot(lever, z)
-    force = u * length / g
-    return {
-        "max_leg_force": force,
-        "min_leg_force": force,
-        "min_leg_length": length,
-        "max_leg_length": length,
-        "max_friction_ratio": jnp.where(u > 0, jnp.abs(lever) / z, 0.0),
-        "max_z": z,
-    }
+#: The measured fields a held command keeps constant inside an interval: taken at samples.
+_HELD = ("min_u", COP_SATURATION)
+#: The others change with the state inside an interval.
+_MOVING = tuple(field.name for field in MEASURED_FIELDS if field.name not in _HELD)
 
 
-def _measured(state, u, r, saturation, g) -> dict:
-    """Every measured field at a sample."""
+def _measured(state, u, r, saturation, g, names=None) -> dict:
+    """The measured fields ``names`` (default: all) at ``state`` (a sequence of its four
+    components) under the held ``u`` [1/s^2] and CoP ``r`` [m], seen from the CoP; the law's
+    own CoP saturation [m] as given."""
     lever = state[0] if r is None else state[0] - r
-    return {
-        **_moving_fields(lever, state[1], u, g),
-        "min_u": u,
-        COP_SATURATION: saturation,
+    seen = (lever, state[1], state[2], state[3])
+    measured = {
+        field.name: field.measure(seen, u, g)
+        for field in MEASURED_FIELDS
+        if names is None or field.name in names
     }
+    if COP_SATURATION in measured:
+        measured[COP_SATURATION] = saturation
+    return measured
 
 
 def _crossing_outcome(law: _Law, args):
@@ -171,13 +168,7 @@ def _inside_code(law: _Law, lever, z, xd, zd, u, z_target, g):
     held input, convergence (the tolerance box), the ground. The rest is exact at the
     interval's ends and left to the next sample (see :mod:`.held_flow`)."""
     settings = law.settings
-    tolerances = settings.tolerances
-    converged = (
-        (jnp.abs(lever) <= tolerances.position)
-        & (jnp.abs(z - z_target) <= tolerances.position)
-        & (jnp.abs(xd) <= tolerances.velocity)
-        & (jnp.abs(zd) <= tolerances.velocity)
-    )
+    converged = in_balance_box(lever, z, xd, zd, z_target, settings.tolerances)
     events = [(converged, Outcome.BALANCED), (z <= 0, Outcome.FELL)]
     if settings.limits.any:
         point = jnp.stack([lever, z, xd, zd])
@@ -261,7 +252,7 @@ def _sample(run: _Run, args, law: _Law) -> tuple:
         decided_point = tuple(jnp.where(fails, a, b) for a, b in zip(point, decided_point))
         decided = decided | fails
         counted.append(counts)
-        for name, value in _moving_fields(lever, point[1], u, g).items():
+        for name, value in _measured(point, u, None, saturation, g, _MOVING).items():
             values[name].append(value)
         lever_before = lever
         end = point
@@ -300,17 +291,6 @@ def _sample(run: _Run, args, law: _Law) -> tuple:
         t=t,
         extrema=extrema,
     ), outcome.astype(jnp.int8)
-
-
-#: The fields that change inside an interval (the keys of :func:`_moving_fields`).
-_MOVING = (
-    "max_leg_force",
-    "min_leg_force",
-    "min_leg_length",
-    "max_leg_length",
-    "max_friction_ratio",
-    "max_z",
-)
 
 
 def _lane_result(lane: _SampledLane) -> dict:

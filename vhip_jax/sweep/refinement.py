@@ -56,8 +56,6 @@ import numpy as np
 UNKNOWN = -1
 #: The values of ``[refine] boundaries``.
 BOUNDARIES = ("outcome", "balance")
-#: Outcome codes a failing corner may have (int8 codes 0 .. 127).
-_CODES = 128
 
 
 @dataclasses.dataclass(frozen=True)
@@ -294,8 +292,9 @@ class Refinement:
         corner's; in ``"balance"`` mode the most frequent outcome (the smallest on a tie)."""
         if not self._by_balance or not corners.size:
             return corners[:, 0] if corners.size else np.empty(0, np.int8)
-        counts = np.stack([np.sum(corners == code, axis=1) for code in np.unique(corners)], 1)
-        return np.unique(corners)[np.argmax(counts, axis=1)].astype(np.int8)
+        codes = np.unique(corners)
+        counts = np.stack([np.sum(corners == code, axis=1) for code in codes], 1)
+        return codes[np.argmax(counts, axis=1)].astype(np.int8)
 
     def _ask(self, indices) -> np.ndarray:
         self._asked = np.unique(np.asarray(indices, np.int64))
