@@ -1,6 +1,5 @@
 """The command line end to end, in-process and as a real subprocess."""
 
-import os
 import subprocess
 import sys
 
@@ -79,28 +78,3 @@ def test_simulate_unknown_controller(capsys):
     err = capsys.readouterr().err
     assert err.startswith("vhip-roa simulate: error: ")
     assert "unknown controller 'pid'" in err and "orbital_energy, clipped, lip" in err
-
-
-def test_sweeps_keep_their_compiled_programs_in_the_cache_folder(tmp_path):
-    config = tmp_path / "small.toml"
-    config.write_text(config_text(["lip"], solver={"chunk_size": 32}))  # one program to cache
-    cache = tmp_path / "cache"
-    environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(cache)}
-    environment.pop("JAX_COMPILATION_CACHE_DIR", None)  # the session's, set by conftest
-    command = [
-        sys.executable,
-        "-m",
-        "vhip_jax",
-        "sweep",
-        str(config),
-        "-o",
-        str(tmp_path / "out.h5"),
-        "-q",
-        "--force",
-    ]
-    subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
-    entries = list(cache.iterdir())
-    assert entries, "no compiled program was cached"
-    # A second run finds them: the folder does not grow.
-    subprocess.run(command, env=environment, check=True, capture_output=True, timeout=300)
-    assert sorted(cache.iterdir()) == sorted(entries)

@@ -14,6 +14,7 @@ import errno
 import pytest
 
 import vhip_jax
+from helpers import LANES
 from vhip_jax.cli import main
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.sweep import store as store_module
@@ -36,11 +37,14 @@ x0  = {{ start = -0.5, stop = 0.5, num = {num} }}
 z0  = {{ value = {z0} }}
 xd0 = {{ start = -1.5, stop = 1.5, num = {num} }}
 zd0 = {{ value = 0.0 }}
+
+[solver]
+lanes_per_device = {lanes}
 """
 
 
 def config_text(num=5, z0=1.0):
-    return CONFIG.format(num=num, z0=z0)
+    return CONFIG.format(num=num, z0=z0, lanes=LANES)
 
 
 @pytest.fixture(scope="module")

@@ -35,6 +35,9 @@ x0  = {{ start = -0.5, stop = 0.5, num = 21 }}
 z0  = {{ start = 0.9, stop = 1.1, num = 3 }}
 xd0 = {{ start = -1.5, stop = 1.5, num = 21 }}
 zd0 = {{ value = 0.0 }}
+
+[solver]
+lanes_per_device = {LANES}
 """
 
 

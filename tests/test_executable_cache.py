@@ -115,10 +115,11 @@ def test_the_key_follows_settings_and_closure_values():
 
 
 def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
-    """Fresh HOME: a cold sweep, then one whose executables were deleted while JAX's cache
-    holds the programs, then one that would load what that second run stored (an
-    executable JAX loaded from its own cache serializes incompletely: it was stored and
-    failed to run with "Function ... not found"). All three give the same arrays."""
+    """Fresh HOME: a cold sweep stores its programs in the cache folder; a second one finds
+    them (the folder does not grow); a third one runs after its executables were deleted
+    while JAX's cache holds the programs; a fourth one would load what that third run
+    stored (an executable JAX loaded from its own cache serializes incompletely: it was
+    stored and failed to run with "Function ... not found"). All four give the same arrays."""
     config = tmp_path / "small.toml"
     grid = {"x0": (-0.4, -0.1, 7), "xd0": (0.5, 1.5, 7)}
     config.write_text(config_text(["clipped"], grid=grid))
@@ -126,10 +127,15 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
         key: value for key, value in os.environ.items() if not key.startswith(("JAX_", "VHIP_"))
     }
     environment["HOME"] = str(tmp_path / "home")
-    executables = tmp_path / "home" / ".cache" / "vhip_jax" / "xla-executables"
+    cache = tmp_path / "home" / ".cache" / "vhip_jax"
+    executables = cache / "xla-executables"
+
+    def cache_files():
+        return sorted(p for p in cache.rglob("*") if p.is_file())
+
     outcomes = []
-    for run in range(3):
-        if run == 1:
+    for run in range(4):
+        if run == 2:
             shutil.rmtree(executables)
         output = tmp_path / f"run{run}.h5"
         subprocess.run(
@@ -141,8 +147,11 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
         outcomes.append(vhip_jax.read_result_file(output).controller("clipped")["min_u"])
         if run == 0:
             assert any(executables.iterdir())  # the cold run stored its fresh executable
-    np.testing.assert_array_equal(outcomes[0], outcomes[1])
-    np.testing.assert_array_equal(outcomes[0], outcomes[2])
+            stored = cache_files()
+        if run == 1:
+            assert cache_files() == stored  # found, not compiled and stored again
+    for repeated in outcomes[1:]:
+        np.testing.assert_array_equal(outcomes[0], repeated)
 
 
 _UPDATE_SCRIPT = """

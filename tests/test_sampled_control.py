@@ -240,3 +240,7 @@ def test_rate_and_delay_are_settings_of_the_sweep():
     # One interior point of each interval by default: the outputs are held.
     assert sampled.settings.in_step_samples == 1
     assert continuous.settings.in_step_samples == 3
+    # The library's settings take the same defaults as the config.
+    assert SolverSettings(control_rate=1000.0).in_step_samples == 1
+    assert SolverSettings().in_step_samples == 3
+    assert SolverSettings(control_rate=1000.0, in_step_samples=4).in_step_samples == 4

@@ -1,12 +1,12 @@
 """The numbers of :class:`SolverSettings` as run-time inputs of one compiled lane program.
 
 What a lane program's code depends on is its *structure*: the method, the precision, the
-in-step samples and vertices, which limits are set (None or not), whether the foot is a
-point, and whether the law is sampled with how many samples of delay. The *numbers*
-(``rtol``, ``atol``, ``t_max`` [s], ``max_steps``, the balance tolerances, the limits'
-values, a finite foot's ``heel``, ``toe`` [m] and the control rate [Hz]) are arguments of
-the program, so sweeps that differ only in them share one compile (a family over foot
-lengths or force limits, the tests' many small settings).
+in-step samples and vertices, whether any limit is set, and whether the law is sampled with
+how many samples of delay. The *numbers* (``rtol``, ``atol``, ``t_max`` [s], ``max_steps``,
+the balance tolerances, the limits' values, the foot's ``heel``, ``toe`` [m], 0 and 0 for
+the point foot, and the control rate [Hz]) are arguments of the program, so sweeps that
+differ only in them share one compile (a family over foot lengths or force limits, a law on
+the point foot and on a finite one, the tests' many small settings).
 
 :func:`program_structure` gives the settings with every number replaced by
 :data:`RUN_TIME` (hashable, the static argument and the executable cache's key);
@@ -40,13 +40,17 @@ RUN_TIME = _RunTime()
 
 
 class RunTimeFoot(Foot):
-    """A finite foot whose ``heel`` and ``toe`` [m] are given at run time: never the point
-    foot, whose arithmetic (the ankle as the CoP) is a structure of its own."""
+    """A foot whose ``heel`` and ``toe`` [m] are given at run time, the point foot's 0 and 0
+    included. A point foot given so computes what a static one does: the ankle as the CoP
+    is a property of the law (``Controller.cop`` None), not of the foot, and a law with a CoP
+    saturates it to ``[-0, 0]`` either way."""
 
     __slots__ = ()
 
     @property
     def is_point(self) -> bool:
+        # Whether it is the point is known at run time only: the program computes as for a
+        # finite foot, which gives the point foot's values at heel = toe = 0.
         return False
 
 
@@ -68,11 +72,11 @@ def program_structure(settings: SolverSettings) -> SolverSettings:
 
     Sweeps under any ``[limits]`` share one program: every bound is in it, those left out
     given at run time as :data:`ABSENT_BOUNDS` (a family over limits, whichever bounds its
-    members set, compiles once per law)."""
+    members set, compiles once per law); every foot, the point foot included, is one
+    :class:`RunTimeFoot`."""
     limits = settings.limits
     if limits.any:
         limits = limits._make([RUN_TIME] * len(limits._fields))
-    foot = settings.foot if settings.foot.is_point else RunTimeFoot(RUN_TIME, RUN_TIME)
     return dataclasses.replace(
         settings,
         rtol=RUN_TIME,
@@ -81,7 +85,7 @@ def program_structure(settings: SolverSettings) -> SolverSettings:
         max_steps=RUN_TIME,
         tolerances=BalanceTolerances(*[RUN_TIME] * len(BalanceTolerances._fields)),
         limits=limits,
-        foot=foot,
+        foot=RunTimeFoot(RUN_TIME, RUN_TIME),
         control_rate=None if settings.control_rate is None else RUN_TIME,
     )
 
@@ -106,7 +110,7 @@ def run_time_numbers(settings: SolverSettings, dtype) -> dict:
         }
         if settings.limits.any
         else {},
-        "foot": None if foot.is_point else (number(foot.heel), number(foot.toe)),
+        "foot": (number(foot.heel), number(foot.toe)),
         "control_rate": None if settings.control_rate is None else number(settings.control_rate),
     }
 
@@ -118,7 +122,6 @@ def numbers_like(structure: SolverSettings, dtype) -> dict:
     def zero(value):
         return 0 if value is RUN_TIME else value
 
-    foot = structure.foot
     return run_time_numbers(
         dataclasses.replace(
             structure,
@@ -128,7 +131,7 @@ def numbers_like(structure: SolverSettings, dtype) -> dict:
             max_steps=0,
             tolerances=structure.tolerances._make(map(zero, structure.tolerances)),
             limits=structure.limits._make(map(zero, structure.limits)),
-            foot=RunTimeFoot(0.0, 0.0) if isinstance(foot, RunTimeFoot) else foot,
+            foot=Foot(),
             control_rate=None if structure.control_rate is None else 1.0,
         ),
         dtype,
@@ -137,7 +140,6 @@ def numbers_like(structure: SolverSettings, dtype) -> dict:
 
 def with_numbers(structure: SolverSettings, numbers: dict) -> SolverSettings:
     """The settings of a program's structure with its numbers (tracers, inside the program)."""
-    foot = structure.foot if numbers["foot"] is None else RunTimeFoot(*numbers["foot"])
     return dataclasses.replace(
         structure,
         rtol=numbers["rtol"],
@@ -146,6 +148,6 @@ def with_numbers(structure: SolverSettings, numbers: dict) -> SolverSettings:
         max_steps=numbers["max_steps"],
         tolerances=BalanceTolerances(*numbers["tolerances"]),
         limits=structure.limits._replace(**numbers["limits"]),
-        foot=foot,
+        foot=RunTimeFoot(*numbers["foot"]),
         control_rate=numbers["control_rate"],
     )

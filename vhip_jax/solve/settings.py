@@ -15,6 +15,15 @@ PRECISIONS = ("float64", "float32")
 #: float64 defaults (atol 1e-8 is below its resolution at 1 m); measured to classify the
 #: Fig 6 slice alike in fewer steps.
 FLOAT32_TOLERANCES = (1e-5, 1e-6)
+#: Interior points of every Runge-Kutta step by default. Against the exact cubic with pulling
+#: allowed (experiments/in_step_accuracy.py), the largest min_u error is 3.3e-2 at step ends
+#: only; with the samples alone 2.1e-3 / 1.3e-3 / 6.6e-4 with 3 / 4 / 5 samples; with the
+#: vertices 8.1e-4 with 3 (min_leg_force 8.6e-4), which meets 1e-3 at two samples fewer
+#: than the samples alone.
+CONTINUOUS_INTERIOR_POINTS = 3
+#: Interior points of a control interval by default when the law is sampled: its outputs
+#: are held, so the fields move only with the state (measured in docs/digital.md).
+SAMPLED_INTERIOR_POINTS = 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,7 +41,10 @@ class SolverSettings:
         limits: the bounds a trajectory must respect (``[limits]``; none by default).
         in_step_samples: interior points of every accepted step at which the extrema and
             the instant failures (u < 0, the limits) are evaluated on the step's cubic
-            Hermite interpolant; 0: at step ends only.
+            Hermite interpolant (of every control interval, on its exact flow, when
+            sampled); 0: at step ends only. None (the default): the default of the control
+            mode, :data:`CONTINUOUS_INTERIOR_POINTS` or :data:`SAMPLED_INTERIOR_POINTS`,
+            resolved at construction.
         in_step_vertex: whether the in-step extrema of the fields of ``u`` (``min_u``, the
             leg force) are refined by the vertices of the parabolas through neighbouring
             samples (:mod:`vhip_jax.solve.in_step`), for laws with a smooth input
@@ -57,15 +69,16 @@ class SolverSettings:
     precision: str = "float64"
     tolerances: BalanceTolerances = BalanceTolerances()
     limits: Limits = Limits()
-    # Against the exact cubic with pulling allowed (experiments/in_step_accuracy.py), the
-    # largest min_u error is 3.3e-2 at step ends only; with the samples alone 2.1e-3 /
-    # 1.3e-3 / 6.6e-4 with 3 / 4 / 5 samples; with the vertices 8.1e-4 with 3 (min_leg_force
-    # 8.6e-4), which meets 1e-3 at two samples fewer than the samples alone.
-    in_step_samples: int = 3
+    in_step_samples: int | None = None
     in_step_vertex: bool = True
     foot: Foot = Foot()
     control_rate: float | None = None
     control_delay: int = 0
+
+    def __post_init__(self):
+        if self.in_step_samples is None:
+            points = SAMPLED_INTERIOR_POINTS if self.sampled else CONTINUOUS_INTERIOR_POINTS
+            object.__setattr__(self, "in_step_samples", points)
 
     @property
     def sampled(self) -> bool:

@@ -20,7 +20,14 @@ from vhip_jax.core.defaults import CHUNK_SIZE, LANES_PER_DEVICE
 from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.limits import Limits
 from vhip_jax.core.outcomes import BalanceTolerances
-from vhip_jax.solve.settings import FLOAT32_TOLERANCES, METHODS, PRECISIONS, SolverSettings
+from vhip_jax.solve.settings import (
+    CONTINUOUS_INTERIOR_POINTS,
+    FLOAT32_TOLERANCES,
+    METHODS,
+    PRECISIONS,
+    SAMPLED_INTERIOR_POINTS,
+    SolverSettings,
+)
 from vhip_jax.sweep.config_values import (
     MISSING,
     check_keys,
@@ -124,7 +131,7 @@ def choice(options, default: str) -> Parser:
 def _in_step_samples(value, name, parsed):
     if value is MISSING:
         sampled = parsed[("settings", "control_rate")] is not None
-        value = SAMPLED_INTERIOR_POINTS if sampled else _SOLVER.in_step_samples
+        value = SAMPLED_INTERIOR_POINTS if sampled else CONTINUOUS_INTERIOR_POINTS
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 64:
         raise ConfigError(f"{name} = {value!r}: must be an integer from 0 (step ends only) to 64")
     return value
@@ -150,11 +157,6 @@ def _control_delay(value, name, parsed) -> int:
             "the control rate too (rate = 1000 for 1 kHz), or drop delay for continuous control"
         )
     return value
-
-
-#: Interior points of a control interval when the law is sampled: its outputs are held, so
-#: the fields move only with the state (measured in docs/digital.md).
-SAMPLED_INTERIOR_POINTS = 1
 
 
 def _tolerances(table, name, parsed) -> BalanceTolerances:
