@@ -19,18 +19,13 @@ os.environ["VHIP_JAX_COMPILE_CACHE"] = _XLA_CACHE
 os.environ["JAX_COMPILATION_CACHE_DIR"] = _XLA_CACHE
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 # The tests check properties on small inputs, where XLA's compile is most of the time: LLVM's
-# cheapest optimization level compiles a lane program in about 60 % of the time, and XLA:CPU's
-# older loop emitters instead of its fusion emitters take another quarter off (a point-foot
-# lane program 4.1 -> 3.1 s, a sampled one 6.9 -> 4.6 s, 2026-12-22). Both change the last
-# digits of the float fields (not the outcomes); every comparison within the suite is
-# between programs compiled alike, since subprocesses inherit the flags.
+# cheapest optimization level compiles a lane program in about 60 % of the time. It changes
+# the last digits of the float fields (not the outcomes); every comparison within the suite
+# is between programs compiled alike, since subprocesses inherit the flags.
 # One CPU device, in the test process and in the commands it starts (which would otherwise
 # take one per core): the same programs, so that they share the session's cache. The tests
 # of device counts ask for two explicitly (the last count in XLA_FLAGS wins).
-_FAST_COMPILE = (
-    "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
-    " --xla_cpu_use_fusion_emitters=false"
-)
+_FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
 _ONE_DEVICE = "--xla_force_host_platform_device_count=1"
 os.environ["XLA_FLAGS"] = f"{_ONE_DEVICE} {os.environ.get('XLA_FLAGS', '')} {_FAST_COMPILE}".strip()
 

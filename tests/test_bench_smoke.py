@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
+from helpers import LANES
 from experiments import commands, throughput
 from vhip_jax.solve.settings import FLOAT32_TOLERANCES
 
@@ -65,7 +66,8 @@ def check_rate(method):
 def test_throughput_on_a_tiny_problem(tmp_path, capsys):
     out = tmp_path / "bench.json"
     options = ["--problems", "fig6", "--controllers", "clipped", "--fig6-size", "5"]
-    options += ["--scipy-states", "8", "--chunk-size", "32", "--scaling", "--scaling-sizes"]
+    options += ["--scipy-states", "8", "--chunk-size", "32", "--lanes-per-device", str(LANES)]
+    options += ["--scaling", "--scaling-sizes"]
     options += ["16", "--json", str(out)]
     assert commands.main(["throughput", *options]) == 0
     printed = capsys.readouterr().out
@@ -76,8 +78,8 @@ def test_throughput_on_a_tiny_problem(tmp_path, capsys):
 
     (result,) = report["results"]
     assert result["states"] == 25
-    # The sweep ran with the sizes given (lanes per device capped at the chunk size).
-    assert result["sweep_sizes"] == {"chunk_size": 32, "lanes_per_device": 32}
+    # The sweep ran with the sizes given.
+    assert result["sweep_sizes"] == {"chunk_size": 32, "lanes_per_device": LANES}
     methods = result["methods"]
     for name in ("sweep", "scipy", "naive", "numba"):
         check_rate(methods[name])
