@@ -80,6 +80,11 @@ BENCHMARKS = {
         "whether every other field is identical bit for bit",
         one_device_per_core=False,
     ),
+    "sweep-phases": Benchmark(
+        "sweep_phases",
+        "where a warm refined sweep's wall time goes (default configs/fig6_fine.toml): "
+        "closed forms, lattice and painting, integration by round, journal, file writes",
+    ),
     "readers": Benchmark(
         "readers",
         "what reading a big result file costs (default the 4001^2 refined Fig 6): wall "

@@ -51,7 +51,6 @@ def test_simulating_and_sweeping_leave_jax_enable_x64_off_and_compute_in_float64
         "JAX_PLATFORMS": "cpu",
         "PYTHONPATH": str(ROOT),
     }
-    environment.pop("XLA_FLAGS", None)
     run = subprocess.run(
         [sys.executable, "-c", SCRIPT, str(config), str(tmp_path / "tiny.h5")],
         capture_output=True,

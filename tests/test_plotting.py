@@ -540,7 +540,9 @@ def test_fig6_with_a_foot_draws_the_band_its_edges_the_shifted_region_and_the_fo
 
 
 def test_fig6_with_a_foot_under_limits_names_the_foot(tmp_path, drawn):
-    config = foot_config(0.1, ["orbital_energy_cop"], limits="friction = 0.2")
+    # orbital_energy under limits: the program limited_path's sweep compiled (a foot and
+    # the limits' values are run-time numbers).
+    config = foot_config(0.1, ["orbital_energy"], limits="friction = 0.2")
     path = vhip_jax.run_sweep(config, tmp_path / "limited_foot.h5", progress=False)
     roa_figures.plot_result(vhip_jax.read_result_file(path), "fig6", tmp_path / "f.png")
     (fig,) = drawn

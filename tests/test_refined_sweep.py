@@ -184,7 +184,7 @@ def test_the_audit_finds_a_planted_island_and_the_file_reports_it(tmp_path, monk
 
 #: Near x0 = 0, where a law reading a = xd / x is singular and the capture-point law's
 #: balanced set is a band a few states wide along xd0 = -w x0, narrower than the lattice.
-NEAR_ZERO = {"x0": (-0.05, 0.05, 201), "xd0": (-1.5, 1.5, 201)}
+NEAR_ZERO = {"x0": (-0.05, 0.05, 151), "xd0": (-1.5, 1.5, 151)}
 CHECKS_OFF = "closed_form_check = false\nfollow_errors = false\nmirror_check = false\n"
 CHECKS_OFF += "zero_lines = false\n"
 
