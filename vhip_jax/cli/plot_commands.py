@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from vhip_jax.cli.sweep_commands import (
+    add_control_timing_arguments,
     add_option_argument,
     controller_from_arguments,
     trajectory_model,
@@ -262,8 +263,10 @@ def add_commands(subparsers) -> None:
     traj.add_argument(
         "--config",
         type=Path,
-        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances "
-        "and the plug-ins' options from this sweep config (to look at states of a sweep)",
+        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances, "
+        "the control rate and delay and the plug-ins' options from this sweep config (to "
+        "look at states of a sweep)",
     )
+    add_control_timing_arguments(traj)
     traj.add_argument("-o", "--output", type=Path, required=True, help="output .png or .pdf file")
     traj.set_defaults(run=cmd_plot_trajectory)

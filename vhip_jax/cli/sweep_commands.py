@@ -4,7 +4,13 @@ import sys
 import dataclasses
 from pathlib import Path
 
-from vhip_jax.cli.types import finite_float, parse_options, positive_float, positive_int
+from vhip_jax.cli.types import (
+    finite_float,
+    parse_control_timing,
+    parse_options,
+    positive_float,
+    positive_int,
+)
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.core.errors import SweepOutputError, UsageError
 
@@ -77,24 +83,77 @@ def cmd_info(args) -> int:
     return 0
 
 
+def add_control_timing_arguments(parser) -> None:
+    """``--rate`` and ``--delay`` of a single-trajectory command (digital control)."""
+    parser.add_argument(
+        "--rate",
+        metavar="R",
+        help="sample the law at R Hz (> 0) and hold its u and CoP between samples, on the "
+        "exact held flow, as a sweep with [controllers] rate = R does (docs/digital.md); "
+        "overrides --config's rate. Default: the config's, else continuous",
+    )
+    parser.add_argument(
+        "--delay",
+        metavar="D",
+        help="the law reads the state of D samples before (a whole number >= 0); needs "
+        "--rate or a config's rate; overrides --config's delay (default: the config's, "
+        "else 0)",
+    )
+
+
 def trajectory_model(args, settings):
     """``(g, z_final, allow_pulling, settings, config)`` of a single-trajectory command: its
     own ``--g``, ``--z-final`` and ``--allow-pulling`` with ``settings``, or, with
-    ``--config``, the config's model (its foot too), ``allow_pulling``, limits and
-    tolerances, keeping ``settings``' rtol, atol and t_max."""
-    if not args.config:
-        return args.g, args.z_final, args.allow_pulling, settings, None
-    from vhip_jax.sweep.config import load_config
+    ``--config``, the config's model (its foot too), ``allow_pulling``, limits, tolerances
+    and control rate and delay, keeping ``settings``' rtol, atol and t_max; ``--rate`` and
+    ``--delay`` over either."""
+    config = None
+    g, z_final, allow_pulling = args.g, args.z_final, args.allow_pulling
+    if args.config:
+        from vhip_jax.sweep.config import load_config
 
-    config = load_config(args.config)
-    settings = dataclasses.replace(
-        config.settings, rtol=settings.rtol, atol=settings.atol, t_max=settings.t_max
+        config = load_config(args.config)
+        settings = dataclasses.replace(
+            config.settings, rtol=settings.rtol, atol=settings.atol, t_max=settings.t_max
+        )
+        g, z_final = config.g, config.z_final
+        allow_pulling = allow_pulling or config.allow_pulling
+    return g, z_final, allow_pulling, _control_timing(args, settings), config
+
+
+def _control_timing(args, settings):
+    """``settings`` with ``--rate`` and ``--delay``. A law that the flags make sampled takes
+    the sampled mode's interior points (as a config with its rate would), unless its config
+    sets ``[solver] in_step_samples``."""
+    if args.rate is None and args.delay is None:
+        return settings
+    rate, delay = parse_control_timing(
+        args.rate, args.delay, settings.control_rate, settings.control_delay
     )
-    return config.g, config.z_final, args.allow_pulling or config.allow_pulling, settings, config
+    in_step = settings.in_step_samples
+    if not settings.sampled and not _sets_in_step_samples(args.config):
+        in_step = None  # the sampled mode's default
+    return dataclasses.replace(
+        settings, control_rate=rate, control_delay=delay, in_step_samples=in_step
+    )
+
+
+def _sets_in_step_samples(config_path) -> bool:
+    if not config_path:
+        return False
+    import tomllib
+
+    with open(config_path, "rb") as f:
+        return "in_step_samples" in tomllib.load(f).get("solver", {})
 
 
 def cmd_simulate(args) -> int:
-    from vhip_jax.solve.trajectory_file import check_trajectory_output, write_trajectory
+    from vhip_jax.core.control_timing import ControlTiming
+    from vhip_jax.solve.trajectory_file import (
+        check_trajectory_output,
+        control_metadata,
+        write_trajectory,
+    )
 
     if args.z0 <= 0:
         raise UsageError(f"--z0 {args.z0:g}: must be > 0 (the CoM starts above the ground)")
@@ -118,10 +177,20 @@ def cmd_simulate(args) -> int:
         max_points=args.max_points,
     )
     final = trajectory.state[-1]
+    t_end = trajectory.t[-1]
+    if settings.sampled:
+        timing = ControlTiming(settings.control_rate, settings.control_delay)
+        steps = (
+            f"({t_end * settings.control_rate:.6g} control periods, "
+            f"{len(trajectory.t)} points kept)"
+        )
+    else:
+        steps = f"after {len(trajectory.t) - 1} accepted steps"
     print(
         f"{controller.name} from (x0, z0, xd0, zd0) = {state}: {trajectory.outcome.name}\n"
         f"  {trajectory.outcome.meaning}\n"
-        f"  t_end = {trajectory.t[-1]:.4g} s after {len(trajectory.t) - 1} accepted steps; "
+        + (f"  control: {timing.describe()}, u held between samples\n" if settings.sampled else "")
+        + f"  t_end = {t_end:.4g} s {steps}; "
         f"final state = ({', '.join(f'{v:.4g}' for v in final)})\n"
         f"  min u = {trajectory.u.min():.4g} 1/s^2, max leg force = "
         f"{trajectory.leg_force.max():.4g} g, max z = {trajectory.state[:, 1].max():.4g} m"
@@ -146,6 +215,7 @@ def cmd_simulate(args) -> int:
         }
         if not foot.is_point:  # a point foot's file keeps the keys it always had
             metadata.update(heel=foot.heel, toe=foot.toe)
+        metadata.update(control_metadata(settings))  # none when continuous
         print(f"wrote {write_trajectory(args.output, trajectory, metadata)}")
     return 0
 
@@ -254,14 +324,21 @@ def add_commands(sub) -> None:
     sim.add_argument("--atol", type=positive_float, default=1e-10, help="absolute tolerance")
     sim.add_argument("--t-max", type=positive_float, default=200.0, help="horizon [s] (200)")
     sim.add_argument(
-        "--max-points", type=positive_int, default=20_000, help="most accepted steps kept (20000)"
+        "--max-points",
+        type=positive_int,
+        default=20_000,
+        help="most accepted steps kept (20000); when sampled, most points kept (>= 3): "
+        "every sample and 7 points inside each interval while they fit, else every 2^m-th "
+        "sample",
     )
     sim.add_argument(
         "--config",
         type=Path,
-        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances "
-        "and a plug-in's options from this sweep config (to look at one state of a sweep)",
+        help="take g, z_final, the foot, allow_pulling, [limits], the [balance] tolerances, "
+        "the control rate and delay and a plug-in's options from this sweep config (to look "
+        "at one state of a sweep)",
     )
+    add_control_timing_arguments(sim)
     sim.add_argument("-o", "--output", type=Path, help="write the time series (.h5 or .csv)")
     sim.set_defaults(run=cmd_simulate)
 

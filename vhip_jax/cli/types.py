@@ -170,3 +170,32 @@ def parse_options(items) -> dict:
                 "false, or a quoted string)"
             ) from None
     return options
+
+
+def parse_control_timing(rate_text, delay_text, rate=None, delay: int = 0) -> tuple:
+    """``--rate R`` [Hz] and ``--delay D`` [samples] (texts, None where not given) over a
+    config's ``rate`` (None: continuous) and ``delay`` -> ``(rate, delay)``; each checked by
+    the settings table's own rows (``[controllers] rate`` and ``delay``), in one line naming
+    the flag. ``--delay`` needs a rate: ``--rate`` or the config's."""
+    from vhip_jax.sweep.settings_table import SETTINGS
+
+    rows = {s.key: s for s in SETTINGS if s.section == "controllers"}
+    if rate_text is not None:
+        rate = rows["rate"].parse(_toml_value(rate_text, "--rate", "1000"), "--rate", {})
+    if delay_text is not None:
+        if rate is None:
+            raise UsageError(
+                f"--delay {delay_text} without --rate: a delay counts control samples; give "
+                "the rate too (--rate 1000 for 1 kHz), or drop --delay for continuous control"
+            )
+        value = _toml_value(delay_text, "--delay", "1")
+        delay = rows["delay"].parse(value, "--delay", {("settings", "control_rate"): rate})
+    return rate, delay
+
+
+def _toml_value(text: str, flag: str, example: str):
+    """``text`` read as a TOML value (a number here, as the config's key would be)."""
+    try:
+        return tomllib.loads(f"value = {text.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        raise UsageError(f"{flag} {text!r}: not a number, e.g. {flag} {example}") from None

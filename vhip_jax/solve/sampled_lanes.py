@@ -35,7 +35,7 @@ from vhip_jax.core.result_fields import COP_SATURATION, MAX, MEASURED_FIELDS
 from vhip_jax.solve.decision import classify_state, first_match, in_balance_box, limit_events
 from vhip_jax.solve.held_flow import flow_functions
 from vhip_jax.solve.in_step import parabola_vertex, reduce_extremum
-from vhip_jax.solve.lane_loop import initial_results, run_lanes
+from vhip_jax.solve.lane_loop import initial_result, initial_results, run_lanes
 from vhip_jax.solve.problem import (
     TrajectoryArgs,
     cop_at,
@@ -346,3 +346,40 @@ def integrate_sampled(
         refill_every=refill_every,
         refill_lanes=refill_lanes,
     )
+
+
+# -- One trajectory (:mod:`vhip_jax.solve.sampled_trajectory`): the lane program's own
+# functions, for one lane, sample by sample. Nothing above calls these.
+
+
+def sampled_law(controller, settings: SolverSettings, allow_pulling: bool) -> _Law:
+    """What the functions below need of ``controller`` under ``settings`` (sampled, with
+    the run-time numbers of a program or plain ones)."""
+    return _Law(controller, settings, effective_pulling(controller, allow_pulling))
+
+
+def initial_sampled_result(state0, g, z_final, controller, allow_pulling, settings) -> dict:
+    """The lane program's result at ``t = 0`` of one start (its ``outcome`` UNDECIDED for a
+    start that takes a lane), as :func:`integrate_sampled` computes it."""
+    problem = problem_functions(controller, allow_pulling, settings)
+    parts = _InitialParts(problem.measure, problem.decide, settings.foot)
+    return initial_result(state0, g, z_final, parts, controller)
+
+
+def start_sampled_lane(state0, g, z_final, law: _Law) -> _SampledLane:
+    """One lane at ``t = 0`` of ``state0`` (its ``args``, and its ``run`` at sample 0)."""
+    return _start_lane(state0, g, z_final, law)
+
+
+def next_sample(run: _Run, args, law: _Law) -> tuple:
+    """``(run, outcome)`` after the sample ``run.k`` and the interval after it: the lane
+    program's one step of one trajectory."""
+    return _sample(run, args, law)
+
+
+def held_command(run: _Run, args, law: _Law) -> tuple:
+    """``(u, r)``: the input [1/s^2] and the CoP [m] (None: the ankle) the law commands at
+    the sample ``run.k``, held to the next one (read from the state :func:`next_sample`
+    reads: that of sample ``k - delay``)."""
+    observed = run.history[0] if law.settings.control_delay else run.state
+    return _command(law, observed, args)[:2]

@@ -1,5 +1,7 @@
 """One trajectory with every accepted step kept: one ``diffrax.diffeqsolve``, with JAX in
-float64 in the calling thread (``jax.enable_x64``), whatever the process's setting."""
+float64 in the calling thread (``jax.enable_x64``), whatever the process's setting; under
+digital control (``settings.sampled``) the sweep's sampled lane program, sample by sample
+(:mod:`.sampled_trajectory`)."""
 
 import dataclasses
 import functools
@@ -23,6 +25,7 @@ from vhip_jax.solve.problem import (
 )
 from vhip_jax.solve.in_step import scan_step
 from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
+from vhip_jax.solve.sampled_trajectory import sampled_points
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 from vhip_jax.solve.solver_adapter import pid_start
 
@@ -73,7 +76,8 @@ def solve_outcome(sol, decided):
 
 
 class Trajectory(NamedTuple):
-    """Time series of one simulation (accepted step ends).
+    """Time series of one simulation (accepted step ends; under digital control the samples
+    and the interior points of :mod:`.sampled_trajectory`).
 
     Attributes:
         t: times [s], shape ``(K,)``.
@@ -106,16 +110,38 @@ def simulate_trajectory(
     """Simulate one initial state ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s] and keep every
     accepted step.
 
+    Under digital control (``settings.control_rate``, ``settings.control_delay``) the law
+    is sampled and held as in a sweep (``docs/digital.md``): the outcome and the last time
+    are those of :func:`vhip_jax.simulate_states` for the same state and settings, and the
+    series holds the samples and the exact flow at 7 points inside each interval, ``u`` and
+    ``r`` as held (see :mod:`vhip_jax.solve.sampled_trajectory`). ``rtol``, ``atol`` and
+    ``max_steps`` do not apply; the trajectory runs to ``t_max`` at most.
+
     Args:
         g: gravitational acceleration [m/s^2].
         z_final: desired final height [m].
         controller: a :class:`Controller`, a built-in name or a plug-in import path.
         allow_pulling: apply ``u < 0`` instead of stopping with PULLED.
         settings: solver settings (tighter than a sweep's by default).
-        max_points: bound on the saved steps (and the step budget) of this one solve.
+        max_points: bound on the saved steps (and the step budget) of this one solve; when
+            sampled, on the points kept (>= 3): past it, every 2^m-th sample only, without
+            interior points, and the deciding point.
     """
-    settings = dataclasses.replace(settings, max_steps=max_points)
     controller = as_controller(controller)
+    if settings.sampled:
+        points = sampled_points(
+            initial_state,
+            g,
+            z_final,
+            controller=controller,
+            allow_pulling=allow_pulling,
+            settings=settings,
+            max_points=max_points,
+        )
+        return Trajectory(
+            points.t, points.state, points.u, points.leg_force, Outcome(points.outcome), points.r
+        )
+    settings = dataclasses.replace(settings, max_steps=max_points)
     state0 = jnp.asarray(initial_state, dtype=float)
     # One program per structure (the step budget, the saved steps' buffer, stays in it).
     structure = dataclasses.replace(program_structure(settings), max_steps=max_points)

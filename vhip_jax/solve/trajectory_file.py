@@ -29,6 +29,15 @@ def trajectory_table(trajectory) -> np.ndarray:
     )
 
 
+def control_metadata(settings) -> dict:
+    """The metadata of a sampled law (``settings.sampled``): ``control_rate`` [Hz] and
+    ``control_delay`` [samples], as a sweep's result file names them; none when the law
+    acts continuously (its file keeps the keys it always had)."""
+    if not settings.sampled:
+        return {}
+    return {"control_rate": float(settings.control_rate), "control_delay": settings.control_delay}
+
+
 def write_trajectory(path, trajectory, metadata: dict) -> Path:
     """Write to ``.h5``/``.hdf5`` (one dataset per column) or ``.csv`` (header + rows).
 
