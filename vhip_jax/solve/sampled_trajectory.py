@@ -1,0 +1,262 @@
+"""One trajectory of a sampled law (digital control, ``docs/digital.md``): the sweep's lane
+program, one lane, one sample at a time, with what a plot needs kept.
+
+Each sample is the lane program's own step (:func:`vhip_jax.solve.sampled_lanes.next_sample`:
+the law read ``delay`` samples late, its ``u`` and CoP ``r`` held, the exact held flow, the
+decision rule at the sample and at the interval's points), started as the lane program starts
+(:func:`~vhip_jax.solve.sampled_lanes.initial_sampled_result`, decided at ``t = 0`` or not,
+and :func:`~vhip_jax.solve.sampled_lanes.start_sampled_lane`): the outcome, ``t_end`` and
+the sample count are those of :func:`vhip_jax.simulate_states` for the same start and
+settings (``tests/test_sampled_trajectory.py``). No decision is taken here.
+
+What is kept (at most ``max_points`` points, in time order):
+
+- every sample ``t_k = k / rate`` reached, with the state the lane program carries there and
+  the command ``(u, r)`` of that sample;
+- inside each interval, the exact held flow (:func:`vhip_jax.solve.held_flow.held_flow`) at
+  ``t_k + j T / n``, ``j = 1 .. n - 1``, ``T = 1 / rate``: ``n =``
+  :data:`POINTS_PER_INTERVAL` (8) evenly spaced fractions, fewer (down to none) where
+  ``max_points`` does not hold 8 points per interval;
+- the point where the outcome was decided: inside the last interval, or its end (TIMEOUT,
+  at the first sample past ``t_max``); a sample that decides is the last point itself.
+
+Where more samples were taken than ``max_points - 1`` (200,000 at 1 kHz over 200 s), only
+every ``2^m``-th sample is kept, for the least such ``m``, without interior points (they
+belong to one interval each); the last point is still the deciding one.
+
+``u`` and ``r`` are as held: each point carries the command of the interval it lies in (a
+sample its own command, the deciding point the last one), so they are piecewise constant;
+the leg force ``u |q - r| / g`` is that of the point under the held ``u``.
+"""
+
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from vhip_jax.core.model import lever_state, normalized_leg_force
+from vhip_jax.core.outcomes import UNDECIDED
+from vhip_jax.solve.held_flow import held_flow
+from vhip_jax.solve.problem import DTYPES
+from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
+from vhip_jax.solve.sampled_lanes import (
+    held_command,
+    initial_sampled_result,
+    next_sample,
+    sampled_law,
+    start_sampled_lane,
+)
+from vhip_jax.solve.settings import SolverSettings
+
+#: Points drawn per control interval where ``max_points`` allows: the sample and 7 interior
+#: points of the exact flow, at ``t_k + j T / 8``.
+POINTS_PER_INTERVAL = 8
+#: The least ``max_points`` of a sampled trajectory: the start, one sample, the last point.
+MIN_POINTS = 3
+
+
+class SampledPoints(NamedTuple):
+    """What :func:`sampled_points` keeps of one sampled trajectory (NumPy arrays).
+
+    Attributes:
+        t: times [s], ``(K,)``.
+        state: ``(K, 4)`` states ``(x, z, xd, zd)`` [m, m, m/s, m/s].
+        u: the held input [1/s^2].
+        r: the held CoP [m]; 0 for a law without a CoP.
+        leg_force: ``u |q - r| / g`` [-] at each point under the held ``u``.
+        outcome: the outcome code.
+        t_end: when the outcome was decided [s] (the lane program's ``t_end``).
+        num_samples: samples taken (the lane program's ``num_steps``).
+        stride: every ``stride``-th sample kept (1: every sample, with interior points).
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    u: np.ndarray
+    r: np.ndarray
+    leg_force: np.ndarray
+    outcome: int
+    t_end: float
+    num_samples: int
+    stride: int
+
+
+@jax.enable_x64(True)
+def sampled_points(
+    initial_state,
+    g: float,
+    z_final: float,
+    *,
+    controller,
+    allow_pulling: bool,
+    settings: SolverSettings,
+    max_points: int,
+) -> SampledPoints:
+    """One trajectory of ``controller`` sampled as ``settings`` say (``settings.sampled``)
+    from ``initial_state`` ``(x0, z0, xd0, zd0)`` [m, m, m/s, m/s], ``g`` [m/s^2],
+    ``z_final`` [m], in the settings' precision; at most ``max_points`` points kept (see the
+    module's docstring).
+
+    Raises:
+        ValueError: settings that are not sampled, or ``max_points`` < :data:`MIN_POINTS`.
+    """
+    if not settings.sampled:
+        raise ValueError("sampled_points needs settings with a control_rate")
+    if max_points < MIN_POINTS:
+        raise ValueError(f"max_points = {max_points}: a sampled trajectory keeps >= {MIN_POINTS}")
+    dtype = DTYPES[settings.precision]
+    state0 = jnp.asarray(initial_state, dtype=dtype)
+    out = _sampled_arrays(
+        state0,
+        jnp.asarray(g, dtype),
+        jnp.asarray(z_final, dtype),
+        run_time_numbers(settings, dtype),
+        controller,
+        allow_pulling,
+        program_structure(settings),
+        int(max_points),
+    )
+    out = jax.tree.map(np.asarray, jax.device_get(out))
+    return _assembled(out)
+
+
+def _assembled(out: dict) -> SampledPoints:
+    """The points in time order: each kept sample, then its interval's interior points; the
+    deciding point last unless it is the last sample kept."""
+    kept, inner, final = out["kept"], out["inner"], out["final"]
+    count = int(np.sum(np.isfinite(kept["t"])))
+    # Rows of (sample, its interior points), flattened in time order.
+    fields = ("t", "state", "u", "r", "leg_force")
+    rows = {
+        name: np.concatenate([kept[name][:count, None], inner[name][:count]], axis=1)
+        for name in fields
+    }
+    mask = np.concatenate([np.ones((count, 1), bool), inner["valid"][:count]], axis=1)
+    points = {name: rows[name][mask] for name in fields}
+    t_end = final["t"][()]
+    if count == 0 or kept["t"][count - 1] != t_end:
+        points = {name: np.concatenate([points[name], final[name][None]]) for name in fields}
+    return SampledPoints(
+        **points,
+        outcome=int(out["outcome"]),
+        t_end=float(t_end),
+        num_samples=int(out["num_samples"]),
+        stride=int(out["stride"]),
+    )
+
+
+def _capacity(max_points: int) -> int:
+    """Samples kept in the buffer: ``max_points`` less the deciding point, even (a full
+    buffer is halved)."""
+    return max(2, (max_points - 1) // 2 * 2)
+
+
+#: The value of a buffer's row that holds no sample.
+_EMPTY = {"t": jnp.inf, "state": 0.0, "u": 0.0, "r": 0.0}
+
+
+class _Carry(NamedTuple):
+    run: object  # the lane's run (sampled_lanes._Run)
+    outcome: jnp.ndarray
+    kept: dict  # the kept samples: t, state, u, r (capacity rows; t = inf where none)
+    stride: jnp.ndarray  # every stride-th sample is kept (int32, a power of 2)
+    u: jnp.ndarray  # the command of the last sample taken
+    r: jnp.ndarray
+
+
+@functools.partial(jax.jit, static_argnums=(4, 5, 6, 7))
+def _sampled_arrays(state0, g, z_final, numbers, controller, allow_pulling, structure, max_points):
+    settings = with_numbers(structure, numbers)
+    law = sampled_law(controller, settings, allow_pulling)
+    initial = initial_sampled_result(state0, g, z_final, controller, allow_pulling, settings)
+    lane = start_sampled_lane(state0, g, z_final, law)
+    args = lane.args
+    dtype = lane.run.state.dtype
+    capacity = _capacity(max_points)
+
+    def command(run):
+        u, r = held_command(run, args, law)
+        return u, jnp.zeros_like(u) if r is None else r
+
+    def halved(kept, stride):
+        """Every other kept sample: the buffer is full."""
+        half = capacity // 2
+        return {
+            name: jnp.concatenate([values[0::2], jnp.full_like(values[:half], _EMPTY[name])])
+            for name, values in kept.items()
+        }, stride * 2
+
+    def body(carry: _Carry) -> _Carry:
+        run, stride = carry.run, carry.stride
+        u, r = command(run)
+        keep = run.k % stride == 0
+        full = keep & (run.k // stride >= capacity)
+        kept, stride = jax.lax.cond(full, halved, lambda *c: c, carry.kept, stride)
+        index = jnp.where(keep, run.k // stride, capacity)  # out of bounds: dropped
+        values = {"t": run.t, "state": run.state, "u": u, "r": r}
+        kept = {name: kept[name].at[index].set(values[name], mode="drop") for name in kept}
+        run, outcome = next_sample(run, args, law)
+        return _Carry(run, outcome, kept, stride, u, r)
+
+    u0, r0 = command(lane.run)
+    start = _Carry(
+        run=lane.run,
+        outcome=initial["outcome"].astype(jnp.int8),
+        kept={
+            "t": jnp.full((capacity,), jnp.inf, dtype),
+            "state": jnp.zeros((capacity, 4), dtype),
+            "u": jnp.zeros((capacity,), dtype),
+            "r": jnp.zeros((capacity,), dtype),
+        },
+        stride=jnp.int32(1),
+        u=u0,
+        r=r0,
+    )
+    end = jax.lax.while_loop(lambda c: c.outcome == UNDECIDED, body, start)
+    kept, run = end.kept, end.run
+
+    def leg_force(state, u, r):
+        lever = lever_state(state, None if controller.cop is None else r)
+        return normalized_leg_force(lever, u, g)
+
+    # The interior points of each kept interval, on the exact held flow.
+    count = jnp.sum(jnp.isfinite(kept["t"]))
+    index = jnp.arange(capacity)
+    t_next = jnp.where(index + 1 < count, jnp.roll(kept["t"], -1), run.t)
+    decided_inside = (count == 0) | (kept["t"][jnp.maximum(count - 1, 0)] != run.t)
+    intervals = jnp.maximum(count - 1 + decided_inside, 1)
+    n = jnp.clip((max_points - 1) // intervals, 1, POINTS_PER_INTERVAL)
+    n = jnp.where(end.stride == 1, n, 1)
+    period = (1.0 / settings.control_rate).astype(dtype)
+    j = jnp.arange(1, POINTS_PER_INTERVAL, dtype=dtype)
+    tau = jnp.broadcast_to(j * period / n.astype(dtype), (capacity, POINTS_PER_INTERVAL - 1))
+    t_inner = kept["t"][:, None] + tau
+    valid = (j[None, :] < n) & (t_inner < t_next[:, None]) & (index < count)[:, None]
+
+    def flow(state, u, r, tau):
+        return held_flow(state, u, None if controller.cop is None else r, g, tau, law.pulling)
+
+    inner_state = jax.vmap(jax.vmap(flow, in_axes=(None, None, None, 0)), in_axes=(0, 0, 0, 0))(
+        kept["state"], kept["u"], kept["r"], tau
+    )
+    inner = {
+        "t": t_inner,
+        "state": inner_state,
+        "u": jnp.broadcast_to(kept["u"][:, None], tau.shape),
+        "r": jnp.broadcast_to(kept["r"][:, None], tau.shape),
+        "valid": valid,
+    }
+    inner["leg_force"] = jax.vmap(jax.vmap(leg_force))(inner["state"], inner["u"], inner["r"])
+    kept = {**kept, "leg_force": jax.vmap(leg_force)(kept["state"], kept["u"], kept["r"])}
+    final = {"t": run.t, "state": run.state, "u": end.u, "r": end.r}
+    final["leg_force"] = leg_force(run.state, end.u, end.r)
+    return {
+        "kept": kept,
+        "inner": inner,
+        "final": final,
+        "outcome": end.outcome,
+        "num_samples": run.k,
+        "stride": end.stride,
+    }
