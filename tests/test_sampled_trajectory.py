@@ -55,7 +55,10 @@ def test_outcome_and_time_are_the_lane_programs(lane_results):
         trajectory = simulate_trajectory(state, G, Z, controller="orbital_energy", settings=SAMPLED)
         assert trajectory.outcome == lane_results["outcome"][i], state
         assert trajectory.t[-1] == lane_results["t_end"][i], state
-        np.testing.assert_array_equal(trajectory.state[-1], lane_results["final_state"][i])
+        # To the last bits: a vmapped lane may round an operation otherwise.
+        np.testing.assert_allclose(
+            trajectory.state[-1], lane_results["final_state"][i], rtol=1e-13, atol=1e-15
+        )
         outcomes.add(trajectory.outcome)
     assert {Outcome.BALANCED, Outcome.DIVERGED, Outcome.SINGULAR, Outcome.PULLED} <= outcomes
 
