@@ -247,3 +247,36 @@ def test_an_error_found_is_followed_along_its_feature_to_its_ends():
         truth, RefineSettings(coarse=16, audit=0, follow_errors=False), checks=checks
     )
     assert (unfollowed.final_outcome() != truth).sum() > missed // 2
+
+
+def _painted_one_by_one(refinement) -> np.ndarray:
+    """The smallest box of each state as its definition reads: every uniform box painted
+    over the grid, the largest first (stable), the last painter of a state winning."""
+    boxes = refinement._boxes()
+    volume = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1)
+    box_of = np.full(refinement.shape, -1, np.int32)
+    for number in np.argsort(-volume, kind="stable"):
+        lo, hi = boxes[number]
+        box_of[tuple(slice(a, b + 1) for a, b in zip(lo, hi))] = number
+    return box_of
+
+
+@pytest.mark.parametrize(
+    ("shape", "coarse"), [((33, 1, 47, 1), 8), ((17, 5, 21, 3), 4), ((9, 9, 9, 9), (4, 2, 4, 2))]
+)
+@pytest.mark.parametrize("boundaries", ["outcome", "balance"])
+def test_the_smallest_box_of_each_state_is_the_one_by_one_painting(shape, coarse, boundaries):
+    """Boxes of equal volume share faces: there the box of the highest index wins, and a
+    smaller box wins over a larger one, as painting them one by one gives."""
+    rng = np.random.default_rng(1)
+    x = np.indices(shape) / np.array(shape).reshape(-1, 1, 1, 1, 1)
+    truth = (((x[0] - 0.5) ** 2 + (x[2] - 0.4) ** 2) < 0.1).astype(np.int8) * 3
+    truth[rng.random(shape) < 0.01] = 5
+    refinement = Refinement(shape, RefineSettings(coarse=coarse, boundaries=boundaries), 7)
+    indices = refinement.first_round()
+    while indices.size and refinement.phase in ("lattice", "refine", "faces"):
+        indices = refinement.next_round(truth.flat[indices])
+    assert len(refinement._boxes()) > 100
+    np.testing.assert_array_equal(
+        refinement._paint_smallest_boxes(), _painted_one_by_one(refinement)
+    )

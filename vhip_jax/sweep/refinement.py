@@ -442,11 +442,23 @@ class Refinement:
         -1 where none does: the boxes painted from the largest to the smallest. They do not
         change once the splitting is over, so this is done once."""
         boxes = self._boxes()
-        volume = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1)
-        box_of = np.full(self.shape, -1, np.int32)
-        for number in np.argsort(-volume, kind="stable"):
-            lo, hi = boxes[number]
-            box_of[tuple(slice(a, b + 1) for a, b in zip(lo, hi))] = number
+        extent = boxes[:, 1] - boxes[:, 0] + 1
+        volume = np.prod(extent, axis=1)
+        # Painted one by one from the largest to the smallest (stable), a state keeps the
+        # last box of the smallest volume holding it: of equal volumes, the highest index.
+        # That is the box of highest priority (smaller volume first, then higher index), a
+        # maximum over the boxes holding the state, which any order of painting computes.
+        volumes = np.unique(volume)
+        rank = len(volumes) - 1 - np.searchsorted(volumes, volume)  # the smallest: highest
+        bits = max(int(len(boxes)).bit_length(), 1)  # the index in the low bits
+        priority = (rank.astype(np.int64) << bits) | np.arange(len(boxes))
+        highest = np.full(self.shape, -1, np.int64)
+        shape_key = np.ravel_multi_index(extent.T, tuple(extent.max(axis=0) + 1))
+        for key in np.unique(shape_key):
+            members = np.flatnonzero(shape_key == key)
+            _paint_highest(highest, boxes[members, 0], extent[members[0]], priority[members])
+        box_of = (highest & ((1 << bits) - 1)).astype(np.int32)
+        box_of[highest < 0] = -1
         return box_of
 
     # ----------------------------------------------------------------------------------
@@ -489,6 +501,25 @@ def _covered(shape, boxes: np.ndarray) -> np.ndarray:
     for axis in np.flatnonzero(wide):
         _cumulative_sum(counts, axis, last=axis == np.flatnonzero(wide)[-1])
     return counts[tuple(slice(0, n) for n in shape)] > 0
+
+
+def _paint_highest(highest: np.ndarray, lows: np.ndarray, shape, values: np.ndarray) -> None:
+    """Raise ``highest`` to ``values[b]`` on every state of box ``b`` (corner ``lows[b]``,
+    extent ``shape``), whichever is larger. Many boxes: one step per offset inside a box
+    (a box's states are distinct, so no index repeats within a step); few: one per box."""
+    offsets = _product([np.arange(n) for n in shape])
+    if len(values) < len(offsets):
+        for low, value in zip(lows, values):
+            view = highest[tuple(slice(a, a + n) for a, n in zip(low, shape))]
+            np.maximum(view, value, out=view)
+        return
+    flat = highest.reshape(-1)
+    corners = np.ravel_multi_index(lows.T, highest.shape)
+    order = np.argsort(corners)  # in memory order: each step walks the array forwards
+    corners, values = corners[order], values[order]
+    for step in np.ravel_multi_index(offsets.T, highest.shape):
+        states = corners + step
+        flat[states] = np.maximum(flat[states], values)
 
 
 def _cumulative_sum(counts: np.ndarray, axis: int, last: bool) -> None:
