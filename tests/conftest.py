@@ -53,6 +53,8 @@ LONGEST_FIRST = (
     "test_refined_sweep.py",
     "test_paper_and_report.py",
     "test_figure_classes.py",
+    "test_sampled_control.py",
+    "test_sampled_trajectory.py",
     "test_mirror_symmetry.py",
     "test_executable_cache.py",
     "test_resume_and_invariance.py",
