@@ -10,7 +10,7 @@ point-foot LIP without delay.
 import h5py
 import numpy as np
 import pytest
-from helpers import LANES, config_text
+from helpers import LANES, config_text, keep_drawn
 
 from vhip_jax.cli import main
 from vhip_jax.controllers import get_controller
@@ -124,6 +124,16 @@ def test_the_point_foot_lip_follows_its_exact_flow(state):
 
 def simulate_argv(*flags):
     return ["simulate", "--x0", "-0.45", "--z0", "1", "--xd0", "1.4", *flags]
+
+
+def test_plot_trajectory_says_the_law_was_sampled(tmp_path, monkeypatch):
+    from vhip_jax.plotting import trajectory_figures
+
+    drawn = keep_drawn(monkeypatch, trajectory_figures)
+    argv = ["plot-trajectory", "--state", "-0.45,1,1.4,0", "--controller", "orbital_energy"]
+    assert main([*argv, "--rate", "100", "--delay", "1", "-o", str(tmp_path / "t.png")]) == 0
+    (fig,) = drawn
+    assert "law sampled at 100 Hz (10 ms), delay 1 sample (10 ms)" in fig.get_suptitle()
 
 
 def test_simulate_with_a_rate(tmp_path, capsys):

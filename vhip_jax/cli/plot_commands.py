@@ -119,6 +119,7 @@ def cmd_plot(args) -> int:
 
 def cmd_plot_trajectory(args) -> int:
     """Simulate and draw every combination of --state and --controller."""
+    from vhip_jax.core.control_timing import ControlTiming
     from vhip_jax.core.output_paths import check_writable_file
     from vhip_jax.plotting.style import check_output_path
 
@@ -133,7 +134,10 @@ def cmd_plot_trajectory(args) -> int:
     g, z_final, allow_pulling, settings, config = trajectory_model(args, TRAJECTORY_SETTINGS)
     controllers = [controller_from_arguments(name, args.option, config) for name in args.controller]
     runs = simulate_runs(states, controllers, g, z_final, allow_pulling, settings)
-    path = plot_trajectories(runs, args.output, g=g, z_final=z_final, allow_pulling=allow_pulling)
+    control = ControlTiming(settings.control_rate, settings.control_delay)
+    path = plot_trajectories(
+        runs, args.output, g=g, z_final=z_final, allow_pulling=allow_pulling, control=control
+    )
     print(f"wrote {path}")
     return 0
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vhip_jax.core.control_timing import ControlTiming
 from vhip_jax.core.defaults import G, Z_FINAL
 from vhip_jax.plotting.style import LINE_COLORS, check_output_path, cycled, save_figure
 from vhip_jax.plotting.view import DEFAULT_VIEW
@@ -19,7 +20,13 @@ def run_label(run) -> str:
 
 
 def plot_trajectories(
-    runs, output, *, g: float = G, z_final: float = Z_FINAL, allow_pulling: bool = False
+    runs,
+    output,
+    *,
+    g: float = G,
+    z_final: float = Z_FINAL,
+    allow_pulling: bool = False,
+    control: ControlTiming = ControlTiming(),
 ) -> Path:
     """One row per run: ``xd`` vs ``x``, ``z`` vs ``x`` and the normalized leg force
     ``u |q| / g`` vs ``x``, like Figs 3 and 4; each row's title gives the outcome.
@@ -30,6 +37,7 @@ def plot_trajectories(
         g: gravitational acceleration they were simulated with [m/s^2].
         z_final: desired final height [m].
         allow_pulling: whether ``u < 0`` was applied (said in the title).
+        control: the law's control rate and delay (said in the title when sampled).
     """
     output = check_output_path(output)
     names = list(dict.fromkeys(run.controller for run in runs))
@@ -38,7 +46,10 @@ def plot_trajectories(
     for row, run in zip(rows, runs):
         _draw_trajectory_row(row, run, g, z_final, cycled(LINE_COLORS, names.index(run.controller)))
     pulling = ", pulling allowed (u < 0 applied)" if allow_pulling else ""
-    fig.suptitle(f"Simulated trajectories: $g$ = {g:g} m/s$^2$, $z_f$ = {z_final:g} m{pulling}")
+    sampled = "" if control.continuous else f"\nlaw {control.describe()}"
+    fig.suptitle(
+        f"Simulated trajectories: $g$ = {g:g} m/s$^2$, $z_f$ = {z_final:g} m{pulling}{sampled}"
+    )
     return save_figure(fig, output)
 
 
