@@ -10,6 +10,7 @@ import vhip_jax
 from helpers import config_text
 from vhip_jax import Outcome
 from vhip_jax.cli import main
+from vhip_jax.core.control_timing import ControlTiming
 from vhip_jax.core.foot import Foot
 from vhip_jax.solve.trajectory_file import COLUMNS
 
@@ -105,4 +106,5 @@ def test_plot_trajectory_takes_the_foot_from_the_config(tmp_path, monkeypatch):
     (point, _), (foot, options) = drawn
     assert point[0].trajectory.outcome == Outcome.DIVERGED and (point[0].trajectory.r == 0).all()
     assert foot[0].trajectory.outcome == Outcome.BALANCED and foot[0].trajectory.r.max() > 0
-    assert options == {"g": 9.8, "z_final": 1.0, "allow_pulling": False}
+    continuous = ControlTiming()
+    assert options == {"g": 9.8, "z_final": 1.0, "allow_pulling": False, "control": continuous}
