@@ -73,6 +73,40 @@ LONGEST_FIRST = (
 )
 
 
+#: ``VHIP_JAX_TEST_COMPILE_LOG=DIR``: each test process appends to ``DIR/<worker>.jsonl`` a
+#: line per JAX trace, lowering and XLA compile of over 0.05 s, with its seconds and its test
+#: (what docs/testing.md quotes of the suite's compile time).
+_COMPILE_EVENTS = (
+    "jaxpr_trace_duration",
+    "jaxpr_to_mlir_module_duration",
+    "backend_compile_duration",
+)
+_current_test = {"id": None}
+
+
+def _log_compiles(folder: str) -> None:
+    import json
+
+    path = os.path.join(folder, f"{os.environ.get('PYTEST_XDIST_WORKER', 'main')}.jsonl")
+
+    def listen(event, seconds, **_):
+        name = event.rsplit("/", 1)[-1]
+        if name in _COMPILE_EVENTS and seconds > 0.05:
+            line = {"event": name, "s": seconds, "test": _current_test["id"]}
+            with open(path, "a") as log:
+                log.write(json.dumps(line) + "\n")
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+
+
+if os.environ.get("VHIP_JAX_TEST_COMPILE_LOG"):
+    _log_compiles(os.environ["VHIP_JAX_TEST_COMPILE_LOG"])
+
+
+def pytest_runtest_setup(item):
+    _current_test["id"] = item.nodeid
+
+
 def pytest_collection_modifyitems(items):
     rank = {name: number for number, name in enumerate(LONGEST_FIRST)}
     # A stable sort: the tests of a file keep their order.

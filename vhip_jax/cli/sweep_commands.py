@@ -118,10 +118,10 @@ def trajectory_model(args, settings):
         )
         g, z_final = config.g, config.z_final
         allow_pulling = allow_pulling or config.allow_pulling
-    return g, z_final, allow_pulling, _control_timing(args, settings), config
+    return g, z_final, allow_pulling, _control_timing(args, settings, config), config
 
 
-def _control_timing(args, settings):
+def _control_timing(args, settings, config):
     """``settings`` with ``--rate`` and ``--delay``. A law that the flags make sampled takes
     the sampled mode's interior points (as a config with its rate would), unless its config
     sets ``[solver] in_step_samples``."""
@@ -131,20 +131,20 @@ def _control_timing(args, settings):
         args.rate, args.delay, settings.control_rate, settings.control_delay
     )
     in_step = settings.in_step_samples
-    if not settings.sampled and not _sets_in_step_samples(args.config):
+    if not settings.sampled and not _sets_in_step_samples(config):
         in_step = None  # the sampled mode's default
     return dataclasses.replace(
         settings, control_rate=rate, control_delay=delay, in_step_samples=in_step
     )
 
 
-def _sets_in_step_samples(config_path) -> bool:
-    if not config_path:
+def _sets_in_step_samples(config) -> bool:
+    """Whether the sweep config (None: none) sets ``[solver] in_step_samples`` itself."""
+    if config is None:
         return False
     import tomllib
 
-    with open(config_path, "rb") as f:
-        return "in_step_samples" in tomllib.load(f).get("solver", {})
+    return "in_step_samples" in tomllib.loads(config.text).get("solver", {})
 
 
 def cmd_simulate(args) -> int:

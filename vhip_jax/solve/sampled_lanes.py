@@ -206,13 +206,17 @@ def _step_lane(lane: _SampledLane, law: _Law) -> _SampledLane:
     return lane._replace(run=run, outcome=outcome)
 
 
+def _observed(run: _Run, settings: SolverSettings):
+    """The state the law reads at the sample ``run.k``: that of sample ``k - delay``."""
+    return run.history[0] if settings.control_delay else run.state
+
+
 def _sample(run: _Run, args, law: _Law) -> tuple:
     """``(run, outcome)`` after one sample and the interval after it (one lane)."""
     settings = law.settings
     g = args.params.g
     period = 1.0 / settings.control_rate
-    observed = run.history[0] if settings.control_delay else run.state
-    u, r, saturation, margin = _command(law, observed, args)
+    u, r, saturation, margin = _command(law, _observed(run, settings), args)
     at_sample = _classify(law, run.state, u, r, margin, args)
     start_values = _measured(run.state, u, r, saturation, g)
     z_target = law.controller.balance_height(args.params)
@@ -381,5 +385,4 @@ def held_command(run: _Run, args, law: _Law) -> tuple:
     """``(u, r)``: the input [1/s^2] and the CoP [m] (None: the ankle) the law commands at
     the sample ``run.k``, held to the next one (read from the state :func:`next_sample`
     reads: that of sample ``k - delay``)."""
-    observed = run.history[0] if law.settings.control_delay else run.state
-    return _command(law, observed, args)[:2]
+    return _command(law, _observed(run, law.settings), args)[:2]

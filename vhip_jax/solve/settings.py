@@ -26,6 +26,11 @@ CONTINUOUS_INTERIOR_POINTS = 3
 SAMPLED_INTERIOR_POINTS = 1
 
 
+def default_interior_points(sampled: bool) -> int:
+    """The default ``in_step_samples`` of the control mode: sampled or continuous."""
+    return SAMPLED_INTERIOR_POINTS if sampled else CONTINUOUS_INTERIOR_POINTS
+
+
 @dataclasses.dataclass(frozen=True)
 class SolverSettings:
     """Integration settings (hashable: they are static arguments of the jitted loops).
@@ -77,8 +82,7 @@ class SolverSettings:
 
     def __post_init__(self):
         if self.in_step_samples is None:
-            points = SAMPLED_INTERIOR_POINTS if self.sampled else CONTINUOUS_INTERIOR_POINTS
-            object.__setattr__(self, "in_step_samples", points)
+            object.__setattr__(self, "in_step_samples", default_interior_points(self.sampled))
 
     @property
     def sampled(self) -> bool:

@@ -498,8 +498,9 @@ def _covered(shape, boxes: np.ndarray) -> np.ndarray:
         choice[np.flatnonzero(wide)] = upper
         corner = np.where(choice, hi, lo)
         np.add.at(counts, tuple(corner.T), -1 if sum(upper) % 2 else 1)
-    for axis in np.flatnonzero(wide):
-        _cumulative_sum(counts, axis, last=axis == np.flatnonzero(wide)[-1])
+    wide_axes = np.flatnonzero(wide)
+    for axis in wide_axes:
+        _cumulative_sum(counts, axis, last=axis == wide_axes[-1])
     return counts[tuple(slice(0, n) for n in shape)] > 0
 
 

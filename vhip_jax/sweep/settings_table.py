@@ -21,12 +21,11 @@ from vhip_jax.core.errors import ConfigError
 from vhip_jax.core.limits import Limits
 from vhip_jax.core.outcomes import BalanceTolerances
 from vhip_jax.solve.settings import (
-    CONTINUOUS_INTERIOR_POINTS,
     FLOAT32_TOLERANCES,
     METHODS,
     PRECISIONS,
-    SAMPLED_INTERIOR_POINTS,
     SolverSettings,
+    default_interior_points,
 )
 from vhip_jax.sweep.config_values import (
     MISSING,
@@ -130,8 +129,7 @@ def choice(options, default: str) -> Parser:
 
 def _in_step_samples(value, name, parsed):
     if value is MISSING:
-        sampled = parsed[("settings", "control_rate")] is not None
-        value = SAMPLED_INTERIOR_POINTS if sampled else CONTINUOUS_INTERIOR_POINTS
+        value = default_interior_points(parsed[("settings", "control_rate")] is not None)
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 64:
         raise ConfigError(f"{name} = {value!r}: must be an integer from 0 (step ends only) to 64")
     return value
