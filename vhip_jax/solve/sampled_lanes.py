@@ -189,20 +189,23 @@ def _bracketed_vertex(field, before, at, after):
 
 
 #: Samples per step of the lane loop: a sample is cheap, and the loop's own cost per step
-#: (its selects and the check for ended lanes) is shared by several.
+#: (its selects and the check for ended lanes) is shared by several. They run in an inner
+#: loop, not unrolled: unrolled, the program compiled in twice the time and ran 1.5x as long
+#: (orbital energy, clipped and the LIP at 1 kHz; results/bench/sampled_inner_loop_2026-12-22.txt).
 SAMPLES_PER_STEP = 4
 
 
 def _step_lane(lane: _SampledLane, law: _Law) -> _SampledLane:
     """:data:`SAMPLES_PER_STEP` samples of one lane, each where the trajectory still runs."""
-    run, outcome = lane.run, lane.outcome
-    for _ in range(SAMPLES_PER_STEP):
+
+    def one_sample(_, carry):
+        run, outcome = carry
         running = outcome == UNDECIDED
-        run, outcome = jax.tree.map(
-            lambda new, old: jnp.where(running, new, old),
-            _sample(run, lane.args, law),
-            (run, outcome),
+        return jax.tree.map(
+            lambda new, old: jnp.where(running, new, old), _sample(run, lane.args, law), carry
         )
+
+    run, outcome = jax.lax.fori_loop(0, SAMPLES_PER_STEP, one_sample, (lane.run, lane.outcome))
     return lane._replace(run=run, outcome=outcome)
 
 
