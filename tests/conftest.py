@@ -74,8 +74,8 @@ LONGEST_FIRST = (
 
 
 #: ``VHIP_JAX_TEST_COMPILE_LOG=DIR``: each test process appends to ``DIR/<worker>.jsonl`` a
-#: line per JAX trace, lowering and XLA compile of over 0.05 s, with its seconds and its test
-#: (what docs/testing.md quotes of the suite's compile time).
+#: line per JAX trace, lowering and XLA compile of over 0.05 s, with its seconds, its test and
+#: its function's name (what docs/testing.md quotes of the suite's compile time).
 _COMPILE_EVENTS = (
     "jaxpr_trace_duration",
     "jaxpr_to_mlir_module_duration",
@@ -89,10 +89,10 @@ def _log_compiles(folder: str) -> None:
 
     path = os.path.join(folder, f"{os.environ.get('PYTEST_XDIST_WORKER', 'main')}.jsonl")
 
-    def listen(event, seconds, **_):
+    def listen(event, seconds, fun_name="", **_):
         name = event.rsplit("/", 1)[-1]
         if name in _COMPILE_EVENTS and seconds > 0.05:
-            line = {"event": name, "s": seconds, "test": _current_test["id"]}
+            line = {"event": name, "s": seconds, "test": _current_test["id"], "fun": fun_name}
             with open(path, "a") as log:
                 log.write(json.dumps(line) + "\n")
 
