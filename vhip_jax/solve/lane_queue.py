@@ -44,7 +44,8 @@ from vhip_jax.solve.solver_adapter import pid_adapt, pid_start, previous_float
 from vhip_jax.solve.unrolled_runge_kutta import UnrolledRungeKutta
 
 
-#: Loop iterations between refills (measured in ``experiments/refill_cost.py``).
+#: Loop iterations between refills (measured by a one-off study, since removed:
+#: ``results/bench/lanes_2026-12-13.txt``).
 DEFAULT_REFILL_EVERY = 8
 #: Most lanes started at one refill (a refill starts only these, not every lane).
 DEFAULT_REFILL_LANES = 64
