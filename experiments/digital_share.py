@@ -30,6 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 
 from experiments import builders
 from experiments.digital_critical import critical_velocity, lowest_rate_within
@@ -92,7 +93,10 @@ def run_family(family: str, model: dict, sizes: dict, rates, delays, folder: Pat
             )
             for law in laws:
                 reference = references[size][law]
-                kept = int((result.controller(law)["balanced"].astype(bool) & reference).sum())
+                data = result.controller(law)
+                kept = int((data["balanced"].astype(bool) & reference).sum())
+                timeout = [c for c, name in data.outcome_names.items() if name == "TIMEOUT"]
+                undecided = int((np.isin(data["outcome"], timeout) & reference).sum())
                 row = {
                     "law": law,
                     "reference": REFERENCE_WORDS[law],
@@ -101,6 +105,7 @@ def run_family(family: str, model: dict, sizes: dict, rates, delays, folder: Pat
                     "share": kept / max(int(reference.sum()), 1),
                     "kept": kept,
                     "of": int(reference.sum()),
+                    "undecided": undecided,
                     "size": size,
                     "seconds": seconds,
                 }
@@ -120,6 +125,18 @@ def table(rows) -> list[str]:
             cells = [f"{100 * mine[r]['share']:.1f}" if r in mine else "-" for r in rates]
             lines.append(f"{law} | {REFERENCE_WORDS[law]} | {delay} | " + " | ".join(cells))
     return lines
+
+
+def undecided_line(rows, t_max: float) -> str:
+    """Where states of the reference were still undecided at ``t_max`` (not kept)."""
+    cells = [
+        f"{r['law']} delay {r['delay']} at {r['rate']:g} Hz: {r['undecided']} of {r['of']}"
+        for r in rows
+        if r.get("undecided")
+    ]
+    return f"undecided at t_max = {t_max:g} s (not kept), of the reference: " + (
+        "; ".join(cells) or "none"
+    )
 
 
 def critical_lines(rates, t_max: float) -> list[str]:
@@ -224,6 +241,7 @@ def main(argv=None, prog=None) -> int:
         f"{args.t_max:g} s (a state undecided then is not kept)",
         "share [%] of the reference balanced by the sampled law",
         *table(rows),
+        undecided_line(rows, args.t_max),
         f"sweeps: {sweeps:.0f} s (compiles included)",
         "",
     ]
