@@ -55,6 +55,9 @@ from vhip_jax.sweep.run import run_or_reuse
 SLOPE_RAYS_X0 = (-0.4, -0.2, 0.2, 0.4)
 #: Bisection steps in log(-a0): ~1e-9 relative.
 SLOPE_ITERATIONS = 30
+#: Speeds -a0 scanned per ray under sampled control, 0.05 .. 50 sqrt(g / z0) evenly in
+#: log(-a0) (a step of 0.11): the bracket of the lower end (:func:`simulated_slope`).
+SLOPE_SCAN = 64
 #: What a row of the controller pairs keeps of their comparison.
 PAIR_KEYS = ("controller_a", "controller_b", "states", "changed", "balanced_a", "balanced_b", "iou")
 
@@ -368,31 +371,69 @@ def _sha(digest) -> str:
     return digest[:8] if isinstance(digest, str) and digest else "none"
 
 
-def simulated_slope(member: Member, name: str):
-    """``(simulated, closed form)`` boundary slope ``a0* / sqrt(g / z0)`` at ``zd0 = 0`` and
-    the sweep's own ``z0`` slice, by bisection on simulated outcomes; None where it does
-    not apply (limits, a line, a controller that cannot be loaded)."""
-    from vhip_jax.analysis.thresholds import empirical_ratio_threshold
+@dataclasses.dataclass(frozen=True)
+class Slope:
+    """What :func:`simulated_slope` finds for one sweep and controller.
+
+    Attributes:
+        simulated: ``a0* / sqrt(g / z0)`` bisected on simulated outcomes, the mean over
+            ``rays`` (None where none is measured).
+        closed: the closed form's (None without a closed-form ratio threshold).
+        sampled: the laws were sampled (``[controllers] rate``): ``simulated`` is the
+            lower end of each ray's balanced set, bisected from a scan (:data:`SLOPE_SCAN`).
+        rays: the ``x0`` of the rays the mean is over.
+        fast_end: sampled, the fast end of the balanced sets to the scan's resolution:
+            ``(low, high)`` in ``a0 / sqrt(g / z0)`` (``low < high < 0``), two scanned speeds
+            it lies between on every ray of ``rays`` (None where the fastest balances).
+        reason: why ``simulated`` is None, in words, where it is for a sampled sweep.
+    """
+
+    simulated: float | None = None
+    closed: float | None = None
+    sampled: bool = False
+    rays: tuple = ()
+    fast_end: tuple | None = None
+    reason: str | None = None
+
+
+def simulated_slope(member: Member, name: str) -> Slope:
+    """The boundary slope ``a0* / sqrt(g / z0)`` at ``zd0 = 0`` and the sweep's own ``z0``
+    slice, by bisection on simulated outcomes, beside the closed form's; no simulated one
+    where it does not apply (limits, a line, a controller that cannot be loaded).
+
+    Continuous control: bisected on the bracket of :func:`empirical_ratio_threshold` on
+    every ray of :data:`SLOPE_RAYS_X0` (none if it fails on one). Sampled control: a held
+    input loses the fast states of a ray, whose balanced set then has two ends, and that
+    bracket's fast end balances on no ray for the shipped laws (50 Hz to 5 kHz): it is not
+    simulated. Each ray is scanned at :data:`SLOPE_SCAN` speeds instead and the lower end
+    (the one the closed forms predict) bisected on the rays where a scanned speed balances.
+    """
+    from vhip_jax.analysis.thresholds import empirical_ratio_threshold, scan_problem
 
     result = member.result
     pairing = result.paired_closed_form(name)
     if result.limits.any:
-        return None, None  # the balanced set of a ray can have two ends
+        return Slope()  # the balanced set of a ray can have two ends
     if not result.foot.is_point and (pairing is None or pairing[0].ratio_threshold is None):
-        return None, None  # a CoP that moves with the state: no cone, no single slope
+        return Slope()  # a CoP that moves with the state: no cone, no single slope
     if pairing is not None and pairing[0].kind != REGION:
-        return None, None
+        return Slope()
     try:
         config = parse_config(str(result.attrs["config"]))
         controller = {c.name: c for c in config.resolve_controllers()}[name]
     except (VhipError, KeyError):
-        return None, None
+        return Slope()
     z0 = own_slice(result).values["z0"]
     g, z_final = result.g, result.z_final
     scale = math.sqrt(g / z0)
+    closed = None
+    if pairing is not None and pairing[0].ratio_threshold is not None:
+        closed = float(pairing[0].ratio_threshold(z0, 0.0, g, z_final) / scale)
+    sampled = result.control.rate is not None
+    x0 = np.array(SLOPE_RAYS_X0)
     found = empirical_ratio_threshold(
         controller,
-        np.array(SLOPE_RAYS_X0),
+        x0,
         z0,
         0.0,
         g,
@@ -400,12 +441,29 @@ def simulated_slope(member: Member, name: str):
         allow_pulling=config.allow_pulling,
         settings=config.settings,
         iterations=SLOPE_ITERATIONS,
+        scan=SLOPE_SCAN if sampled else 0,
+        lanes_per_device=config.lanes_per_device,
     )
-    simulated = float(np.mean(found.ratio) / scale) if found.bracket_ok.all() else None
-    closed = None
-    if pairing is not None and pairing[0].ratio_threshold is not None:
-        closed = float(pairing[0].ratio_threshold(z0, 0.0, g, z_final) / scale)
-    return simulated, closed
+    if not sampled:
+        simulated = float(np.mean(found.ratio) / scale) if found.bracket_ok.all() else None
+        return Slope(simulated, closed, rays=SLOPE_RAYS_X0 if simulated is not None else ())
+    used = found.bracket_ok
+    if not used.any():
+        problems = dict.fromkeys(scan_problem(found.scan, i) for i in range(len(x0)))
+        return Slope(None, closed, True, reason="sampled: " + "; ".join(filter(None, problems)))
+    speeds = found.scan.speeds
+    fastest = found.scan.fastest[used]
+    fast_end = None  # balanced at the fastest scanned speed: no fast end within the scan
+    if np.all(fastest < speeds[-1]):
+        after = speeds[np.searchsorted(speeds, fastest) + 1]
+        fast_end = (-float(np.max(after)), -float(np.min(fastest)))
+    return Slope(
+        float(np.mean(found.ratio[used]) / scale),
+        closed,
+        True,
+        rays=tuple(float(v) for v in x0[used]),
+        fast_end=fast_end,
+    )
 
 
 def cross_rows(members) -> list[dict]:
@@ -415,7 +473,7 @@ def cross_rows(members) -> list[dict]:
         for name, entry in member.comparison["controllers"].items():
             data = member.result.controller(name)
             computed = int(data.computed.sum())
-            slope, closed = simulated_slope(member, name)
+            slope = simulated_slope(member, name)
             rows.append(
                 {
                     "sweep": member.name,
@@ -425,8 +483,9 @@ def cross_rows(members) -> list[dict]:
                     "balanced_fraction": int(data["balanced"].sum()) / computed
                     if computed
                     else None,
-                    "slope_simulated": slope,
-                    "slope_closed_form": closed,
+                    "slope_simulated": slope.simulated,
+                    "slope_closed_form": slope.closed,
+                    "slope": slope,
                     "closed_form": entry["closed_form"],
                     "agreement": entry.get("agreement"),
                     "seconds": data.seconds,

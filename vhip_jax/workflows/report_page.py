@@ -91,7 +91,56 @@ def cross_cells(row: dict) -> list[str]:
         "slope_simulated": ".6f",
         "slope_closed_form": ".6f",
     }
-    return [_fmt(row[key], specs.get(key, ".4g")) for key, _ in CROSS_COLUMNS]
+    cells = [_fmt(row[key], specs.get(key, ".4g")) for key, _ in CROSS_COLUMNS]
+    slope = row.get("slope")
+    if slope is not None and slope.sampled:
+        cells[[key for key, _ in CROSS_COLUMNS].index("slope_simulated")] = sampled_slope_cell(
+            slope
+        )
+    return cells
+
+
+def sampled_slope_cell(slope) -> str:
+    """A sampled sweep's simulated slope (:class:`vhip_jax.workflows.report.Slope`): the
+    lower end with the rays it holds on and the fast end, ``"-0.779503 (lower end, all 4
+    rays; fast end -1.497 .. -1.341)"``, or ``"- (sampled: ...)"`` with the reason."""
+    if slope.simulated is None:
+        return f"- ({slope.reason})" if slope.reason else "-"
+    from vhip_jax.workflows.report import SLOPE_RAYS_X0
+
+    if len(slope.rays) == len(SLOPE_RAYS_X0):
+        rays = f"all {len(slope.rays)} rays"
+    else:
+        rays = "rays x0 = " + ", ".join(f"{x:g}" for x in slope.rays)
+    if slope.fast_end is None:
+        fast = "balanced up to the fastest scanned speed"
+    else:
+        fast = f"fast end {slope.fast_end[0]:.3f} .. {slope.fast_end[1]:.3f}"
+    return f"{slope.simulated:.6f} (lower end, {rays}; {fast})"
+
+
+def slopes_note(rows) -> str:
+    """What the slope columns mean, under the cross-sweep table (sampled sweeps: what is
+    measured instead)."""
+    from vhip_jax.workflows.report import SLOPE_RAYS_X0, SLOPE_SCAN
+
+    note = (
+        "Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and the sweep's "
+        "own z0 slice (none under limits, where a ray's balanced set can have two ends)."
+    )
+    if any(r.get("slope") is not None and r["slope"].sampled for r in rows):
+        rays = ", ".join(f"{x:g}" for x in SLOPE_RAYS_X0)
+        note += (
+            " Under sampled control a ray's balanced set has two ends (the law's input grows "
+            "without bound along a ray, and a held input loses the fast states), so the "
+            "continuous case's bracket, balanced at its fast end, is not tried: the "
+            "simulated slope is that of the lower end, the one the closed form predicts, "
+            f"bisected from a scan of {SLOPE_SCAN} speeds -a0 = 0.05 .. 50 sqrt(g/z0) of each "
+            f"ray (x0 = {rays} m), the mean over the rays where a scanned speed balances; "
+            "the fast end lies between the two values shown (a0 / sqrt(g/z0), to the scan's "
+            "resolution)."
+        )
+    return note + " Compute time includes each process's first compile."
 
 
 def pair_cells(row: dict) -> list[str]:
@@ -207,18 +256,47 @@ def summary(members, rows) -> list[str]:
         agreements = [r["agreement"] for r in mine if r["agreement"] is not None]
         if agreements:
             text += f", agreement with the closed form at least {min(agreements):.4%}"
-        errors = [
-            abs(r["slope_simulated"] - r["slope_closed_form"]) / abs(r["slope_closed_form"])
-            for r in mine
-            if r["slope_simulated"] is not None and r["slope_closed_form"]
-        ]
-        if errors:
-            text += f", simulated slope within {max(errors):.1e} of the closed form"
+        text += _slope_words(mine)
         lines.append(text)
     refined = [m.name for m in members if m.result.refined]
     if refined:
         lines.append(f"boundary-adaptive sweeps (outcomes partly inferred): {', '.join(refined)}")
     return lines
+
+
+def _slope_words(rows) -> str:
+    """How close the simulated slopes of one controller's rows come to the closed form's:
+    continuous control, and apart the lower ends under sampled control (with the sweep
+    farthest off), which sampling moves."""
+
+    def error(row):
+        closed = row["slope_closed_form"]
+        return abs(row["slope_simulated"] - closed) / abs(closed)
+
+    def is_sampled(row):
+        return row.get("slope") is not None and row["slope"].sampled
+
+    measured = [r for r in rows if r["slope_simulated"] is not None and r["slope_closed_form"]]
+    sampled = [r for r in measured if is_sampled(r)]
+    continuous = [r for r in measured if not is_sampled(r)]
+    missing = [r["sweep"] for r in rows if is_sampled(r) and r["slope_simulated"] is None]
+    words = []
+    if continuous:
+        within = max(error(r) for r in continuous)
+        words.append(f"simulated slope within {within:.1e} of the closed form")
+        if sampled or missing:
+            words[-1] += " under continuous control"
+    none_found = f"none found: {', '.join(missing)}" if missing else ""
+    if sampled:
+        worst = max(sampled, key=error)
+        where = f"farthest: {worst['sweep']}" + (f"; {none_found}" if missing else "")
+        words.append(
+            f"{'the' if continuous else 'simulated slope:'} lower end under sampled control "
+            f"within {error(worst):.1e} of it ({where})"
+        )
+    elif missing:
+        words.append(f"no lower end under sampled control ({none_found})")
+    return "".join(", " + w for w in words)
 
 
 def _title(index: int, member) -> str:
@@ -235,13 +313,7 @@ def _markdown(members, rows, figures, pairs) -> str:
         "|" + "---|" * len(CROSS_COLUMNS),
     ]
     md += ["| " + " | ".join(cross_cells(r)) + " |" for r in rows]
-    md += [
-        "",
-        "Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and the "
-        "sweep's own z0 slice (none under limits, where a ray's balanced set can have two "
-        "ends). Compute time includes each process's first compile.",
-        "",
-    ]
+    md += ["", slopes_note(rows), ""]
     if pairs:
         md += ["## Controllers compared with each other", ""]
         md += [
@@ -299,9 +371,7 @@ def _html(members, rows, figures, pairs) -> str:
             [cross_cells(r) for r in rows],
             {i for i, r in enumerate(rows) if r["reference"]},
         ),
-        "<p class=note>Slopes by bisection on simulated outcomes along xd0 rays at zd0 = 0 and "
-        "the sweep's own z0 slice (none under limits, where a ray's balanced set can have two "
-        "ends). Compute time includes each process's first compile.</p>",
+        f"<p class=note>{html.escape(slopes_note(rows))}</p>",
     ]
     if pairs:
         parts += [
