@@ -39,7 +39,8 @@ BENCHMARKS = {
     "refine": Benchmark(
         "refine",
         "the boundary-adaptive sweep ([refine]) against the full sweep and the numba peer "
-        "on the full grid: wall times, integrated share, outcome differences",
+        "on the full grid: wall times (net of a tiny sweep and, --whole-process, as a new "
+        "vhip-roa sweep process), integrated share, outcome differences",
     ),
     "refine-checks": Benchmark(
         "refine_checks",
@@ -70,8 +71,8 @@ BENCHMARKS = {
     ),
     "first-sweep": Benchmark(
         "first_sweep",
-        "the first sweep of a config in new processes, cold (empty HOME) and warm, "
-        "against the time to import the compute stack",
+        "the first sweep of a config (or, --paper, vhip-roa paper) in new processes, cold "
+        "(empty HOME) and warm, against the time to import the compute stack",
         one_device_per_core=False,
     ),
     "outcome-changes": Benchmark(

@@ -9,9 +9,13 @@ Each figure is the wall time of a new process, the median of ``--repeats`` runs:
   any kind (the CLI keeps its XLA cache under ``~/.cache/vhip_jax``);
 - ``warm sweep``: the same command again with that HOME, its compile cache now filled.
 
+With ``--paper`` the command is ``vhip-roa paper -o DIR`` (every figure and claim of the
+paper and the pages beyond it) instead of the sweep: its cold run compiles every lane
+program the paper needs.
+
 Usage::
 
-    python -m experiments first-sweep [--config configs/fig6.toml] [--repeats 3]
+    python -m experiments first-sweep [--config configs/fig6.toml] [--paper] [--repeats 3]
 """
 
 import argparse
@@ -41,12 +45,16 @@ def main(argv=None, prog=None) -> int:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="configs/fig6.toml", help="sweep config")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each (median kept)")
+    parser.add_argument(
+        "--paper", action="store_true", help="time 'vhip-roa paper' instead of the sweep"
+    )
     args = parser.parse_args(argv)
+    word = "paper" if args.paper else "sweep"
     figures = {
         "import vhip_jax": [],
         "import compute stack": [],
-        "cold sweep": [],
-        "warm sweep": [],
+        f"cold {word}": [],
+        f"warm {word}": [],
     }
     with tempfile.TemporaryDirectory(prefix="vhip_first_sweep_") as tmp:
         for k in range(args.repeats):
@@ -55,17 +63,21 @@ def main(argv=None, prog=None) -> int:
             out = str(Path(tmp) / f"out{k}.h5")
             sweep = [sys.executable, "-c", CLI, "sweep", args.config, "-o", out]
             sweep += ["--force", "--quiet"]
+            if args.paper:
+                sweep = [sys.executable, "-c", CLI, "paper", "-o", str(Path(tmp) / f"paper{k}")]
+                sweep += ["--quiet"]
             figures["import vhip_jax"].append(
                 timed([sys.executable, "-c", "import vhip_jax"], home)
             )
             figures["import compute stack"].append(
                 timed([sys.executable, "-c", "import vhip_jax.solve.dispatch"], home)
             )
-            figures["cold sweep"].append(timed(sweep, home))
-            figures["warm sweep"].append(timed(sweep, home))
+            figures[f"cold {word}"].append(timed(sweep, home))
+            figures[f"warm {word}"].append(timed(sweep, home))
     median = {name: statistics.median(values) for name, values in figures.items()}
     stack = median["import compute stack"]
-    print(f"# first sweep of {args.config}, median of {args.repeats} runs, new processes")
+    what = "vhip-roa paper" if args.paper else f"the first sweep of {args.config}"
+    print(f"# {what}, median of {args.repeats} runs, new processes")
     for name, values in figures.items():
         runs = ", ".join(f"{v:.2f}" for v in values)
         print(

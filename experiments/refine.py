@@ -13,15 +13,22 @@ device per core:
 
 It prints the wall times, the integrated share, the ratios, and the outcome differences of
 the adaptive map from the full sweep (or, where skipped, from the peer) by outcome pair,
-with the balanced differences::
+with the balanced differences. With ``--whole-process`` it also times the adaptive sweep as
+a user runs it, a new ``vhip-roa sweep`` process with a warm compile cache (import, JAX's
+start and the executables' loading included, nothing subtracted), against the same peer::
 
-    python -m experiments refine [--sizes 1001 2001 4001] [--grid4d 100 10 100 10]
+    python -m experiments refine [--sizes 1001 2001 4001] [--grid4d 100 10 100 10] \
+        [--boundaries outcome|balance] [--whole-process]
 """
 
 import argparse
 import collections
 import json
+import os
+import subprocess
+import sys
 import tempfile
+import time
 from pathlib import Path
 
 import h5py
@@ -53,6 +60,22 @@ def timed_run(axes: dict, refine, workdir: Path, tag: str) -> tuple[float, dict]
     return seconds, arrays
 
 
+def whole_process(axes: dict, refine, workdir: Path) -> float:
+    """Wall time [s] of ``vhip-roa sweep`` on the adaptive config in a new process, with a
+    compile cache of its own that a first, untimed run fills (a user's warm cache)."""
+    config = workdir / "whole_process.toml"
+    config.write_text(builders.sweep_text(axes, LAWS, refine=refine))
+    environment = {**os.environ, "VHIP_JAX_COMPILE_CACHE": str(workdir / "whole_process_cache")}
+    command = [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-q", "--force"]
+    command += ["-o", str(workdir / "whole_process.h5")]
+    subprocess.run(command, env=environment, check=True, capture_output=True)  # warms the cache
+    start = time.perf_counter()
+    subprocess.run(command, env=environment, check=True, capture_output=True)
+    seconds = time.perf_counter() - start
+    (workdir / "whole_process.h5").unlink()
+    return seconds
+
+
 def differences(mine: np.ndarray, reference: np.ndarray) -> dict:
     """Outcome pairs ``reference -> mine`` where they differ, and the balanced difference."""
     changed = mine != reference
@@ -77,8 +100,11 @@ def timed_numba(peer, axes: dict, settings) -> tuple[float, dict]:
     return seconds, codes
 
 
-def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, peer, workdir) -> dict:
-    """One grid: adaptive, full (optional) and the peer, with their comparison."""
+def bench_grid(
+    name: str, axes: dict, refine: dict, run_full: bool, peer, workdir, whole=False
+) -> dict:
+    """One grid: adaptive, full (optional), the adaptive sweep as a new process (``whole``)
+    and the peer, with their comparison."""
     settings = parse_config(builders.sweep_text(axes, LAWS)).settings
     # Warm: the tiny sweeps pay the compile (first run) and then give the fixed costs.
     for kind in (refine, None):
@@ -102,10 +128,14 @@ def bench_grid(name: str, axes: dict, refine: dict, run_full: bool, peer, workdi
         record["full_fixed_s"] = fixed_full
         record["full_file_mib"] = full["file_mib"]
         reference_name = "full"
+    if whole:
+        record["whole_process_s"] = whole_process(axes, refine, workdir)
     builders.compile_peer(peer)
     numba_s, numba = timed_numba(peer, axes, settings)
     record["numba_s"] = numba_s
     record["adaptive_over_numba"] = numba_s / record["adaptive_s"]
+    if whole:
+        record["whole_process_over_numba"] = numba_s / record["whole_process_s"]
     if run_full:
         record["adaptive_over_full"] = record["full_s"] / record["adaptive_s"]
     record["reference"] = reference_name
@@ -131,7 +161,15 @@ def print_record(r: dict) -> None:
             f"  full sweep {r['full_s']:.2f} s (+{r['full_fixed_s']:.2f} s fixed, "
             f"file {r['full_file_mib']:.1f} MiB): adaptive is {r['adaptive_over_full']:.1f}x"
         )
-    print(f"  numba, full grid {r['numba_s']:.2f} s: adaptive is {r['adaptive_over_numba']:.1f}x")
+    print(
+        f"  numba, full grid {r['numba_s']:.2f} s: adaptive is {r['adaptive_over_numba']:.1f}x "
+        "(net of the tiny sweep)"
+    )
+    if "whole_process_s" in r:
+        print(
+            f"  vhip-roa sweep as a new process, warm cache, nothing subtracted: "
+            f"{r['whole_process_s']:.2f} s, {r['whole_process_over_numba']:.1f}x the numba peer"
+        )
     for law, d in r["differences"].items():
         print(
             f"  {law} against {r['reference']}: {d['differ']} outcomes differ "
@@ -173,6 +211,17 @@ def build_parser(prog=None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--coarse", type=int, default=16, help="[refine] coarse")
     parser.add_argument("--audit", type=float, default=0.002, help="[refine] audit")
+    parser.add_argument(
+        "--boundaries",
+        choices=("outcome", "balance"),
+        default="outcome",
+        help="[refine] boundaries: every outcome boundary, or the balance boundary only",
+    )
+    parser.add_argument(
+        "--whole-process",
+        action="store_true",
+        help="also time the adaptive sweep as a new vhip-roa sweep process (warm cache)",
+    )
     builders.add_peer_option(parser)
     parser.add_argument(
         "--json",
@@ -187,6 +236,8 @@ def build_parser(prog=None) -> argparse.ArgumentParser:
 def run(args) -> list:
     """Every grid of ``args`` (``--sizes``, ``--grid4d``): the records."""
     refine = {"coarse": args.coarse, "audit": args.audit, "audit_rounds": 3}
+    if args.boundaries != "outcome":  # without the key: the default, today's fingerprint
+        refine["boundaries"] = args.boundaries
     grids = [(f"fig6_{n}", builders.fig6_axes(n)) for n in args.sizes]
     if any(args.grid4d):
         grids.append(
@@ -197,7 +248,9 @@ def run(args) -> list:
     with tempfile.TemporaryDirectory(prefix="vhip_refine_") as tmp:
         for name, axes in grids:
             run_full = name not in args.skip_full
-            record = bench_grid(name, axes, refine, run_full, peer, Path(tmp))
+            record = bench_grid(
+                name, axes, refine, run_full, peer, Path(tmp), whole=args.whole_process
+            )
             print_record(record)
             records.append(record)
     return records
