@@ -305,12 +305,14 @@ class Refinement:
         return self._ask(np.empty(0, np.int64))
 
     def _corners(self, boxes: np.ndarray) -> np.ndarray:
-        """Flat indices of the ``2^d`` corners of each box, ``(B, 2^d)``."""
-        columns = [
-            np.ravel_multi_index(np.where(np.array(upper), boxes[:, 1], boxes[:, 0]).T, self.shape)
-            for upper in itertools.product((False, True), repeat=len(self.shape))
-        ]
-        return np.stack(columns, axis=1)
+        """Flat indices of the ``2^d`` corners of each box, ``(B, 2^d)``: the lower
+        corner's plus, per axis taken at its upper end, the box's extent times the axis's
+        stride (in the order of ``itertools.product((False, True), repeat=d)``)."""
+        strides = np.cumprod((*self.shape[1:], 1)[::-1])[::-1]
+        low = boxes[:, 0] @ strides
+        steps = (boxes[:, 1] - boxes[:, 0]) * strides  # (B, d)
+        patterns = np.array(list(itertools.product((0, 1), repeat=len(self.shape))))
+        return low[:, None] + steps @ patterns.T
 
     def _split_until_unknown(self) -> np.ndarray:
         """Sort the pending boxes (corners all integrated) into uniform ones, kept, and
@@ -478,11 +480,18 @@ class Refinement:
         return self._ask(sample)
 
     def _record_audit(self, outcomes: np.ndarray) -> None:
+        """Count the sample's mismatches by ``(inferred, integrated)`` pair, in the order
+        of their first occurrence in the sample."""
         mismatches = self.audits[-1]["mismatches"]
-        for guess, found in zip(self._inferred_before, outcomes):
-            if self._key(guess) != self._key(found):
-                key = (int(guess), int(found))
-                mismatches[key] = mismatches.get(key, 0) + 1
+        guessed = np.asarray(self._inferred_before)
+        off = self._key(guessed) != self._key(outcomes)
+        pairs = np.stack([guessed[off], outcomes[off]], axis=1).astype(np.int64)
+        if not len(pairs):
+            return
+        unique, first, counts = np.unique(pairs, axis=0, return_index=True, return_counts=True)
+        for index in np.argsort(first):
+            key = (int(unique[index, 0]), int(unique[index, 1]))
+            mismatches[key] = mismatches.get(key, 0) + int(counts[index])
 
 
 def _covered(shape, boxes: np.ndarray) -> np.ndarray:
