@@ -15,7 +15,10 @@ thread-local setting), whatever the process's ``jax_enable_x64``: a float32 swee
 arrays float32 explicitly.
 """
 
+import collections
+import concurrent.futures
 import functools
+import threading
 
 import jax
 import jax.numpy as jnp
@@ -85,6 +88,60 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     return load_or_compile(run, arguments, key)
 
 
+#: One lock per program: a dispatch waits for a compile of its program already under way
+#: (:func:`prepare_programs`) instead of compiling it a second time.
+_program_locks = collections.defaultdict(threading.Lock)
+_locks_guard = threading.Lock()
+#: Threads that compile programs ahead (XLA:CPU compiles one program on one core).
+PREPARE_WORKERS = 2
+
+
+def _program(controller, allow_pulling, structure, lanes_per_device, num_devices):
+    """:func:`_queue_program`, one compile per program even across threads."""
+    key = (controller, allow_pulling, structure, lanes_per_device, num_devices)
+    with _locks_guard:
+        lock = _program_locks[key]
+    with lock:
+        return _queue_program(*key)
+
+
+def _prepare_one(spec) -> None:
+    with jax.enable_x64(True):  # thread-local: as dispatch_states compiles it
+        try:
+            _program(*spec)
+        except Exception:  # noqa: BLE001 - the dispatch that needs it compiles it and raises
+            pass
+
+
+def prepare_programs(specs) -> concurrent.futures.Executor | None:
+    """Start loading or compiling the lane programs of ``specs`` (``(controller,
+    allow_pulling, settings, lanes_per_device, num_devices)`` each, ``num_devices`` None for
+    all) in :data:`PREPARE_WORKERS` threads, and return at once: a sweep of several laws
+    compiles two of them at a time instead of one after the other. A dispatch of a program
+    being prepared waits for it; a program that fails here is compiled again, and its
+    error raised, by the dispatch. Returns the thread pool (shut down once its work is
+    done), or None where there is nothing to prepare."""
+    available = jax.local_device_count()
+    keys = []
+    for controller, allow_pulling, settings, lanes, devices in specs:
+        key = (
+            as_controller(controller),
+            allow_pulling,
+            program_structure(settings),
+            lanes,
+            available if devices is None else devices,
+        )
+        if key not in keys:
+            keys.append(key)
+    if len(keys) < 2:
+        return None  # one program: its dispatch compiles it as soon
+    pool = concurrent.futures.ThreadPoolExecutor(PREPARE_WORKERS, "vhip-jax-compile")
+    for key in keys:
+        pool.submit(_prepare_one, key)
+    pool.shutdown(wait=False)
+    return pool
+
+
 class PendingStates:
     """States handed to the devices (JAX dispatches asynchronously); :meth:`result` waits."""
 
@@ -144,7 +201,7 @@ def dispatch_states(
             "on the CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N sets how many"
         )
     structure = program_structure(settings)
-    run = _queue_program(controller, allow_pulling, structure, lanes_per_device, num_devices)
+    run = _program(controller, allow_pulling, structure, lanes_per_device, num_devices)
     numbers = run_time_numbers(settings, dtype)
     g_, zf_ = jnp.asarray(g, dtype), jnp.asarray(z_final, dtype)
     capacity = QUEUE_DEPTH * lanes_per_device

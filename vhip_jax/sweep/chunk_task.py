@@ -127,6 +127,25 @@ def start_chunks(
     ]
 
 
+def prepare_programs_of(config_text: str, names, num_devices: int | None = None) -> None:
+    """Start compiling (or loading) the lane programs of the controllers ``names`` of this
+    sweep side by side in background threads (:func:`vhip_jax.solve.dispatch.prepare_programs`);
+    returns at once."""
+    from vhip_jax.solve.dispatch import prepare_programs
+
+    config, controllers = _config(config_text)
+    prepare_programs(
+        (
+            controllers[name],
+            config.allow_pulling,
+            config.settings,
+            config.lanes_per_device,
+            num_devices,
+        )
+        for name in names
+    )
+
+
 def chunks_per_dispatch(config_text: str, num_devices: int | None = None) -> int:
     """Chunks of this sweep that fill the devices' queues of one dispatch (at least 1)."""
     import jax

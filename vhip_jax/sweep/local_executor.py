@@ -3,7 +3,7 @@
 import itertools
 import time
 
-from vhip_jax.sweep.chunk_task import chunks_per_dispatch, start_chunks
+from vhip_jax.sweep.chunk_task import chunks_per_dispatch, prepare_programs_of, start_chunks
 
 
 def _batches(tasks: list, size: int) -> list:
@@ -40,6 +40,9 @@ class LocalExecutor:
         batches = (
             _batches(tasks, chunks_per_dispatch(config_text, self.num_devices)) if tasks else []
         )
+        # The controllers' programs compile two at a time while the first chunks wait.
+        names = list(dict.fromkeys(name for name, _ in tasks))
+        prepare_programs_of(config_text, names, self.num_devices)
         first = self._start(config_text, batches[0]) if batches else None
         return self._results(config_text, batches, first)
 
