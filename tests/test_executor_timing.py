@@ -55,6 +55,8 @@ def _fake_devices(monkeypatch, clock, compiled, per_dispatch):
 
     monkeypatch.setattr(local_executor, "start_chunks", fake_start_chunks)
     monkeypatch.setattr(local_executor, "chunks_per_dispatch", lambda *a: per_dispatch)
+    # The fake dispatches compile themselves: nothing is prepared ahead.
+    monkeypatch.setattr(local_executor, "prepare_programs_of", lambda *a: None)
 
 
 def test_chunks_dispatched_together_share_their_time_and_the_shares_add_up(monkeypatch):

@@ -119,8 +119,9 @@ def prepare_programs(specs) -> concurrent.futures.Executor | None:
     all) in :data:`PREPARE_WORKERS` threads, and return at once: a sweep of several laws
     compiles two of them at a time instead of one after the other. A dispatch of a program
     being prepared waits for it; a program that fails here is compiled again, and its
-    error raised, by the dispatch. Returns the thread pool (shut down once its work is
-    done), or None where there is nothing to prepare."""
+    error raised, by the dispatch. Returns the thread pool (its threads end with its work;
+    ``shutdown(cancel_futures=True)`` drops what has not started), or None where there is
+    nothing to prepare."""
     available = jax.local_device_count()
     keys = []
     for controller, allow_pulling, settings, lanes, devices in specs:

@@ -127,14 +127,14 @@ def start_chunks(
     ]
 
 
-def prepare_programs_of(config_text: str, names, num_devices: int | None = None) -> None:
+def prepare_programs_of(config_text: str, names, num_devices: int | None = None):
     """Start compiling (or loading) the lane programs of the controllers ``names`` of this
     sweep side by side in background threads (:func:`vhip_jax.solve.dispatch.prepare_programs`);
-    returns at once."""
+    returns at once, with the threads' pool (None: nothing to prepare)."""
     from vhip_jax.solve.dispatch import prepare_programs
 
     config, controllers = _config(config_text)
-    prepare_programs(
+    return prepare_programs(
         (
             controllers[name],
             config.allow_pulling,

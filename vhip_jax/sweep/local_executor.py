@@ -42,27 +42,33 @@ class LocalExecutor:
         )
         # The controllers' programs compile two at a time while the first chunks wait.
         names = list(dict.fromkeys(name for name, _ in tasks))
-        prepare_programs_of(config_text, names, self.num_devices)
+        preparing = prepare_programs_of(config_text, names, self.num_devices)
         first = self._start(config_text, batches[0]) if batches else None
-        return self._results(config_text, batches, first)
+        return self._results(config_text, batches, first, preparing)
 
     def _start(self, config_text, batch):
         chunks = [chunk for _, chunk in batch]
         return start_chunks(config_text, batch[0][0], chunks, self.num_devices)
 
-    def _results(self, config_text, batches, first):
+    def _results(self, config_text, batches, first, preparing):
         previous, resumed = None, None
-        for i, batch in enumerate([*batches, None]):
-            if i == 0:
-                pending = first
-            elif batch is None:
-                pending = None
-            else:
-                pending = self._start(config_text, batch)
-            if previous is not None:
-                yield from self._finished(*previous, resumed, pending)
-                resumed = time.perf_counter()
-            previous = None if batch is None else (batch, pending)
+        try:
+            for i, batch in enumerate([*batches, None]):
+                if i == 0:
+                    pending = first
+                elif batch is None:
+                    pending = None
+                else:
+                    pending = self._start(config_text, batch)
+                if previous is not None:
+                    yield from self._finished(*previous, resumed, pending)
+                    resumed = time.perf_counter()
+                previous = None if batch is None else (batch, pending)
+        finally:
+            if preparing is not None:
+                # Interrupted: the programs not started yet are not compiled (one under way
+                # finishes: XLA's compile cannot be stopped).
+                preparing.shutdown(wait=False, cancel_futures=True)
 
     @staticmethod
     def _finished(batch, pendings, resumed, pending_next):

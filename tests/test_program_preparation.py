@@ -1,0 +1,66 @@
+"""Lane programs prepared ahead in background threads (``dispatch.prepare_programs``): each
+program is made once, whoever asks first, and a failure there surfaces in the dispatch."""
+
+import functools
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import vhip_jax
+from helpers import LANES
+from vhip_jax.solve import dispatch
+
+STATE = np.array([[-0.3, 1.0, 1.1, 0.0]])  # inside (25): balances
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """``dispatch._queue_program`` made slow (so that the threads overlap), its makings
+    counted per controller, and kept in memory as it keeps its programs (an lru_cache,
+    which alone would make a program twice when two threads ask at once)."""
+    calls, real = {}, dispatch._queue_program
+    guard = threading.Lock()
+
+    @functools.lru_cache(maxsize=None)
+    def slow(controller, *rest):
+        with guard:
+            calls[controller.name] = calls.get(controller.name, 0) + 1
+        time.sleep(0.3)
+        return real(controller, *rest)
+
+    monkeypatch.setattr(dispatch, "_queue_program", slow)
+    return calls
+
+
+def _specs(names):
+    settings = vhip_jax.SolverSettings()
+    return [(vhip_jax.get_controller(n), False, settings, LANES, None) for n in names]
+
+
+def test_a_program_being_prepared_is_not_made_again_by_its_dispatch(counted):
+    # Both threads are busy with the two programs when the dispatch of the first one asks.
+    pool = dispatch.prepare_programs(_specs(["orbital_energy", "clipped"]))
+    result = dispatch.simulate_states(
+        STATE, 9.8, 1.0, controller="orbital_energy", lanes_per_device=LANES
+    )
+    pool.shutdown(wait=True)
+    assert result["outcome"][0] == vhip_jax.Outcome.BALANCED
+    assert counted == {"orbital_energy": 1, "clipped": 1}
+
+
+def test_one_program_is_left_to_its_dispatch(counted):
+    assert dispatch.prepare_programs(_specs(["clipped", "clipped"])) is None
+    assert counted == {}
+
+
+def test_a_program_that_fails_ahead_raises_in_its_dispatch(monkeypatch):
+    def broken(*args):
+        raise RuntimeError("the lane program could not be built")
+
+    monkeypatch.setattr(dispatch, "_queue_program", broken)
+    pool = dispatch.prepare_programs(_specs(["orbital_energy", "clipped"]))
+    pool.shutdown(wait=True)  # the failures ahead are swallowed
+    with pytest.raises(RuntimeError, match="could not be built"):
+        dispatch.simulate_states(STATE, 9.8, 1.0, controller="clipped", lanes_per_device=LANES)
