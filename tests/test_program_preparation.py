@@ -15,6 +15,12 @@ from vhip_jax.solve import dispatch
 STATE = np.array([[-0.3, 1.0, 1.1, 0.0]])  # inside (25): balances
 
 
+@pytest.fixture(autouse=True)
+def two_threads(monkeypatch):
+    """The default of two threads (the suite runs without: tests/conftest.py)."""
+    monkeypatch.delenv("VHIP_JAX_COMPILE_THREADS", raising=False)
+
+
 @pytest.fixture
 def counted(monkeypatch):
     """``dispatch._queue_program`` made slow (so that the threads overlap), its makings
@@ -64,3 +70,12 @@ def test_a_program_that_fails_ahead_raises_in_its_dispatch(monkeypatch):
     pool.shutdown(wait=True)  # the failures ahead are swallowed
     with pytest.raises(RuntimeError, match="could not be built"):
         dispatch.simulate_states(STATE, 9.8, 1.0, controller="clipped", lanes_per_device=LANES)
+
+
+def test_the_thread_count_comes_from_the_environment(monkeypatch, counted):
+    monkeypatch.setenv("VHIP_JAX_COMPILE_THREADS", "0")
+    assert dispatch.prepare_programs(_specs(["orbital_energy", "clipped"])) is None
+    assert counted == {}
+    monkeypatch.setenv("VHIP_JAX_COMPILE_THREADS", "two")
+    with pytest.raises(vhip_jax.VhipError, match="whole number of threads"):
+        dispatch.prepare_programs(_specs(["orbital_energy", "clipped"]))

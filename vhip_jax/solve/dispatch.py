@@ -18,6 +18,7 @@ arrays float32 explicitly.
 import collections
 import concurrent.futures
 import functools
+import os
 import threading
 
 import jax
@@ -25,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from vhip_jax.core.defaults import LANES_PER_DEVICE
+from vhip_jax.core.errors import UsageError
 from vhip_jax.solve.executable_cache import cache_key, load_or_compile
 from vhip_jax.solve.lane_queue import (
     DEFAULT_REFILL_EVERY,
@@ -92,8 +94,24 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
 #: (:func:`prepare_programs`) instead of compiling it a second time.
 _program_locks = collections.defaultdict(threading.Lock)
 _locks_guard = threading.Lock()
-#: Threads that compile programs ahead (XLA:CPU compiles one program on one core).
+#: Threads that compile programs ahead (XLA:CPU compiles one program on about one core);
+#: ``VHIP_JAX_COMPILE_THREADS=N`` sets another count, 0 none (each dispatch compiles its own
+#: program, as where other processes keep every core busy: the test suite's workers).
 PREPARE_WORKERS = 2
+
+
+def prepare_workers() -> int:
+    """The threads :func:`prepare_programs` uses: ``$VHIP_JAX_COMPILE_THREADS``, else
+    :data:`PREPARE_WORKERS`."""
+    text = os.environ.get("VHIP_JAX_COMPILE_THREADS", "").strip()
+    if not text:
+        return PREPARE_WORKERS
+    if not text.isdigit():
+        raise UsageError(
+            f"VHIP_JAX_COMPILE_THREADS={text!r}: give a whole number of threads >= 0 "
+            "(0: no compiling ahead)"
+        )
+    return int(text)
 
 
 def _program(controller, allow_pulling, structure, lanes_per_device, num_devices):
@@ -116,7 +134,7 @@ def _prepare_one(spec) -> None:
 def prepare_programs(specs) -> concurrent.futures.Executor | None:
     """Start loading or compiling the lane programs of ``specs`` (``(controller,
     allow_pulling, settings, lanes_per_device, num_devices)`` each, ``num_devices`` None for
-    all) in :data:`PREPARE_WORKERS` threads, and return at once: a sweep of several laws
+    all) in :func:`prepare_workers` threads, and return at once: a sweep of several laws
     compiles two of them at a time instead of one after the other. A dispatch of a program
     being prepared waits for it; a program that fails here is compiled again, and its
     error raised, by the dispatch. Returns the thread pool (its threads end with its work;
@@ -134,9 +152,10 @@ def prepare_programs(specs) -> concurrent.futures.Executor | None:
         )
         if key not in keys:
             keys.append(key)
-    if len(keys) < 2:
+    workers = prepare_workers()
+    if len(keys) < 2 or workers == 0:
         return None  # one program: its dispatch compiles it as soon
-    pool = concurrent.futures.ThreadPoolExecutor(PREPARE_WORKERS, "vhip-jax-compile")
+    pool = concurrent.futures.ThreadPoolExecutor(workers, "vhip-jax-compile")
     for key in keys:
         pool.submit(_prepare_one, key)
     pool.shutdown(wait=False)
