@@ -30,9 +30,8 @@ _ONE_DEVICE = "--xla_force_host_platform_device_count=1"
 os.environ["XLA_FLAGS"] = f"{_ONE_DEVICE} {os.environ.get('XLA_FLAGS', '')} {_FAST_COMPILE}".strip()
 
 # No compiling ahead in threads (vhip_jax.solve.dispatch.prepare_programs): the two workers
-# keep both cores busy, where the threads only add contention (a full run took 405 s with
-# them against 371 s without in one afternoon); tests/test_program_preparation.py turns
-# them on for itself.
+# keep both cores busy, so the threads find no idle core and only add contention;
+# tests/test_program_preparation.py turns them on for itself.
 os.environ.setdefault("VHIP_JAX_COMPILE_THREADS", "0")
 
 import jax  # noqa: E402
