@@ -4,12 +4,16 @@
 otherwise); ``small_config`` parses it into a :class:`vhip_jax.SweepConfig`.
 """
 
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
 import tomllib
+
+import h5py
+import numpy as np
 
 import vhip_jax
 from vhip_jax.core.defaults import G, Z_FINAL
@@ -154,3 +158,24 @@ def keep_drawn(monkeypatch, *modules, draw: bool = False, figures=None) -> list:
     for module in modules:
         monkeypatch.setattr(module, "save_figure", keep)
     return figures
+
+
+def assert_integrated_states_hold_the_full_sweeps_numbers(adaptive, full, law) -> None:
+    """A refined file's integrated states are the ``simulated`` ones and hold the full
+    sweep's numbers: the step (sample) counts exactly, the floats to the last digits (a
+    state's lane differs between the two sweeps); its audit ended clean."""
+    with h5py.File(adaptive, "r") as f, h5py.File(full, "r") as g:
+        simulated = f[law]["simulated"][()].astype(bool)
+        index = f[law]["integrated"]["index"][()]
+        assert np.array_equal(np.sort(index), np.flatnonzero(simulated))
+        np.testing.assert_array_equal(
+            f[law]["integrated"]["num_steps"][()], g[law]["num_steps"][()].reshape(-1)[index]
+        )
+        for field in ("t_end", "min_u", "max_z"):
+            np.testing.assert_allclose(
+                f[law]["integrated"][field][()],
+                g[law][field][()].reshape(-1)[index],
+                rtol=1e-6,
+                err_msg=field,
+            )
+        assert json.loads(f[law].attrs["refine_audit"])["verdict"] == "clean"

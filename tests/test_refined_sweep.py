@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text, kill_sweep_when, sweep_on_two_devices
+from helpers import (
+    assert_integrated_states_hold_the_full_sweeps_numbers,
+    config_text,
+    kill_sweep_when,
+    sweep_on_two_devices,
+)
 from vhip_jax.sweep.journal import journal_dir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,25 +86,11 @@ def outcomes(path, name) -> np.ndarray:
 def test_a_slice_gets_the_full_sweeps_map_from_a_share_of_it(slice_files, law):
     full, adaptive = slice_files
     np.testing.assert_array_equal(outcomes(adaptive, law), outcomes(full, law))
-    with h5py.File(adaptive, "r") as f, h5py.File(full, "r") as g:
+    with h5py.File(adaptive, "r") as f:
         simulated = f[law]["simulated"][()].astype(bool)
         assert simulated.mean() < 0.5 and f[law].attrs["refine_integrated"] == simulated.sum()
-        # The integrated states hold the full sweep's numbers (to the last digits: see
-        # assert_same_file).
-        index = f[law]["integrated"]["index"][()]
-        assert np.array_equal(np.sort(index), np.flatnonzero(simulated))
-        np.testing.assert_array_equal(
-            f[law]["integrated"]["num_steps"][()], g[law]["num_steps"][()].reshape(-1)[index]
-        )
-        for field in ("t_end", "min_u", "max_z"):
-            np.testing.assert_allclose(
-                f[law]["integrated"][field][()],
-                g[law][field][()].reshape(-1)[index],
-                rtol=1e-6,
-                err_msg=field,
-            )
-        assert json.loads(f[law].attrs["refine_audit"])["verdict"] == "clean"
         assert f.attrs["complete"] and not journal_dir(adaptive).exists()
+    assert_integrated_states_hold_the_full_sweeps_numbers(adaptive, full, law)
 
 
 def test_a_4d_grid_keeps_the_balanced_set(tmp_path):

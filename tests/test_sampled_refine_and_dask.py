@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import config_text
+from helpers import assert_integrated_states_hold_the_full_sweeps_numbers, config_text
 from vhip_jax.cli import main
 
 LAWS = ["orbital_energy", "clipped"]
@@ -68,22 +68,7 @@ def test_a_refined_sampled_sweep_gets_the_full_sampled_map_from_a_share(files, l
     # are all the states lost to sampling (about 10 % of this plane).
     simulated = data.simulated
     assert data.integrated == simulated.sum() < 0.6 * STATES
-    with h5py.File(adaptive, "r") as f, h5py.File(full, "r") as g:
-        # The integrated states hold the full sweep's numbers: the sample counts exactly,
-        # the floats to the last digits (a state's lane differs between the two sweeps).
-        index = f[law]["integrated"]["index"][()]
-        assert np.array_equal(np.sort(index), np.flatnonzero(simulated))
-        np.testing.assert_array_equal(
-            f[law]["integrated"]["num_steps"][()], g[law]["num_steps"][()].reshape(-1)[index]
-        )
-        for field in ("t_end", "min_u", "max_z"):
-            np.testing.assert_allclose(
-                f[law]["integrated"][field][()],
-                g[law][field][()].reshape(-1)[index],
-                rtol=1e-6,
-                err_msg=field,
-            )
-        assert json.loads(f[law].attrs["refine_audit"])["verdict"] == "clean"
+    assert_integrated_states_hold_the_full_sweeps_numbers(adaptive, full, law)
 
 
 def test_the_refined_sampled_file_records_its_control_timing(files):

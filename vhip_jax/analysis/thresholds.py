@@ -117,6 +117,13 @@ def _balanced(controller, x0, z0, a0, zd0, g, z_final, allow_pulling, settings, 
     return result["outcome"] == Outcome.BALANCED
 
 
+def _flat_rays(x0, z0, zd0):
+    """``(shape, (x0, z0, zd0))``: the rays broadcast together, their shape, and each
+    flattened (float)."""
+    x0, z0, zd0 = (np.asarray(v, float) for v in np.broadcast_arrays(x0, z0, zd0))
+    return x0.shape, (x0.ravel(), z0.ravel(), zd0.ravel())
+
+
 def scan_rays(
     controller,
     x0,
@@ -141,9 +148,7 @@ def scan_rays(
     the lane program's (a sweep's, to share its compiled program).
     """
     controller = as_controller(controller)
-    x0, z0, zd0 = (np.asarray(v, float) for v in np.broadcast_arrays(x0, z0, zd0))
-    shape = x0.shape
-    x0, z0, zd0 = x0.ravel(), z0.ravel(), zd0.ravel()
+    shape, (x0, z0, zd0) = _flat_rays(x0, z0, zd0)
     speeds = np.geomspace(slow, fast, points)
     rays, count = len(x0), len(speeds)
     a0 = -np.outer(np.sqrt(g / z0), speeds).ravel()
@@ -209,9 +214,7 @@ def empirical_ratio_threshold(
     Only the rays whose bracket holds are bisected (none: no bisection runs).
     """
     controller = as_controller(controller)
-    x0, z0, zd0 = (np.asarray(v, float) for v in np.broadcast_arrays(x0, z0, zd0))
-    shape = x0.shape
-    x0, z0, zd0 = x0.ravel(), z0.ravel(), zd0.ravel()
+    shape, (x0, z0, zd0) = _flat_rays(x0, z0, zd0)
     scale = np.sqrt(g / z0)
     options = dict(
         allow_pulling=allow_pulling, settings=settings, lanes_per_device=lanes_per_device

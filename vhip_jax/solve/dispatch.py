@@ -140,6 +140,9 @@ def prepare_programs(specs) -> concurrent.futures.Executor | None:
     error raised, by the dispatch. Returns the thread pool (its threads end with its work;
     ``shutdown(cancel_futures=True)`` drops what has not started), or None where there is
     nothing to prepare."""
+    workers = prepare_workers()
+    if workers == 0:
+        return None
     available = jax.local_device_count()
     keys = []
     for controller, allow_pulling, settings, lanes, devices in specs:
@@ -152,8 +155,7 @@ def prepare_programs(specs) -> concurrent.futures.Executor | None:
         )
         if key not in keys:
             keys.append(key)
-    workers = prepare_workers()
-    if len(keys) < 2 or workers == 0:
+    if len(keys) < 2:
         return None  # one program: its dispatch compiles it as soon
     pool = concurrent.futures.ThreadPoolExecutor(workers, "vhip-jax-compile")
     for key in keys:
