@@ -162,6 +162,8 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
 from vhip_jax.solve import executable_cache
 executable_cache.jax_cache_setting = lambda: sys.argv[1]
 program = jax.jit(lambda x: jnp.sin(x) * 3.0 + jnp.cos(x) ** 2)
+if sys.argv[3] == "named":
+    program = executable_cache.named_for_key(program, sys.argv[2])
 compiled = executable_cache.load_or_compile(
     program, (jax.ShapeDtypeStruct((16,), jnp.float64),), sys.argv[2]
 )
@@ -175,23 +177,41 @@ def test_an_executable_served_by_jax_s_cache_is_not_stored_and_jax_s_key_is_left
     """Under a new key of this cache (the traced code changed, the program did not) JAX's
     own cache serves the program: it is used but not kept (it would not run once loaded
     again), and both runs give the same numbers."""
-    jax_cache = tmp_path / "xla"
-
-    def run(key):
-        out = subprocess.run(
-            [sys.executable, "-c", _UPDATE_SCRIPT, str(jax_cache), key],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        return out.stdout.split()
-
-    before, after = run("before-update.pkl"), run("after-update.pkl")
+    before, after = (
+        _run_update(tmp_path, "before-update.pkl"),
+        _run_update(tmp_path, "after-update.pkl"),
+    )
     assert (before[0], after[0]) == ("0", "1")  # compiled afresh, then served by JAX
     assert before[1] == after[1]
     executables = tmp_path / "xla-executables"
     assert (executables / "before-update.pkl").exists()
     assert not (executables / "after-update.pkl").exists()
+
+
+def test_a_program_named_after_its_key_is_compiled_and_kept_under_a_new_key(tmp_path):
+    """The lane programs carry their key in their name (``named_for_key``): under a new key
+    JAX's cache cannot serve them, so the fresh compile is kept and later runs load it
+    instead of tracing it again; the numbers stay the same."""
+    before = _run_update(tmp_path, "before-update.pkl", named=True)
+    after = _run_update(tmp_path, "after-update.pkl", named=True)
+    assert (before[0], after[0]) == ("0", "0")  # JAX's cache served neither
+    assert before[1] == after[1]
+    executables = tmp_path / "xla-executables"
+    assert (executables / "before-update.pkl").exists()
+    assert (executables / "after-update.pkl").exists()
+
+
+def _run_update(tmp_path, key: str, named: bool = False) -> list[str]:
+    """JAX's cache hits and the program's first number, from a new process that loads or
+    compiles ``_UPDATE_SCRIPT``'s program under ``key`` (both caches under ``tmp_path``)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _UPDATE_SCRIPT, str(tmp_path / "xla"), key]
+        + ["named" if named else "plain"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return out.stdout.split()
 
 
 def test_the_key_follows_the_traced_code_not_its_docstrings_or_comments(tmp_path):

@@ -27,7 +27,7 @@ import numpy as np
 
 from vhip_jax.core.defaults import LANES_PER_DEVICE
 from vhip_jax.core.errors import UsageError
-from vhip_jax.solve.executable_cache import cache_key, load_or_compile
+from vhip_jax.solve.executable_cache import cache_key, load_or_compile, named_for_key
 from vhip_jax.solve.lane_queue import (
     DEFAULT_REFILL_EVERY,
     DEFAULT_REFILL_LANES,
@@ -41,10 +41,11 @@ from vhip_jax.controllers.plugins import as_controller
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 
 
-def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices):
+def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices, key=None):
     """``(queues (D, capacity, 4), counts (D,), g, z_final, numbers) -> results`` of shape
     ``(D, capacity)``, one queue per device; ``structure`` and ``numbers`` the settings'
-    (:mod:`vhip_jax.solve.run_time_numbers`)."""
+    (:mod:`vhip_jax.solve.run_time_numbers`); ``key`` the executable cache's, which names the
+    program (:func:`~vhip_jax.solve.executable_cache.named_for_key`)."""
     one = functools.partial(
         integrate_queue_with,
         controller=controller,
@@ -57,7 +58,9 @@ def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_de
     # pmap even for one device: the same compiled program for every device count, so that
     # results agree to the last bit (jit and pmap may contract a * b + c differently).
     return jax.pmap(
-        one, in_axes=(0, 0, None, None, None), devices=jax.local_devices()[:num_devices]
+        named_for_key(one, key),
+        in_axes=(0, 0, None, None, None),
+        devices=jax.local_devices()[:num_devices],
     )
 
 
@@ -72,7 +75,6 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     """The compiled :func:`_queue_runner` for its one argument shape and the settings'
     ``structure``: loaded from the executable cache where it was kept (no tracing, no
     compile), else compiled. The settings' numbers are its last argument."""
-    run = _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices)
     dtype = DTYPES[structure.precision]
     capacity = QUEUE_DEPTH * lanes_per_device
     numbers = jax.tree.map(
@@ -87,6 +89,7 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     )
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
+    run = _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices, key)
     return load_or_compile(run, arguments, key)
 
 

@@ -17,12 +17,14 @@ built-in ones, with the closure values and defaults of the adapted ones such as
 ``saturated``) are cached: their code is hashed with the layers. A plug-in's code can import
 anything, so its programs go through JAX's own cache only. A cache file that cannot be read
 is compiled anew and replaced; one that cannot be written only costs the compile.
-JAX's own key is left alone. Only freshly compiled executables are kept: one that JAX served
+JAX's own cache is used as it is. Only freshly compiled executables are kept: one that JAX served
 from its own persistent cache serializes incompletely on the CPU (loaded again, it failed to
-run: still so with JAX 0.10.2), so a program JAX serves (this cache's folder deleted alone,
-or a code change that leaves the program as it was) is traced each run, as with JAX's cache
-alone, until JAX's cache is cleared too. The folder is created private (mode 0700): its files
-are unpickled, so they must be the user's own.
+run: still so with JAX 0.10.2). So that JAX cannot serve a program under a new key of this
+cache (a code change that leaves the program as it was: every run would trace it again),
+the program is named after its key (:func:`named_for_key`): after an upgrade each program is
+compiled once, then loaded. Only where this cache's folder is deleted alone does JAX serve
+its programs, traced each run, until JAX's cache is cleared too. The folder is created
+private (mode 0700): its files are unpickled, so they must be the user's own.
 """
 
 import dataclasses
@@ -175,6 +177,23 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     }
     text = json.dumps(description, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
+
+
+def named_for_key(function, key: str | None):
+    """``function`` jitted under a name that carries ``key`` (None: left as it is).
+
+    The name is part of the program JAX's own persistent cache hashes, so whenever this
+    cache's key changes (the traced code, a library's version), JAX's key changes with it:
+    JAX cannot serve a program this cache would have to trace anew each run, and the fresh
+    compile is kept here. XLA inlines the named call: the arithmetic is unchanged."""
+    if key is None:
+        return function
+
+    def program(*args, **kwargs):
+        return function(*args, **kwargs)
+
+    program.__name__ = program.__qualname__ = f"program_{key.removesuffix('.pkl')[:16]}"
+    return jax.jit(program)
 
 
 def load_or_compile(function, arguments, key: str | None):
