@@ -19,18 +19,16 @@ import numpy as np
 from vhip_jax.closed_forms import CLOSED_FORMS, REGION
 from vhip_jax.core.outcomes import Outcome
 from vhip_jax.core.result_fields import RESULT_FIELDS
-from vhip_jax.sweep.result_file_writer import write_flat_range
 from vhip_jax.sweep.result_layout import (
     CLOSED_FORM_GROUP,
     INTEGRATED_GROUP,
-    LARGE_CHUNK,
     PROGRESS_GROUP,
     REFINE_GROUP,
     REFINE_PHASES,
     REQUIRED_FIELDS,
     SIMULATED,
 )
-from vhip_jax.sweep.store import ResultStore, closed_form_chunk
+from vhip_jax.sweep.store import ResultStore, closed_form_block, stored_closed_forms
 
 #: Fields stored only at the integrated states.
 SPARSE_FIELDS = tuple(f.name for f in RESULT_FIELDS if f.name not in REQUIRED_FIELDS)
@@ -63,23 +61,22 @@ class RefinedStore(ResultStore):
         return True
 
     def write_closed_forms(self) -> None:
-        """Every closed form, in blocks of whole chunks of about ``LARGE_CHUNK`` states (the
-        file's HDF5 chunks are as large): a 16 M-state grid in a few seconds."""
-        grid, chunk_size = self.config.grid, self.config.chunk_size
-        per_block = max(1, LARGE_CHUNK // chunk_size)
+        """Every closed form, one HDF5 chunk of the file at a time (about ``LARGE_CHUNK``
+        states): each chunk is compressed once, none is read back to be completed, and the
+        states are the grid's axes broadcast, never a list (a 16 M-state grid in about
+        a second)."""
+        config = self.config
+        grid, foot = config.grid, config.settings.foot
         self._ensure_space("writing the closed forms to", 16 * grid.size)
         with self._io("writing the closed forms to"):
             f = self._file
-            for first in range(0, self.num_chunks, per_block):
-                last = min(first + per_block, self.num_chunks)
-                start, _ = grid.chunk_bounds(first, chunk_size)
-                _, stop = grid.chunk_bounds(last - 1, chunk_size)
-                states = grid.states(start, stop)
-                values = closed_form_chunk(
-                    states, self.config.g, self.config.z_final, self.config.settings.foot
-                )
-                for name, array in values.items():
-                    write_flat_range(f[CLOSED_FORM_GROUP][name], start, array)
+            group = f[CLOSED_FORM_GROUP]
+            datasets = {form.name: group[form.name] for form in stored_closed_forms(foot)}
+            # Every closed form is stored in chunks of the same shape.
+            for box in next(iter(datasets.values())).iter_chunks():
+                values = closed_form_block(grid, box, config.g, config.z_final, foot)
+                for name, dataset in datasets.items():
+                    dataset[box] = values[name]
             f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
             f.flush()
 

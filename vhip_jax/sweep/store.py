@@ -28,6 +28,7 @@ from vhip_jax.core.errors import (
     ResumeRefused,
 )
 from vhip_jax.core.foot import Foot
+from vhip_jax.core.grid import AXIS_NAMES
 from vhip_jax.core.result_fields import RESULT_FIELDS
 from vhip_jax.sweep.fingerprint_changes import fingerprint_changes
 from vhip_jax.sweep.journal import Journal
@@ -72,12 +73,31 @@ def stored_closed_forms(foot: Foot) -> list:
 
 def closed_form_chunk(states: np.ndarray, g: float, z_final: float, foot: Foot = Foot()) -> dict:
     """Every stored closed form at the given initial states (for comparison only)."""
-    x0, z0, xd0, zd0 = states.T
+    return _closed_forms(tuple(states.T), (len(states),), g, z_final, foot)
+
+
+def closed_form_block(grid, box: tuple, g: float, z_final: float, foot: Foot = Foot()) -> dict:
+    """Every stored closed form on the box ``box`` of ``grid`` (a slice per axis), shaped
+    as the box: the axes broadcast against each other instead of a list of states. The
+    forms are elementwise arithmetic and square roots, so every value is the one
+    :func:`closed_form_chunk` gives at that state, to the last bit."""
+    columns = []
+    for dim, (name, part) in enumerate(zip(AXIS_NAMES, box)):
+        view = [1] * len(box)
+        view[dim] = -1
+        columns.append(grid.axes[name][part].reshape(view))
+    shape = tuple(len(column.ravel()) for column in columns)
+    return _closed_forms(tuple(columns), shape, g, z_final, foot)
+
+
+def _closed_forms(columns: tuple, shape: tuple, g: float, z_final: float, foot: Foot) -> dict:
+    x0, z0, xd0, zd0 = columns
     values = {}
     for form in stored_closed_forms(foot):
         extra = (foot,) if form.needs_foot else ()
-        values[form.name] = np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final, *extra))
-    return {name: array.astype(CLOSED_FORMS[name].dtype) for name, array in values.items()}
+        value = np.asarray(form.evaluate(x0, z0, xd0, zd0, g, z_final, *extra))
+        values[form.name] = np.broadcast_to(value, shape).astype(CLOSED_FORMS[form.name].dtype)
+    return values
 
 
 def _quiet_hdf5_teardown(unraisable):
