@@ -116,14 +116,17 @@ class RefinedStore(ResultStore):
         num_bytes = sum(np.asarray(values).nbytes for values in arrays.values())
         self._ensure_space("writing", 2 * num_bytes)
         with self._io("writing"):
-            group = self._file[name][INTEGRATED_GROUP]
-            _append(group["index"], np.asarray(indices, np.int64))
+            # The datasets stay open from round to round: closing one compresses its
+            # partly filled last chunk (0.9 s of fig6_fine's 1.4 s of writes when each
+            # round opened them anew).
+            group = f"{name}/{INTEGRATED_GROUP}"
+            _append(self._dataset(f"{group}/index"), np.asarray(indices, np.int64))
             for field in (*REQUIRED_FIELDS, *SPARSE_FIELDS):
-                _append(group[field], arrays[field])
-            table = self._file[PROGRESS_GROUP][REFINE_GROUP][name]
+                _append(self._dataset(f"{group}/{field}"), arrays[field])
+            table = f"{PROGRESS_GROUP}/{REFINE_GROUP}/{name}"
             row = [round_number, REFINE_PHASES.index(phase), len(indices), seconds]
-            _append(table["rounds"], np.array([row], np.float64))
-            self._file.flush()
+            _append(self._dataset(f"{table}/rounds"), np.array([row], np.float64))
+            self._flush_now_and_then()
 
     def write_audit(self, name: str, audit_round: int, sample: int, mismatches: dict):
         """Append an audit round's sample size and its mismatches by outcome pair."""
@@ -152,7 +155,7 @@ class RefinedStore(ResultStore):
                     "refine_integrated": int(integrated.sum()),
                     "refine_audit": _audit_summary(refinement),
                 }
-            self._file = None
+            self._file, self._datasets = None, {}
             f.close()
             with h5py.File(self.path, "r+") as g:
                 for name, attrs in summaries.items():

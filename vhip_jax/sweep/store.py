@@ -346,18 +346,24 @@ class ResultStore:
         return dataset
 
     def _write_chunk(self, name, chunk, arrays, seconds):
-        f = self._file
         start, _ = self.config.grid.chunk_bounds(chunk, self.config.chunk_size)
         for field, values in arrays.items():
             write_flat_range(self._dataset(f"{name}/{field}"), start, values)
         self._dataset(f"{PROGRESS_GROUP}/{SECONDS_GROUP}/{name}")[chunk] = seconds
         self._dataset(f"{PROGRESS_GROUP}/{name}")[chunk] = 1
-        # Readers see what is flushed. A flush in SWMR mode costs about 25 ms, so it comes
-        # at most every FLUSH_INTERVAL_S (once per chunk it took a fifth of a 1e6-state
-        # sweep); the journal, not the HDF5 file, is what a resume trusts.
+        self._flush_now_and_then()
+
+    def _flush_now_and_then(self) -> None:
+        """Flush the file if the last flush is at least ``FLUSH_INTERVAL_S`` old.
+
+        Readers see what is flushed. A flush in SWMR mode costs about 25 ms, and compresses
+        the partly filled HDF5 chunks again each time, so it comes at most every
+        ``FLUSH_INTERVAL_S`` (once per chunk it took a fifth of a 1e6-state sweep, once
+        per refined round and controller a tenth of fig6_fine); the journal, not the HDF5
+        file, is what a resume trusts."""
         now = time.monotonic()
         if now - self._last_flush >= FLUSH_INTERVAL_S:
-            f.flush()
+            self._file.flush()
             self._last_flush = now
 
     def finish(self) -> bool:
