@@ -138,12 +138,17 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
         if run == 2:
             shutil.rmtree(executables)
         output = tmp_path / f"run{run}.h5"
-        subprocess.run(
-            [sys.executable, "-m", "vhip_jax", "sweep", str(config), "-o", str(output), "-q"],
+        sweep = subprocess.run(
+            [sys.executable, "-c", _SWEEP_AND_SAY_WHAT_WAS_IMPORTED]
+            + ["sweep", str(config), "-o", str(output), "-q"],
             env=environment,
             check=True,
             capture_output=True,
+            text=True,
         )
+        # A program loaded from this cache is not traced: neither diffrax nor the lane
+        # loop's modules are imported (0.75 s of a warm process); one compiled needs both.
+        assert sweep.stdout.split()[-1] == ("loaded" if run == 1 else "traced")
         outcomes.append(vhip_jax.read_result_file(output).controller("clipped")["min_u"])
         if run == 0:
             assert any(executables.iterdir())  # the cold run stored its fresh executable
@@ -152,6 +157,15 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
             assert cache_files() == stored  # found, not compiled and stored again
     for repeated in outcomes[1:]:
         np.testing.assert_array_equal(outcomes[0], repeated)
+
+
+_SWEEP_AND_SAY_WHAT_WAS_IMPORTED = """
+import atexit, runpy, sys
+traced = lambda: "diffrax" in sys.modules or "vhip_jax.solve.lane_queue" in sys.modules
+atexit.register(lambda: print("traced" if traced() else "loaded"))
+sys.argv = ["vhip-roa", *sys.argv[1:]]
+runpy.run_module("vhip_jax", run_name="__main__")
+"""
 
 
 _UPDATE_SCRIPT = """

@@ -28,12 +28,6 @@ import numpy as np
 from vhip_jax.core.defaults import LANES_PER_DEVICE
 from vhip_jax.core.errors import UsageError
 from vhip_jax.solve.executable_cache import cache_key, load_or_compile, named_for_key
-from vhip_jax.solve.lane_queue import (
-    DEFAULT_REFILL_EVERY,
-    DEFAULT_REFILL_LANES,
-    integrate_queue_with,
-)
-from vhip_jax.solve.problem import DTYPES
 from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.controllers.plugins import as_controller
@@ -46,6 +40,14 @@ def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_de
     ``(D, capacity)``, one queue per device; ``structure`` and ``numbers`` the settings'
     (:mod:`vhip_jax.solve.run_time_numbers`); ``key`` the executable cache's, which names the
     program (:func:`~vhip_jax.solve.executable_cache.named_for_key`)."""
+    # The solver's modules (and diffrax) are imported only to trace a program: one loaded
+    # from the executable cache needs neither (0.75 s of a warm sweep's process).
+    from vhip_jax.solve.lane_queue import (
+        DEFAULT_REFILL_EVERY,
+        DEFAULT_REFILL_LANES,
+        integrate_queue_with,
+    )
+
     one = functools.partial(
         integrate_queue_with,
         controller=controller,
@@ -75,7 +77,7 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     """The compiled :func:`_queue_runner` for its one argument shape and the settings'
     ``structure``: loaded from the executable cache where it was kept (no tracing, no
     compile), else compiled. The settings' numbers are its last argument."""
-    dtype = DTYPES[structure.precision]
+    dtype = np.dtype(structure.precision)
     capacity = QUEUE_DEPTH * lanes_per_device
     numbers = jax.tree.map(
         lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
@@ -89,8 +91,18 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     )
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
-    run = _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices, key)
-    return load_or_compile(run, arguments, key)
+    spec = (controller, allow_pulling, structure, lanes_per_device, num_devices, key)
+    return load_or_compile(_TracedWhenLowered(spec), arguments, key)
+
+
+class _TracedWhenLowered:
+    """The :func:`_queue_runner` of ``spec``, built only when lowered (to be compiled)."""
+
+    def __init__(self, spec: tuple):
+        self.spec = spec
+
+    def lower(self, *arguments):
+        return _queue_runner(*self.spec).lower(*arguments)
 
 
 #: One lock per program: a dispatch waits for a compile of its program already under way
@@ -216,7 +228,7 @@ def dispatch_states(
         num_devices: local devices to use (default: all).
     """
     controller = as_controller(controller)
-    dtype = DTYPES[settings.precision]
+    dtype = np.dtype(settings.precision)
     states = np.asarray(states, dtype=dtype).reshape(-1, 4)
     available = jax.local_device_count()
     num_devices = available if num_devices is None else num_devices
