@@ -61,6 +61,17 @@ def test_one_program_is_left_to_its_dispatch(counted):
     assert counted == {}
 
 
+def test_one_program_is_prepared_ahead_of_other_work(counted):
+    """A refined sweep writes its closed forms before its first dispatch: its executor
+    prepares even a single program then, and the dispatch finds it made."""
+    pool = dispatch.prepare_programs(_specs(["clipped"]), ahead=True)
+    pool.shutdown(wait=True)
+    assert counted == {"clipped": 1}
+    result = dispatch.simulate_states(STATE, 9.8, 1.0, controller="clipped", lanes_per_device=LANES)
+    assert result["outcome"][0] == vhip_jax.Outcome.BALANCED
+    assert counted == {"clipped": 1}
+
+
 def test_a_program_that_fails_ahead_raises_in_its_dispatch(monkeypatch):
     def broken(*args):
         raise RuntimeError("the lane program could not be built")

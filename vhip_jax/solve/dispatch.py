@@ -146,15 +146,16 @@ def _prepare_one(spec) -> None:
             pass
 
 
-def prepare_programs(specs) -> concurrent.futures.Executor | None:
+def prepare_programs(specs, ahead: bool = False) -> concurrent.futures.Executor | None:
     """Start loading or compiling the lane programs of ``specs`` (``(controller,
     allow_pulling, settings, lanes_per_device, num_devices)`` each, ``num_devices`` None for
     all) in :func:`prepare_workers` threads, and return at once: a sweep of several laws
     compiles two of them at a time instead of one after the other. A dispatch of a program
     being prepared waits for it; a program that fails here is compiled again, and its
-    error raised, by the dispatch. Returns the thread pool (its threads end with its work;
-    ``shutdown(cancel_futures=True)`` drops what has not started), or None where there is
-    nothing to prepare."""
+    error raised, by the dispatch. ``ahead``: the caller has other work before its first
+    dispatch (a refined sweep's closed forms), so even one program is prepared. Returns
+    the thread pool (its threads end with its work; ``shutdown(cancel_futures=True)``
+    drops what has not started), or None where there is nothing to prepare."""
     workers = prepare_workers()
     if workers == 0:
         return None
@@ -170,7 +171,7 @@ def prepare_programs(specs) -> concurrent.futures.Executor | None:
         )
         if key not in keys:
             keys.append(key)
-    if len(keys) < 2:
+    if len(keys) < (1 if ahead else 2):
         return None  # one program: its dispatch compiles it as soon
     pool = concurrent.futures.ThreadPoolExecutor(workers, "vhip-jax-compile")
     for key in keys:

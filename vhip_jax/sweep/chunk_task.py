@@ -127,22 +127,28 @@ def start_chunks(
     ]
 
 
-def prepare_programs_of(config_text: str, names, num_devices: int | None = None):
+def prepare_programs_of(
+    config_text: str, names, num_devices: int | None = None, ahead: bool = False
+):
     """Start compiling (or loading) the lane programs of the controllers ``names`` of this
-    sweep side by side in background threads (:func:`vhip_jax.solve.dispatch.prepare_programs`);
-    returns at once, with the threads' pool (None: nothing to prepare)."""
+    sweep side by side in background threads (:func:`vhip_jax.solve.dispatch.prepare_programs`,
+    ``ahead`` as there); returns at once, with the threads' pool (None: nothing to
+    prepare)."""
     from vhip_jax.solve.dispatch import prepare_programs
 
     config, controllers = _config(config_text)
     return prepare_programs(
         (
-            controllers[name],
-            config.allow_pulling,
-            config.settings,
-            config.lanes_per_device,
-            num_devices,
-        )
-        for name in names
+            (
+                controllers[name],
+                config.allow_pulling,
+                config.settings,
+                config.lanes_per_device,
+                num_devices,
+            )
+            for name in names
+        ),
+        ahead=ahead,
     )
 
 

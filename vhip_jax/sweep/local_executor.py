@@ -32,6 +32,15 @@ class LocalExecutor:
 
     def __init__(self, num_devices: int | None = None):
         self.num_devices = num_devices
+        self._ahead = []  # the pools of :meth:`prepare`, until a run ends
+
+    def prepare(self, config_text: str, names) -> None:
+        """Start loading (or compiling) the lane programs of the controllers ``names`` in
+        background threads and return at once: they load while the caller does other work
+        (a refined sweep's closed forms), as XLA does not hold Python's lock."""
+        pool = prepare_programs_of(config_text, names, self.num_devices, ahead=True)
+        if pool is not None:
+            self._ahead.append(pool)
 
     def run(self, config_text: str, tasks):
         """An iterator of ``(controller, chunk, arrays, seconds)`` for each
@@ -42,7 +51,8 @@ class LocalExecutor:
         )
         # The controllers' programs compile two at a time while the first chunks wait.
         names = list(dict.fromkeys(name for name, _ in tasks))
-        preparing = prepare_programs_of(config_text, names, self.num_devices)
+        preparing = [prepare_programs_of(config_text, names, self.num_devices)]
+        preparing, self._ahead = [*self._ahead, *preparing], []
         first = self._start(config_text, batches[0]) if batches else None
         return self._results(config_text, batches, first, preparing)
 
@@ -65,10 +75,11 @@ class LocalExecutor:
                     resumed = time.perf_counter()
                 previous = None if batch is None else (batch, pending)
         finally:
-            if preparing is not None:
+            for pool in preparing:
                 # Interrupted: the programs not started yet are not compiled (one under way
                 # finishes: XLA's compile cannot be stopped).
-                preparing.shutdown(wait=False, cancel_futures=True)
+                if pool is not None:
+                    pool.shutdown(wait=False, cancel_futures=True)
 
     @staticmethod
     def _finished(batch, pendings, resumed, pending_next):

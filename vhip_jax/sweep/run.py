@@ -32,6 +32,7 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
     config = store.config
     if config.refine is not None:
         store.prepare(force=force, resume=resume)
+        _prepare_programs(executor, config, store.names)  # loaded while the closed forms are
         return run_refined(store, executor, progress)
     grid, chunk_size = config.grid, config.chunk_size
     results = None
@@ -53,6 +54,13 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
                 bar.set_description(name)
                 bar.update(len(arrays["outcome"]))
         return store.finish()
+
+
+def _prepare_programs(executor, config, names) -> None:
+    """Let an executor that can (:meth:`LocalExecutor.prepare`) start loading its programs."""
+    prepare = getattr(executor, "prepare", None)
+    if prepare is not None:
+        prepare(config.text, names)
 
 
 def run_sweep(
