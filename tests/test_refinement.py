@@ -4,6 +4,7 @@ for, what it infers, and what its audit finds."""
 import numpy as np
 import pytest
 
+from vhip_jax.sweep import refinement as refinement_module
 from vhip_jax.sweep.refinement import (
     UNKNOWN,
     RefineChecks,
@@ -265,7 +266,9 @@ def _painted_one_by_one(refinement) -> np.ndarray:
     ("shape", "coarse"), [((33, 1, 47, 1), 8), ((17, 5, 21, 3), 4), ((9, 9, 9, 9), (4, 2, 4, 2))]
 )
 @pytest.mark.parametrize("boundaries", ["outcome", "balance"])
-def test_the_smallest_box_of_each_state_is_the_one_by_one_painting(shape, coarse, boundaries):
+def test_the_smallest_box_of_each_state_is_the_one_by_one_painting(
+    shape, coarse, boundaries, monkeypatch
+):
     """Boxes of equal volume share faces: there the box of the highest index wins, and a
     smaller box wins over a larger one, as painting them one by one gives."""
     rng = np.random.default_rng(1)
@@ -277,6 +280,10 @@ def test_the_smallest_box_of_each_state_is_the_one_by_one_painting(shape, coarse
     while indices.size and refinement.phase in ("lattice", "refine", "faces"):
         indices = refinement.next_round(truth.flat[indices])
     assert len(refinement._boxes()) > 100
-    np.testing.assert_array_equal(
-        refinement._paint_smallest_boxes(), _painted_one_by_one(refinement)
-    )
+    painted = _painted_one_by_one(refinement)
+    np.testing.assert_array_equal(refinement._paint_smallest_boxes(), painted)
+    # Few states are searched for, many looked up on the painted grid: the same boxes.
+    states = rng.choice(truth.size, 200, replace=False)
+    for paint_ns in (0, 10**9):
+        monkeypatch.setattr(refinement_module, "_PAINT_NS_PER_STATE", paint_ns)
+        np.testing.assert_array_equal(refinement._box_of_states(states), painted.flat[states])

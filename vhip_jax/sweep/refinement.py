@@ -431,13 +431,42 @@ class Refinement:
 
     def _unknown_in_boxes_of(self, indices: np.ndarray) -> np.ndarray:
         """The states not integrated in a smallest uniform box of each of the inferred
-        states ``indices`` (one box each: many states, so looked up, not searched)."""
+        states ``indices`` (one box each)."""
         if not indices.size:
             return indices
-        if self._box_of is None:
-            self._box_of = self._paint_smallest_boxes()
-        boxes = self._boxes()[np.unique(self._box_of.flat[indices])]
+        boxes = self._boxes()[np.unique(self._box_of_states(indices))]
         return self._unknown_in(boxes)
+
+    def _box_of_states(self, indices: np.ndarray) -> np.ndarray:
+        """Per state of ``indices``, the index (in :meth:`_boxes`) of a smallest uniform box
+        holding it, of equal volumes the highest (-1: none), as
+        :meth:`_paint_smallest_boxes` has it. For few states the boxes are searched (on
+        fig6_fine the errors check asks for 76 states, and painting the 16 M took 0.4 s
+        per controller); for many the grid is painted once."""
+        boxes = self._boxes()
+        # Along the longest axis a box reaches at most ``reach`` states: only the boxes
+        # whose lower corner lies that close below a state can hold it.
+        axis = int(np.argmax(self.shape))
+        reach = int((boxes[:, 1, axis] - boxes[:, 0, axis]).max(initial=0))
+        candidates = len(boxes) * (reach + 1) / self.shape[axis]
+        search_ns = indices.size * (_SEARCH_NS + _SEARCH_NS_PER_BOX * candidates)
+        if search_ns > _PAINT_NS_PER_STATE * math.prod(self.shape):
+            if self._box_of is None:
+                self._box_of = self._paint_smallest_boxes()
+            return self._box_of.flat[indices].astype(np.int64)
+        order = np.argsort(boxes[:, 0, axis], kind="stable")
+        lows = boxes[order, 0, axis]
+        volume = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1)
+        found = np.full(indices.size, -1, np.int64)
+        for i, point in enumerate(np.stack(np.unravel_index(indices, self.shape), axis=1)):
+            first = np.searchsorted(lows, point[axis] - reach, "left")
+            last = np.searchsorted(lows, point[axis], "right")
+            near = order[first:last]
+            holding = near[np.all((boxes[near, 0] <= point) & (point <= boxes[near, 1]), 1)]
+            if holding.size:
+                smallest = volume[holding] == volume[holding].min()
+                found[i] = holding[smallest].max()
+        return found
 
     def _paint_smallest_boxes(self) -> np.ndarray:
         """Per state, the index (in :meth:`_boxes`) of a smallest uniform box holding it,
@@ -492,6 +521,11 @@ class Refinement:
         for index in np.argsort(first):
             key = (int(unique[index, 0]), int(unique[index, 1]))
             mismatches[key] = mismatches.get(key, 0) + int(counts[index])
+
+
+#: What finding the smallest box of states costs here [ns] (``_box_of_states``): per state
+#: searched, per box looked at, and per grid state painted instead.
+_SEARCH_NS, _SEARCH_NS_PER_BOX, _PAINT_NS_PER_STATE = 20_000, 50, 25
 
 
 def _covered(shape, boxes: np.ndarray) -> np.ndarray:
