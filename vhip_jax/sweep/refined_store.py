@@ -29,6 +29,7 @@ from vhip_jax.sweep.result_layout import (
     SIMULATED,
 )
 from vhip_jax.sweep.store import ResultStore, closed_form_block, stored_closed_forms
+from vhip_jax.sweep.whole_chunks import write_whole_chunks
 
 #: Fields stored only at the integrated states.
 SPARSE_FIELDS = tuple(f.name for f in RESULT_FIELDS if f.name not in REQUIRED_FIELDS)
@@ -62,21 +63,19 @@ class RefinedStore(ResultStore):
 
     def write_closed_forms(self) -> None:
         """Every closed form, one HDF5 chunk of the file at a time (about ``LARGE_CHUNK``
-        states): each chunk is compressed once, none is read back to be completed, and the
-        states are the grid's axes broadcast, never a list (a 16 M-state grid in about
-        a second)."""
+        states), computed and compressed on every core (:func:`write_whole_chunks`): each
+        chunk is compressed once, none is read back to be completed, and the states are
+        the grid's axes broadcast, never a list (a 16 M-state grid in under a second)."""
         config = self.config
         grid, foot = config.grid, config.settings.foot
         self._ensure_space("writing the closed forms to", 16 * grid.size)
         with self._io("writing the closed forms to"):
             f = self._file
             group = f[CLOSED_FORM_GROUP]
-            datasets = {form.name: group[form.name] for form in stored_closed_forms(foot)}
-            # Every closed form is stored in chunks of the same shape.
-            for box in next(iter(datasets.values())).iter_chunks():
-                values = closed_form_block(grid, box, config.g, config.z_final, foot)
-                for name, dataset in datasets.items():
-                    dataset[box] = values[name]
+            write_whole_chunks(
+                {form.name: group[form.name] for form in stored_closed_forms(foot)},
+                lambda box: closed_form_block(grid, box, config.g, config.z_final, foot),
+            )
             f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
             f.flush()
 
@@ -146,10 +145,16 @@ class RefinedStore(ResultStore):
             summaries = {}
             for name, refinement in refinements.items():
                 outcome = refinement.final_outcome()
-                f[name]["outcome"][...] = outcome
-                f[name]["balanced"][...] = (outcome == Outcome.BALANCED).astype("u1")
                 integrated = refinement.outcome >= 0
-                f[name][SIMULATED][...] = integrated.astype("u1")
+                dense = {
+                    "outcome": outcome,
+                    "balanced": outcome == Outcome.BALANCED,
+                    SIMULATED: integrated,
+                }
+                write_whole_chunks(
+                    {field: f[name][field] for field in dense},
+                    lambda box, dense=dense: {field: a[box] for field, a in dense.items()},
+                )
                 f[PROGRESS_GROUP][name][...] = 1
                 summaries[name] = {
                     "refine_integrated": int(integrated.sum()),
