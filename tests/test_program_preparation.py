@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import vhip_jax
-from helpers import LANES
+from helpers import LANES, config_text
 from vhip_jax.solve import dispatch
+from vhip_jax.sweep.local_executor import prepare_sweeps
 
 STATE = np.array([[-0.3, 1.0, 1.1, 0.0]])  # inside (25): balances
 
@@ -70,6 +71,16 @@ def test_one_program_is_prepared_ahead_of_other_work(counted):
     result = dispatch.simulate_states(STATE, 9.8, 1.0, controller="clipped", lanes_per_device=LANES)
     assert result["outcome"][0] == vhip_jax.Outcome.BALANCED
     assert counted == {"clipped": 1}
+
+
+def test_the_programs_of_several_sweeps_are_prepared_once_each(counted):
+    """The paper prepares the programs of all its sweeps to compute at its start: a law
+    two sweeps share with the same settings is one program."""
+    first = vhip_jax.parse_config(config_text(["orbital_energy", "clipped"]))
+    second = vhip_jax.parse_config(config_text(["clipped"], g=3.71))  # g: a run-time number
+    pool = prepare_sweeps([first, second])
+    pool.shutdown(wait=True)
+    assert counted == {"orbital_energy": 1, "clipped": 1}
 
 
 def test_a_program_that_fails_ahead_raises_in_its_dispatch(monkeypatch):

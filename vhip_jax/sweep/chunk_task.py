@@ -136,20 +136,23 @@ def prepare_programs_of(
     prepare)."""
     from vhip_jax.solve.dispatch import prepare_programs
 
+    return prepare_programs(program_specs(config_text, names, num_devices), ahead=ahead)
+
+
+def program_specs(config_text: str, names, num_devices: int | None = None) -> list:
+    """The lane programs the controllers ``names`` of this sweep run, as
+    :func:`vhip_jax.solve.dispatch.prepare_programs` takes them."""
     config, controllers = _config(config_text)
-    return prepare_programs(
+    return [
         (
-            (
-                controllers[name],
-                config.allow_pulling,
-                config.settings,
-                config.lanes_per_device,
-                num_devices,
-            )
-            for name in names
-        ),
-        ahead=ahead,
-    )
+            controllers[name],
+            config.allow_pulling,
+            config.settings,
+            config.lanes_per_device,
+            num_devices,
+        )
+        for name in names
+    ]
 
 
 def chunks_per_dispatch(config_text: str, num_devices: int | None = None) -> int:

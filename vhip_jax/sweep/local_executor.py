@@ -3,7 +3,12 @@
 import itertools
 import time
 
-from vhip_jax.sweep.chunk_task import chunks_per_dispatch, prepare_programs_of, start_chunks
+from vhip_jax.sweep.chunk_task import (
+    chunks_per_dispatch,
+    prepare_programs_of,
+    program_specs,
+    start_chunks,
+)
 
 
 def _batches(tasks: list, size: int) -> list:
@@ -13,6 +18,22 @@ def _batches(tasks: list, size: int) -> list:
         group = list(group)
         batches += [group[i : i + size] for i in range(0, len(group), size)]
     return batches
+
+
+def prepare_sweeps(configs, num_devices: int | None = None):
+    """Start loading (or compiling) the lane programs of every controller of the sweeps
+    ``configs`` (:class:`~vhip_jax.sweep.config.SweepConfig`), in their order, in the
+    background threads of :func:`vhip_jax.solve.dispatch.prepare_programs`, and return
+    at once (the pool, or None): for a workflow that runs them one after the other
+    (``vhip-roa paper``), the next sweeps' programs compile while the first ones run and
+    their figures are drawn, on cores the sweeps leave idle."""
+    from vhip_jax.solve.dispatch import prepare_programs
+
+    specs = []
+    for config in configs:
+        names = [c.name for c in config.resolve_controllers()]
+        specs += program_specs(config.text, names, num_devices)
+    return prepare_programs(specs, ahead=True)
 
 
 class LocalExecutor:

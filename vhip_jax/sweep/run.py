@@ -190,15 +190,28 @@ def run_or_reuse(config: SweepConfig, path, *, progress: bool = True) -> SweepRu
     """Reuse ``path`` if it holds this very sweep (resuming it if unfinished), otherwise
     compute it anew: for commands that keep their sweeps as a cache (paper, report)."""
     path = Path(path)
-    damage = _damage(path)
-    same = stored_fingerprint(path) == config.fingerprint()
-    if same and damage is None and is_complete(path):
+    same, whole = _same_and_whole(config, path)
+    if same and whole:
         if _closed_forms_current(path):
             return SweepRun(path, "reused")  # the file is not even opened for writing
         run_sweep(config, path, force=True, progress=progress)
         return SweepRun(path, "computed", stale_closed_forms=True)
+    damage = _damage(path)
     run_sweep(config, path, resume=same, force=not same, progress=progress)
     return SweepRun(path, "resumed" if same else "computed", damage)
+
+
+def reusable(config: SweepConfig, path) -> bool:
+    """Whether :func:`run_or_reuse` would reuse ``path`` as it is for ``config``."""
+    same, whole = _same_and_whole(config, Path(path))
+    return same and whole and _closed_forms_current(Path(path))
+
+
+def _same_and_whole(config: SweepConfig, path: Path) -> tuple[bool, bool]:
+    """Whether ``path`` holds this sweep (its fingerprint), and whether it is undamaged
+    and complete."""
+    same = stored_fingerprint(path) == config.fingerprint()
+    return same, same and _damage(path) is None and is_complete(path)
 
 
 def _closed_forms_current(path: Path) -> bool:

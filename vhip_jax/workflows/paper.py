@@ -36,7 +36,8 @@ from vhip_jax.sweep.config import SweepConfig, load_config, parse_config
 from vhip_jax.sweep.config_writer import config_text
 from vhip_jax.sweep.shipped_configs import resolve_config
 from vhip_jax.sweep.result_reader import read_result_file
-from vhip_jax.sweep.run import run_or_reuse
+from vhip_jax.sweep.local_executor import prepare_sweeps
+from vhip_jax.sweep.run import reusable, run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
 FIG4_STATES = ((-0.3, 1.0, 0.8, 0.0),)
@@ -79,17 +80,28 @@ def reproduce_paper(
     data_dir = output_dir / "data"
     with writing_to(data_dir):
         data_dir.mkdir(parents=True, exist_ok=True)
-    results = {}
-    sweeps = (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
-    for name, config_path in sweeps:
-        results[name] = _sweep(name, config_path, data_dir, quiet)
-    digital_config = sampled_config(_config_file("fig6", fig6_config), digital_rate)
-    results["digital"] = _run(
-        "digital", digital_config, f"{fig6_config} at {digital_rate:g} Hz", data_dir, quiet
+    sweeps = {  # name: (config, where it comes from)
+        name: (load_config(_config_file(name, path)), path)
+        for name, path in (("fig6", fig6_config), ("fig5", fig5_config), ("limits", limits_config))
+    }
+    sweeps["digital"] = (
+        sampled_config(_config_file("fig6", fig6_config), digital_rate),
+        f"{fig6_config} at {digital_rate:g} Hz",
     )
-    feet = {}
-    for name, config_path, title in FOOT_CONFIGS:
-        feet[name] = (config_path, title, _sweep(name, config_path, data_dir, quiet))
+    for name, path, _ in FOOT_CONFIGS:
+        sweeps[name] = (load_config(_config_file(name, path)), path)
+    # The programs of the sweeps to compute compile in the background, in the sweeps'
+    # order, while the first ones run (a cold start is mostly XLA compiling).
+    prepare_sweeps(
+        config
+        for name, (config, _) in sweeps.items()
+        if not reusable(config, data_dir / f"{name}.h5")
+    )
+    done = {
+        name: _run(name, config, words, data_dir, quiet) for name, (config, words) in sweeps.items()
+    }
+    results = {name: done[name] for name in ("fig6", "fig5", "limits", "digital")}
+    feet = {name: (config_path, title, done[name]) for name, config_path, title in FOOT_CONFIGS}
     _say("[paper] figures", quiet)
     plot_result(read_result_file(results["fig6"]), "fig6", output_dir / "fig6.png")
     plot_result(read_result_file(results["fig5"]), "fig5", output_dir / "fig5.png")
@@ -172,14 +184,9 @@ def reproduce_paper(
     return claims_path
 
 
-def _sweep(name: str, config_path, data_dir: Path, quiet: bool) -> Path:
-    """Sweep ``name`` of ``config_path`` into ``data_dir/name.h5``, saying whether it was
-    reused, resumed or computed."""
-    return _run(name, load_config(_config_file(name, config_path)), config_path, data_dir, quiet)
-
-
 def _run(name: str, config: SweepConfig, words, data_dir: Path, quiet: bool) -> Path:
-    """Sweep ``config`` (``words``: where it comes from) into ``data_dir/name.h5``."""
+    """Sweep ``config`` (``words``: where it comes from) into ``data_dir/name.h5``, saying
+    whether it was reused, resumed or computed."""
     done = run_or_reuse(config, data_dir / f"{name}.h5", progress=not quiet)
     _say(f"[paper] sweep {words}: {done.describe()} in {done.path}", quiet)
     return done.path
