@@ -49,7 +49,8 @@ from vhip_jax.sweep.fingerprint_changes import (
 )
 from vhip_jax.sweep.settings_table import BY_PATH
 from vhip_jax.sweep.result_reader import read_result_file
-from vhip_jax.sweep.run import run_or_reuse
+from vhip_jax.sweep.local_executor import prepare_sweeps
+from vhip_jax.sweep.run import reusable, run_or_reuse
 
 #: Rays of the bisection [m], as in the claims (both sides of the foot).
 SLOPE_RAYS_X0 = (-0.4, -0.2, 0.2, 0.4)
@@ -176,9 +177,27 @@ class Member:
         return "nothing but the source" if self.fingerprinted else "nothing found (no fingerprint)"
 
 
+def _target(source: Path, output_dir: Path) -> Path:
+    """Where the sweep of the config ``source`` is kept."""
+    return output_dir / "data" / f"{source.stem}.h5"
+
+
+def _prepare_members(sources, output_dir: Path) -> None:
+    """Start compiling, in the background and in the family's order, the lane programs of
+    every member to sweep (not reused): the later members' compiles use the cores the
+    first members leave idle."""
+    configs = []
+    for source in sources:
+        if source.suffix == ".toml" and source.exists():
+            config = load_config(source)
+            if not reusable(config, _target(source, output_dir)):
+                configs.append(config)
+    prepare_sweeps(configs)
+
+
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
     if source.suffix == ".toml":
-        target = output_dir / "data" / f"{source.stem}.h5"
+        target = _target(source, output_dir)
         with writing_to(target.parent):
             target.parent.mkdir(parents=True, exist_ok=True)
         done = run_or_reuse(load_config(source), target, progress=not quiet)
@@ -541,6 +560,7 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
     names = [s.stem for s in sources]
     if len(set(names)) != len(names):
         raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
+    _prepare_members(sources, output_dir)
     results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
     reference = results[0]
     members = [
