@@ -19,7 +19,7 @@ in the functions named beside it (wrapped here, nothing else changes):
   file's creation).
 
 It prints each phase's seconds and share, the integrated states and their rate per
-round, and, for reference, the wall time of a warm ``vhip-roa sweep`` in a new process
+executor call (one per controller and round), and, for reference, the wall time of a warm ``vhip-roa sweep`` in a new process
 (its import and the executables' loading included)::
 
     python -m experiments sweep-phases [CONFIG ...] [--json PATH]
@@ -86,7 +86,8 @@ class PhaseClock:
 
 def timed_executor_run(clock: PhaseClock, run):
     """``LocalExecutor.run`` whose waits for chunks are charged to ``integration``, with
-    the states and seconds of each call (one call per round) kept."""
+    the states and seconds of each call (one per controller and round: the rounds of
+    the controllers are pipelined, so a call's seconds are its waits) kept."""
 
     @functools.wraps(run)
     def wrapped(self, config_text, tasks):
@@ -170,11 +171,12 @@ def print_profile(report: dict) -> None:
     for name, seconds in sorted(report["phases_s"].items(), key=lambda kv: -kv[1]):
         print(f"    {name:22s} {seconds:7.2f} s  {seconds / total:6.1%}")
     integrated = sum(r["states"] for r in report["rounds"])
-    print(f"  integrated {integrated:,} states in {len(report['rounds'])} rounds:")
+    calls = len(report["rounds"])
+    print(f"  integrated {integrated:,} states in {calls} calls (a controller's round each):")
     for number, row in enumerate(report["rounds"]):
         rate = row["states"] / row["seconds"] if row["seconds"] else float("nan")
         print(
-            f"    round {number:2d}: {row['states']:9,} states {row['seconds']:6.2f} s "
+            f"    call {number:2d}: {row['states']:9,} states {row['seconds']:6.2f} s waited "
             f"{rate:10,.0f} states/s"
         )
     print(f"  vhip-roa sweep, warm, new process: {report['cli_warm_wall_s']:.2f} s")

@@ -82,7 +82,10 @@ class LocalExecutor:
         return start_chunks(config_text, batch[0][0], chunks, self.num_devices)
 
     def _results(self, config_text, batches, first, preparing):
-        previous, resumed = None, None
+        # The first batch is charged from when its results are first asked for: a caller
+        # that starts a run and does other work before it waits (a refined sweep writing
+        # another controller's round) does not charge that work to these chunks.
+        previous, resumed = None, time.perf_counter()
         try:
             for i, batch in enumerate([*batches, None]):
                 if i == 0:

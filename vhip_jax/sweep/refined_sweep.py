@@ -66,7 +66,13 @@ def refine_checks(store, controller) -> RefineChecks:
 def run_refined(store, executor, progress: bool) -> bool:
     """The rounds of every controller, into ``store`` (a
     :class:`~vhip_jax.sweep.refined_store.RefinedStore` whose :meth:`prepare` ran); returns
-    whether the file is complete."""
+    whether the file is complete.
+
+    The controllers' rounds are pipelined: as soon as one controller's round is written
+    and its next round chosen, that round goes to the devices, which then integrate it
+    while the next controllers' rounds are written and refined in Python (on fig6_fine
+    the painting and the writes are as long as the integration). The file is written in
+    the same order as without: round by round, the controllers in their order."""
     config = store.config
     shape, chunk_size = config.grid.shape, config.chunk_size
     seed = audit_seed(store.fingerprint)
@@ -78,52 +84,65 @@ def run_refined(store, executor, progress: bool) -> bool:
             c.name: Refinement(shape, config.refine, seed, refine_checks(store, c))
             for c in store.controllers
         }
-        wanted = {name: r.first_round() for name, r in refinements.items()}
+
+        def started(round_number: int, name: str, indices) -> _LawRound | None:
+            if not indices.size:
+                return None
+            phase = refinements[name].phase
+            return _LawRound(store, executor, round_number, name, phase, indices, chunk_size)
+
+        rounds = {name: started(0, name, r.first_round()) for name, r in refinements.items()}
         round_number = 0
-        while any(indices.size for indices in wanted.values()):
-            phases = {name: refinements[name].phase for name in store.names}
-            bar.start_round(round_number, phases, sum(i.size for i in wanted.values()))
-            results, seconds = _run_round(store, executor, round_number, wanted, chunk_size, bar)
-            for name, refinement in refinements.items():
-                indices = wanted[name]
-                if not indices.size:
-                    continue
-                count = -(-indices.size // chunk_size)
-                parts = [results[(name, part)] for part in range(count)]
-                arrays = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-                store.write_round(
-                    name, round_number, phases[name], indices, arrays, seconds.get(name, 0.0)
-                )
+        while any(rounds.values()):
+            running = {name: law for name, law in rounds.items() if law is not None}
+            phases = {name: law.phase for name, law in running.items()}
+            bar.start_round(round_number, phases, sum(law.indices.size for law in running.values()))
+            rounds = {}
+            for name, law in running.items():
+                arrays, seconds = law.collect(bar)
+                store.write_round(name, round_number, law.phase, law.indices, arrays, seconds)
+                refinement = refinements[name]
                 audits_before = len(refinement.audits)
-                wanted[name] = refinement.next_round(arrays["outcome"])
-                if phases[name] == "audit":
+                indices = refinement.next_round(arrays["outcome"])
+                if law.phase == "audit":
                     last = refinement.audits[audits_before - 1]
                     store.write_audit(name, audits_before - 1, last["sample"], last["mismatches"])
+                rounds[name] = started(round_number + 1, name, indices)
             round_number += 1
         return store.finish_refined(refinements)
 
 
-def _run_round(store, executor, round_number, wanted, chunk_size, bar):
-    """Every chunk of one round: from the journal where it holds them, else computed (and
-    journaled). Returns the arrays by ``(controller, part)`` and the seconds per
-    controller."""
-    results, seconds, tasks = {}, {}, []
-    for name, indices in wanted.items():
-        for chunk in round_chunks(round_number, indices, chunk_size):
-            journaled = store.journaled_chunk(name, chunk)
-            if journaled is None:
+class _LawRound:
+    """One controller's round, its chunks started at once: from the journal where it
+    holds them, else on the executor (and journaled as they are collected)."""
+
+    def __init__(self, store, executor, round_number, name, phase, indices, chunk_size):
+        self.store, self.name, self.phase, self.indices = store, name, phase, indices
+        self.chunks = round_chunks(round_number, indices, chunk_size)
+        self.journaled, tasks = {}, []
+        for chunk in self.chunks:
+            found = store.journaled_chunk(name, chunk)
+            if found is None:
                 tasks.append((name, chunk))
-                continue
-            results[(name, chunk.part)], spent = journaled
-            seconds[name] = seconds.get(name, 0.0) + spent
+            else:
+                self.journaled[chunk.part] = found
+        self.computed = executor.run(store.config.text, tasks) if tasks else iter(())
+
+    def collect(self, bar) -> tuple[dict, float]:
+        """Wait for every chunk (journaling the computed ones): the round's arrays in its
+        indices' order, and its seconds."""
+        results, seconds = {}, 0.0
+        for part, (arrays, spent) in self.journaled.items():
+            results[part] = arrays
+            seconds += spent
+            bar.done(self.name, len(arrays["outcome"]))
+        for name, chunk, arrays, spent in self.computed:
+            self.store.journal_chunk(name, chunk, arrays, spent)
+            results[chunk.part] = arrays
+            seconds += spent
             bar.done(name, len(chunk.indices))
-    if tasks:
-        for name, chunk, arrays, spent in executor.run(store.config.text, tasks):
-            store.journal_chunk(name, chunk, arrays, spent)
-            results[(name, chunk.part)] = arrays
-            seconds[name] = seconds.get(name, 0.0) + spent
-            bar.done(name, len(chunk.indices))
-    return results, seconds
+        parts = [results[chunk.part] for chunk in self.chunks]
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}, seconds
 
 
 class _RoundBar:
