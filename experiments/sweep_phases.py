@@ -19,8 +19,8 @@ in the functions named beside it (wrapped here, nothing else changes):
   file's creation).
 
 It prints each phase's seconds and share, the integrated states and their rate per
-executor call (one per controller and round), and, for reference, the wall time of a warm ``vhip-roa sweep`` in a new process
-(its import and the executables' loading included)::
+executor call (one per controller and round), and, for reference, the wall time of a warm
+``vhip-roa sweep`` in a new process (its import and the executables' loading included)::
 
     python -m experiments sweep-phases [CONFIG ...] [--json PATH]
 """
