@@ -220,7 +220,9 @@ def describe(result) -> str:
         if data.seconds and result.complete:
             rate = f", {result.grid.size / data.seconds:,.0f} states/s (compile included)"
             if data.refined:
-                rate += f", {data.integrated / data.seconds:,.0f} integrated states/s"
+                # The controllers' rounds overlap: the seconds are the sweep's waits.
+                per_second = data.integrated / data.seconds
+                rate += f", {per_second:,.0f} integrated states per second waited for"
         source = f" (plug-in {data.reference})" if data.reference != name else ""
         lines.append(f"{name}{source}: {_progress_of(result, data)}{rate}")
         if data.refined and result.complete:
