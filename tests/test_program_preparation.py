@@ -11,7 +11,7 @@ import pytest
 import vhip_jax
 from helpers import LANES, config_text
 from vhip_jax.solve import dispatch
-from vhip_jax.sweep.local_executor import prepare_sweeps
+from vhip_jax.sweep.local_executor import LocalExecutor, prepare_sweeps
 
 STATE = np.array([[-0.3, 1.0, 1.1, 0.0]])  # inside (25): balances
 
@@ -81,6 +81,18 @@ def test_the_programs_of_several_sweeps_are_prepared_once_each(counted):
     pool = prepare_sweeps([first, second])
     pool.shutdown(wait=True)
     assert counted == {"orbital_energy": 1, "clipped": 1}
+
+
+def test_programs_prepared_for_a_sweep_that_stops_early_are_dropped(monkeypatch, counted):
+    """A refined sweep interrupted before its first round (or resumed from a journal that
+    holds every chunk) releases what its executor prepared: the programs not started are
+    not compiled (Python would wait for them at exit)."""
+    monkeypatch.setenv("VHIP_JAX_COMPILE_THREADS", "1")
+    executor = LocalExecutor()
+    executor.prepare(config_text(["orbital_energy", "clipped"]), ["orbital_energy", "clipped"])
+    executor.release()
+    time.sleep(0.8)  # the first, under way, finishes; the second never starts
+    assert counted == {"orbital_energy": 1}
 
 
 def test_a_program_that_fails_ahead_raises_in_its_dispatch(monkeypatch):

@@ -19,8 +19,11 @@ def _values(rng):
 
 def _create(f, values, **filters):
     dtypes = {"offset": "f8", "outcome": "i1", "region": "u1"}
+    fills = {"offset": np.nan, "outcome": -1, "region": 0}  # as a result file's
     return {
-        name: f.create_dataset(name, SHAPE, dtypes[name], chunks=CHUNKS, **filters)
+        name: f.create_dataset(
+            name, SHAPE, dtypes[name], chunks=CHUNKS, fillvalue=fills[name], **filters
+        )
         for name in values
     }
 

@@ -220,9 +220,10 @@ def describe(result) -> str:
         if data.seconds and result.complete:
             rate = f", {result.grid.size / data.seconds:,.0f} states/s (compile included)"
             if data.refined:
-                # The controllers' rounds overlap: the seconds are the sweep's waits.
+                # The controllers' rounds overlap: each is timed from its start to its
+                # results, so the rate is a lower bound.
                 per_second = data.integrated / data.seconds
-                rate += f", {per_second:,.0f} integrated states per second waited for"
+                rate += f", at least {per_second:,.0f} integrated states/s"
         source = f" (plug-in {data.reference})" if data.reference != name else ""
         lines.append(f"{name}{source}: {_progress_of(result, data)}{rate}")
         if data.refined and result.complete:

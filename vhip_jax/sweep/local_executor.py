@@ -63,6 +63,13 @@ class LocalExecutor:
         if pool is not None:
             self._ahead.append(pool)
 
+    def release(self) -> None:
+        """Drop the programs :meth:`prepare` started that no run has taken over and that
+        have not started compiling (at exit Python waits for queued work)."""
+        for pool in self._ahead:
+            pool.shutdown(wait=False, cancel_futures=True)
+        self._ahead = []
+
     def run(self, config_text: str, tasks):
         """An iterator of ``(controller, chunk, arrays, seconds)`` for each
         ``(controller, chunk)``; the first chunks are started before this returns."""
@@ -82,10 +89,7 @@ class LocalExecutor:
         return start_chunks(config_text, batch[0][0], chunks, self.num_devices)
 
     def _results(self, config_text, batches, first, preparing):
-        # The first batch is charged from when its results are first asked for: a caller
-        # that starts a run and does other work before it waits (a refined sweep writing
-        # another controller's round) does not charge that work to these chunks.
-        previous, resumed = None, time.perf_counter()
+        previous, resumed = None, None
         try:
             for i, batch in enumerate([*batches, None]):
                 if i == 0:

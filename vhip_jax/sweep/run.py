@@ -33,7 +33,12 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
     if config.refine is not None:
         store.prepare(force=force, resume=resume)
         _prepare_programs(executor, config, store.names)  # loaded while the closed forms are
-        return run_refined(store, executor, progress)
+        try:
+            return run_refined(store, executor, progress)
+        finally:
+            release = getattr(executor, "release", None)
+            if release is not None:
+                release()
     grid, chunk_size = config.grid, config.chunk_size
     results = None
     if store.prepare(force=force, resume=resume):

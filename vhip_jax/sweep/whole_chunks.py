@@ -16,8 +16,11 @@ import zlib
 import h5py
 import numpy as np
 
-#: Chunks computed or compressed at once per worker (bounds the memory held).
+#: Chunks submitted per worker before the oldest is written: a worker computes one chunk
+#: at a time, and the finished ones wait compressed (this bounds the memory held).
 IN_FLIGHT_PER_WORKER = 2
+#: The most worker threads (each holds the intermediates of one ~1 M-state chunk).
+MAX_WORKERS = 8
 
 
 def _deflated_shuffle(dataset) -> int | None:
@@ -29,13 +32,22 @@ def _deflated_shuffle(dataset) -> int | None:
     return int(dataset.compression_opts)
 
 
-def _stored_chunk(values: np.ndarray, dataset_chunk: tuple, dtype, level: int) -> bytes:
-    """A chunk as HDF5 stores it: the full chunk shape (an edge chunk padded), its bytes
-    shuffled by significance, deflated at ``level``."""
-    full = np.zeros(dataset_chunk, dtype)
+def _stored_chunk(values: np.ndarray, dataset_chunk: tuple, dtype, fill, level: int) -> bytes:
+    """A chunk as HDF5 stores it: the full chunk shape (an edge chunk padded with the
+    dataset's fill value, as HDF5 pads it), its bytes shuffled by significance, deflated at
+    ``level``."""
+    full = np.full(dataset_chunk, fill, dtype)
     full[tuple(slice(0, n) for n in values.shape)] = values
     raw = full.view(np.uint8).reshape(-1, full.itemsize).T if full.itemsize > 1 else full
     return zlib.compress(np.ascontiguousarray(raw).tobytes(), level)
+
+
+def _usable_cores() -> int:
+    """The cores this process may run on (its affinity where the system says, as under a
+    batch scheduler), else the machine's."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def write_whole_chunks(datasets: dict, values_of, workers: int | None = None) -> None:
@@ -46,11 +58,13 @@ def write_whole_chunks(datasets: dict, values_of, workers: int | None = None) ->
         datasets: the h5py datasets by name.
         values_of: ``values_of(box) -> {name: array}``, ``box`` a slice per axis (a chunk
             of the datasets, clipped to their shape), each array of the box's shape.
-        workers: threads (default: one per core).
+        workers: threads (default: one per core this process may use, at most
+            ``MAX_WORKERS``).
     """
     first = next(iter(datasets.values()))
     levels = {name: _deflated_shuffle(dataset) for name, dataset in datasets.items()}
-    workers = workers or os.cpu_count() or 1
+    fills = {name: dataset.fillvalue for name, dataset in datasets.items()}
+    workers = workers or min(_usable_cores(), MAX_WORKERS)
 
     def stored(box):
         values = values_of(box)
@@ -60,7 +74,9 @@ def write_whole_chunks(datasets: dict, values_of, workers: int | None = None) ->
             if levels[name] is None:
                 chunks[name] = array
             else:
-                chunks[name] = _stored_chunk(array, dataset.chunks, dataset.dtype, levels[name])
+                chunks[name] = _stored_chunk(
+                    array, dataset.chunks, dataset.dtype, fills[name], levels[name]
+                )
         return box, chunks
 
     def write(box, chunks):

@@ -92,14 +92,19 @@ def reproduce_paper(
         sweeps[name] = (load_config(_config_file(name, path)), path)
     # The programs of the sweeps to compute compile in the background, in the sweeps'
     # order, while the first ones run (a cold start is mostly XLA compiling).
-    prepare_sweeps(
+    preparing = prepare_sweeps(
         config
         for name, (config, _) in sweeps.items()
         if not reusable(config, data_dir / f"{name}.h5")
     )
-    done = {
-        name: _run(name, config, words, data_dir, quiet) for name, (config, words) in sweeps.items()
-    }
+    try:
+        done = {
+            name: _run(name, config, words, data_dir, quiet)
+            for name, (config, words) in sweeps.items()
+        }
+    finally:
+        if preparing is not None:  # interrupted: the compiles not started are dropped
+            preparing.shutdown(wait=False, cancel_futures=True)
     results = {name: done[name] for name in ("fig6", "fig5", "limits", "digital")}
     feet = {name: (config_path, title, done[name]) for name, config_path, title in FOOT_CONFIGS}
     _say("[paper] figures", quiet)

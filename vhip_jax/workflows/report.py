@@ -182,17 +182,17 @@ def _target(source: Path, output_dir: Path) -> Path:
     return output_dir / "data" / f"{source.stem}.h5"
 
 
-def _prepare_members(sources, output_dir: Path) -> None:
+def _prepare_members(sources, output_dir: Path):
     """Start compiling, in the background and in the family's order, the lane programs of
     every member to sweep (not reused): the later members' compiles use the cores the
-    first members leave idle."""
+    first members leave idle. Returns the threads' pool (None: nothing to prepare)."""
     configs = []
     for source in sources:
         if source.suffix == ".toml" and source.exists():
             config = load_config(source)
             if not reusable(config, _target(source, output_dir)):
                 configs.append(config)
-    prepare_sweeps(configs)
+    return prepare_sweeps(configs)
 
 
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
@@ -560,8 +560,12 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
     names = [s.stem for s in sources]
     if len(set(names)) != len(names):
         raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
-    _prepare_members(sources, output_dir)
-    results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
+    preparing = _prepare_members(sources, output_dir)
+    try:
+        results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
+    finally:
+        if preparing is not None:  # interrupted: the compiles not started are dropped
+            preparing.shutdown(wait=False, cancel_futures=True)
     reference = results[0]
     members = [
         Member.against(name, result, reference, compare_result(result), str(source))
