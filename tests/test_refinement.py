@@ -250,6 +250,25 @@ def test_an_error_found_is_followed_along_its_feature_to_its_ends():
     assert (unfollowed.final_outcome() != truth).sum() > missed // 2
 
 
+def test_each_outcome_s_boxes_cover_the_states_they_hold():
+    """The packed difference arrays of _fill give, per outcome, the states its closed boxes
+    hold (boxes sharing faces and corners, more outcomes than one packed word holds)."""
+    rng = np.random.default_rng(5)
+    for shape in [(40, 1, 33, 1), (9, 7, 11, 5), (1, 1, 12, 1)]:
+        lows = rng.integers(0, np.array(shape), (300, 4))
+        highs = np.minimum(lows + rng.integers(0, 4, (300, 4)), np.array(shape) - 1)
+        boxes = np.stack([lows, highs], axis=1)
+        outcomes = rng.integers(0, 9, 300).astype(np.int8)
+        values = np.unique(outcomes)
+        coverage = refinement_module._covered_by_value(shape, boxes, outcomes, values)
+        for value in values:
+            holders = np.zeros(shape, int)
+            for lo, hi in boxes[outcomes == value]:
+                holders[tuple(slice(a, b + 1) for a, b in zip(lo, hi))] += 1
+            assert holders.max() <= 16  # as for a refinement's boxes: at most 2^d per state
+            np.testing.assert_array_equal(coverage[value], holders > 0)
+
+
 def _painted_one_by_one(refinement) -> np.ndarray:
     """The smallest box of each state as its definition reads: every uniform box painted
     over the grid, the largest first (stable), the last painter of a state winning."""

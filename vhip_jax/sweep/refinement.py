@@ -348,9 +348,10 @@ class Refinement:
         first = np.full(self.shape, UNKNOWN, np.int8)
         claims = {}  # per key, the states boxes of it hold
         values = np.unique(outcomes)
+        coverage = _covered_by_value(self.shape, boxes, outcomes, values)
         # In "balance" mode the smallest failure code wins a face: painted last.
         for value in values[::-1] if self._by_balance else values:
-            covered = _covered(self.shape, boxes[outcomes == value])
+            covered = coverage[value]
             first[covered] = value
             key = int(self._key(value))
             claims[key] = claims[key] | covered if key in claims else covered
@@ -528,23 +529,42 @@ class Refinement:
 _SEARCH_NS, _SEARCH_NS_PER_BOX, _PAINT_NS_PER_STATE = 20_000, 50, 25
 
 
-def _covered(shape, boxes: np.ndarray) -> np.ndarray:
-    """Mask of the states that at least one of the closed ``boxes`` holds."""
-    if not boxes.shape[0]:
-        return np.zeros(shape, bool)
-    wide = [n > 1 for n in shape]  # a box spans the single point of the other axes
-    # Counts stay small (a state is in at most 2^d boxes of one round): int8 is enough.
-    counts = np.zeros(tuple(n + 1 if w else n for n, w in zip(shape, wide)), np.int8)
-    lo, hi = boxes[:, 0], boxes[:, 1] + np.array(wide, np.int64)
-    for upper in itertools.product((False, True), repeat=sum(wide)):
-        choice = np.zeros(len(shape), bool)
-        choice[np.flatnonzero(wide)] = upper
-        corner = np.where(choice, hi, lo)
-        np.add.at(counts, tuple(corner.T), -1 if sum(upper) % 2 else 1)
+#: Box counts packed per int32 word by :func:`_covered_by_value`: a state is in at most
+#: ``2^d <= 16`` boxes of one value, so 5 bits hold a count, and 6 counts fit below the sign.
+_COUNT_BITS, _COUNTS_PER_WORD = 5, 6
+
+
+def _covered_by_value(shape, boxes: np.ndarray, outcomes: np.ndarray, values) -> dict:
+    """Per value of ``values``, the mask of the states that at least one of the closed
+    ``boxes`` of that outcome holds: counted per state with an n-dimensional difference array (a +-1
+    at the corners, then a cumulative sum per axis), the arrays of up to
+    ``_COUNTS_PER_WORD`` values packed into one int32 array so that one set of cumulative
+    sums serves them all (exact: each packed count ends between 0 and 16, whatever the
+    partial sums' signs on the way)."""
+    wide = [n > 1 for n in shape]
     wide_axes = np.flatnonzero(wide)
-    for axis in wide_axes:
-        _cumulative_sum(counts, axis, last=axis == wide_axes[-1])
-    return counts[tuple(slice(0, n) for n in shape)] > 0
+    padded = tuple(n + 1 if w else n for n, w in zip(shape, wide))
+    coverage = {}
+    values = list(values)
+    for start in range(0, len(values), _COUNTS_PER_WORD):
+        group = values[start : start + _COUNTS_PER_WORD]
+        counts = np.zeros(padded, np.int32)
+        for k, value in enumerate(group):
+            chosen = boxes[outcomes == value]
+            lo, hi = chosen[:, 0], chosen[:, 1] + np.array(wide, np.int64)
+            for upper in itertools.product((False, True), repeat=sum(wide)):
+                choice = np.zeros(len(shape), bool)
+                choice[wide_axes] = upper
+                corner = np.where(choice, hi, lo)
+                sign = -1 if sum(upper) % 2 else 1
+                np.add.at(counts, tuple(corner.T), np.int32(sign << (_COUNT_BITS * k)))
+        for axis in wide_axes:
+            _cumulative_sum(counts, axis, last=axis == wide_axes[-1])
+        inside = counts[tuple(slice(0, n) for n in shape)]
+        for k, value in enumerate(group):
+            field = np.int32(((1 << _COUNT_BITS) - 1) << (_COUNT_BITS * k))
+            coverage[value] = (inside & field) != 0
+    return coverage
 
 
 def _paint_highest(highest: np.ndarray, lows: np.ndarray, shape, values: np.ndarray) -> None:
