@@ -1,5 +1,6 @@
 """Running chunk tasks in this process, on every local JAX device."""
 
+import contextlib
 import itertools
 import time
 
@@ -36,6 +37,25 @@ def prepare_sweeps(configs, num_devices: int | None = None):
     return prepare_programs(specs, ahead=True)
 
 
+@contextlib.contextmanager
+def sweeps_prepared(configs, num_devices: int | None = None):
+    """:func:`prepare_sweeps` for the ``with`` block that runs the sweeps: what has not
+    started compiling when the block ends (interrupted, failed) is dropped."""
+    pool = prepare_sweeps(configs, num_devices)
+    try:
+        yield
+    finally:
+        drop_unstarted(pool)
+
+
+def drop_unstarted(pool) -> None:
+    """Drop what a pool of :func:`vhip_jax.solve.dispatch.prepare_programs` (or None) has not
+    started: Python would wait for it at exit (a compile under way finishes: XLA's cannot
+    be stopped)."""
+    if pool is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 class LocalExecutor:
     """Runs chunk tasks in this process, on all local JAX devices, one dispatch ahead:
     the next chunks are already on the devices while the caller writes the last ones.
@@ -67,7 +87,7 @@ class LocalExecutor:
         """Drop the programs :meth:`prepare` started that no run has taken over and that
         have not started compiling (at exit Python waits for queued work)."""
         for pool in self._ahead:
-            pool.shutdown(wait=False, cancel_futures=True)
+            drop_unstarted(pool)
         self._ahead = []
 
     def run(self, config_text: str, tasks):
@@ -79,8 +99,8 @@ class LocalExecutor:
         )
         # The controllers' programs compile two at a time while the first chunks wait.
         names = list(dict.fromkeys(name for name, _ in tasks))
-        preparing = [prepare_programs_of(config_text, names, self.num_devices)]
-        preparing, self._ahead = [*self._ahead, *preparing], []
+        preparing = [*self._ahead, prepare_programs_of(config_text, names, self.num_devices)]
+        self._ahead = []
         first = self._start(config_text, batches[0]) if batches else None
         return self._results(config_text, batches, first, preparing)
 
@@ -103,11 +123,8 @@ class LocalExecutor:
                     resumed = time.perf_counter()
                 previous = None if batch is None else (batch, pending)
         finally:
-            for pool in preparing:
-                # Interrupted: the programs not started yet are not compiled (one under way
-                # finishes: XLA's compile cannot be stopped).
-                if pool is not None:
-                    pool.shutdown(wait=False, cancel_futures=True)
+            for pool in preparing:  # interrupted: the programs not started are not compiled
+                drop_unstarted(pool)
 
     @staticmethod
     def _finished(batch, pendings, resumed, pending_next):

@@ -32,13 +32,8 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
     config = store.config
     if config.refine is not None:
         store.prepare(force=force, resume=resume)
-        _prepare_programs(executor, config, store.names)  # loaded while the closed forms are
-        try:
+        with _programs_prepared(executor, config, store.names):  # load during the closed forms
             return run_refined(store, executor, progress)
-        finally:
-            release = getattr(executor, "release", None)
-            if release is not None:
-                release()
     grid, chunk_size = config.grid, config.chunk_size
     results = None
     if store.prepare(force=force, resume=resume):
@@ -61,11 +56,19 @@ def _run(store: ResultStore, executor, force, resume, progress) -> bool:
         return store.finish()
 
 
-def _prepare_programs(executor, config, names) -> None:
-    """Let an executor that can (:meth:`LocalExecutor.prepare`) start loading its programs."""
+@contextlib.contextmanager
+def _programs_prepared(executor, config, names):
+    """Let an executor that can (:meth:`LocalExecutor.prepare`) start loading its programs
+    for the block, and drop what no run took over when it ends."""
     prepare = getattr(executor, "prepare", None)
     if prepare is not None:
         prepare(config.text, names)
+    try:
+        yield
+    finally:
+        release = getattr(executor, "release", None)
+        if release is not None:
+            release()
 
 
 def run_sweep(

@@ -36,7 +36,7 @@ from vhip_jax.sweep.config import SweepConfig, load_config, parse_config
 from vhip_jax.sweep.config_writer import config_text
 from vhip_jax.sweep.shipped_configs import resolve_config
 from vhip_jax.sweep.result_reader import read_result_file
-from vhip_jax.sweep.local_executor import prepare_sweeps
+from vhip_jax.sweep.local_executor import sweeps_prepared
 from vhip_jax.sweep.run import reusable, run_or_reuse
 
 FIG3_STATES = ((-0.3, 1.0, 1.0, 0.0), (-0.3, 1.0, 0.9, 0.0), (-0.3, 1.0, 0.8, 0.0))
@@ -92,19 +92,12 @@ def reproduce_paper(
         sweeps[name] = (load_config(_config_file(name, path)), path)
     # The programs of the sweeps to compute compile in the background, in the sweeps'
     # order, while the first ones run (a cold start is mostly XLA compiling).
-    preparing = prepare_sweeps(
-        config
-        for name, (config, _) in sweeps.items()
-        if not reusable(config, data_dir / f"{name}.h5")
-    )
-    try:
+    to_compute = [c for name, (c, _) in sweeps.items() if not reusable(c, data_dir / f"{name}.h5")]
+    with sweeps_prepared(to_compute):
         done = {
             name: _run(name, config, words, data_dir, quiet)
             for name, (config, words) in sweeps.items()
         }
-    finally:
-        if preparing is not None:  # interrupted: the compiles not started are dropped
-            preparing.shutdown(wait=False, cancel_futures=True)
     results = {name: done[name] for name in ("fig6", "fig5", "limits", "digital")}
     feet = {name: (config_path, title, done[name]) for name, config_path, title in FOOT_CONFIGS}
     _say("[paper] figures", quiet)

@@ -49,7 +49,7 @@ from vhip_jax.sweep.fingerprint_changes import (
 )
 from vhip_jax.sweep.settings_table import BY_PATH
 from vhip_jax.sweep.result_reader import read_result_file
-from vhip_jax.sweep.local_executor import prepare_sweeps
+from vhip_jax.sweep.local_executor import sweeps_prepared
 from vhip_jax.sweep.run import reusable, run_or_reuse
 
 #: Rays of the bisection [m], as in the claims (both sides of the foot).
@@ -182,17 +182,15 @@ def _target(source: Path, output_dir: Path) -> Path:
     return output_dir / "data" / f"{source.stem}.h5"
 
 
-def _prepare_members(sources, output_dir: Path):
-    """Start compiling, in the background and in the family's order, the lane programs of
-    every member to sweep (not reused): the later members' compiles use the cores the
-    first members leave idle. Returns the threads' pool (None: nothing to prepare)."""
+def _members_to_sweep(sources, output_dir: Path) -> list:
+    """The configs of the members to sweep (not reused), in the family's order."""
     configs = []
     for source in sources:
         if source.suffix == ".toml" and source.exists():
             config = load_config(source)
             if not reusable(config, _target(source, output_dir)):
                 configs.append(config)
-    return prepare_sweeps(configs)
+    return configs
 
 
 def _result_path(source: Path, output_dir: Path, quiet: bool) -> Path:
@@ -560,12 +558,10 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
     names = [s.stem for s in sources]
     if len(set(names)) != len(names):
         raise UsageError(f"two sources share a name ({', '.join(names)}): rename one")
-    preparing = _prepare_members(sources, output_dir)
-    try:
+    # The members' programs compile in the background, in the family's order: the later
+    # members' compiles use the cores the first members leave idle.
+    with sweeps_prepared(_members_to_sweep(sources, output_dir)):
         results = [read_result_file(_result_path(s, output_dir, quiet)) for s in sources]
-    finally:
-        if preparing is not None:  # interrupted: the compiles not started are dropped
-            preparing.shutdown(wait=False, cancel_futures=True)
     reference = results[0]
     members = [
         Member.against(name, result, reference, compare_result(result), str(source))
