@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 
 import jax
 import jax.numpy as jnp
@@ -54,6 +55,27 @@ def test_an_unreadable_entry_is_compiled_anew_and_replaced(cache_dir):
     compiled = load_or_compile(_program(), ARGUMENTS, "entry.pkl")
     np.testing.assert_allclose(np.asarray(compiled(jnp.zeros(8), 3.0)), np.ones(8))
     assert (cache_dir / "entry.pkl").read_bytes() != b"not an executable"
+
+
+def test_a_cache_hit_in_another_thread_does_not_keep_a_fresh_compile_from_being_stored(
+    cache_dir,
+):
+    """Programs compile side by side (``dispatch.prepare_programs``): JAX's cache serving
+    one of them, in its thread, says nothing of a compile in another."""
+
+    class HitElsewhereWhileLowering:
+        def lower(self, *arguments):
+            elsewhere = threading.Thread(
+                target=jax.monitoring.record_event, args=(executable_cache._JAX_CACHE_HIT,)
+            )
+            elsewhere.start()
+            elsewhere.join()
+            return _program().lower(*arguments)
+
+    hits = executable_cache.jax_cache_hits_here()
+    load_or_compile(HitElsewhereWhileLowering(), ARGUMENTS, "entry.pkl")
+    assert executable_cache.jax_cache_hits_here() == hits
+    assert (cache_dir / "entry.pkl").exists()
 
 
 def test_nothing_is_stored_without_a_jax_cache_or_a_key(tmp_path, monkeypatch):
@@ -117,9 +139,10 @@ def test_the_key_follows_settings_and_closure_values():
 def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
     """Fresh HOME: a cold sweep stores its programs in the cache folder; a second one finds
     them (the folder does not grow); a third one runs after its executables were deleted
-    while JAX's cache holds the programs; a fourth one would load what that third run
-    stored (an executable JAX loaded from its own cache serializes incompletely: it was
-    stored and failed to run with "Function ... not found"). All four give the same arrays."""
+    while JAX's cache holds the programs: JAX serves them, so each is compiled once more
+    under a name JAX has not seen, and kept (an executable JAX loaded from its own cache
+    serializes incompletely: stored, it failed to run with "Function ... not found"); a
+    fourth one loads what the third stored. All four give the same arrays."""
     config = tmp_path / "small.toml"
     grid = {"x0": (-0.4, -0.1, 7), "xd0": (0.5, 1.5, 7)}
     config.write_text(config_text(["clipped"], grid=grid))
@@ -148,13 +171,15 @@ def test_repeated_cli_sweeps_with_both_caches_agree(tmp_path):
         )
         # A program loaded from this cache is not traced: neither diffrax nor the lane
         # loop's modules are imported (0.75 s of a warm process); one compiled needs both.
-        assert sweep.stdout.split()[-1] == ("loaded" if run == 1 else "traced")
+        assert sweep.stdout.split()[-1] == ("loaded" if run in (1, 3) else "traced")
         outcomes.append(vhip_jax.read_result_file(output).controller("clipped")["min_u"])
         if run == 0:
             assert any(executables.iterdir())  # the cold run stored its fresh executable
             stored = cache_files()
         if run == 1:
             assert cache_files() == stored  # found, not compiled and stored again
+        if run == 2:
+            assert any(executables.iterdir())  # compiled afresh under another name, kept
     for repeated in outcomes[1:]:
         np.testing.assert_array_equal(outcomes[0], repeated)
 
@@ -181,7 +206,7 @@ if sys.argv[3] == "named":
 compiled = executable_cache.load_or_compile(
     program, (jax.ShapeDtypeStruct((16,), jnp.float64),), sys.argv[2]
 )
-print(executable_cache._jax_cache_hits, float(compiled(jnp.ones(16))[0]))
+print(executable_cache.jax_cache_hits_here(), float(compiled(jnp.ones(16))[0]))
 """
 
 

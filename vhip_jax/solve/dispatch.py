@@ -35,11 +35,13 @@ from vhip_jax.controllers.plugins import as_controller
 QUEUE_DEPTH = 64  # states per lane and call: a call's queue holds QUEUE_DEPTH * lanes
 
 
-def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_devices, key=None):
+def _queue_runner(
+    controller, allow_pulling, structure, lanes_per_device, num_devices, key=None, suffix=""
+):
     """``(queues (D, capacity, 4), counts (D,), g, z_final, numbers) -> results`` of shape
     ``(D, capacity)``, one queue per device; ``structure`` and ``numbers`` the settings'
     (:mod:`vhip_jax.solve.run_time_numbers`); ``key`` the executable cache's, which names the
-    program (:func:`~vhip_jax.solve.executable_cache.named_for_key`)."""
+    program with ``suffix`` (:func:`~vhip_jax.solve.executable_cache.named_for_key`)."""
     # The solver's modules (and diffrax) are imported only to trace a program: one loaded
     # from the executable cache needs neither (0.75 s of a warm sweep's process).
     from vhip_jax.solve.lane_queue import (
@@ -60,7 +62,7 @@ def _queue_runner(controller, allow_pulling, structure, lanes_per_device, num_de
     # pmap even for one device: the same compiled program for every device count, so that
     # results agree to the last bit (jit and pmap may contract a * b + c differently).
     return jax.pmap(
-        named_for_key(one, key),
+        named_for_key(one, key, suffix),
         in_axes=(0, 0, None, None, None),
         devices=jax.local_devices()[:num_devices],
     )
@@ -92,17 +94,20 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     spec = (controller, allow_pulling, structure, lanes_per_device, num_devices, key)
-    return load_or_compile(_TracedWhenLowered(spec), arguments, key)
+    renamed = _TracedWhenLowered(spec, suffix="_fresh")
+    return load_or_compile(_TracedWhenLowered(spec), arguments, key, renamed=renamed)
 
 
 class _TracedWhenLowered:
-    """The :func:`_queue_runner` of ``spec``, built only when lowered (to be compiled)."""
+    """The :func:`_queue_runner` of ``spec`` (named with ``suffix``), built only when
+    lowered (to be compiled)."""
 
-    def __init__(self, spec: tuple):
+    def __init__(self, spec: tuple, suffix: str = ""):
         self.spec = spec
+        self.suffix = suffix
 
     def lower(self, *arguments):
-        return _queue_runner(*self.spec).lower(*arguments)
+        return _queue_runner(*self.spec, suffix=self.suffix).lower(*arguments)
 
 
 #: One lock per program: a dispatch waits for a compile of its program already under way

@@ -22,8 +22,9 @@ from its own persistent cache serializes incompletely on the CPU (loaded again, 
 run: still so with JAX 0.10.2). So that JAX cannot serve a program under a new key of this
 cache (a code change that leaves the program as it was: every run would trace it again),
 the program is named after its key (:func:`named_for_key`): after an upgrade each program is
-compiled once, then loaded. Only where this cache's folder is deleted alone does JAX serve
-its programs, traced each run, until JAX's cache is cleared too. The folder is created
+compiled once, then loaded. Where JAX's cache serves a program this cache lacks all the same
+(this cache's folder deleted alone, a process stopped between the two writes), the program is
+compiled once more under a name JAX has not seen, and kept. The folder is created
 private (mode 0700): its files are unpickled, so they must be the user's own.
 """
 
@@ -36,6 +37,7 @@ import os
 import pickle
 import platform
 import tempfile
+import threading
 import types
 from pathlib import Path
 
@@ -65,13 +67,21 @@ TRACED_CODE_DIGEST = code_digest(TRACED_ROOTS)
 
 #: Event JAX records when a compile is served from its persistent cache.
 _JAX_CACHE_HIT = "/jax/compilation_cache/cache_hits"
-_jax_cache_hits = 0
+#: JAX's cache hits per thread: JAX records the event in the thread that compiles, and
+#: programs compile side by side (``dispatch.prepare_programs``); counted for the whole
+#: process, a hit of one compile kept another's fresh executable from being stored, and
+#: JAX then served that program, traced again, in every later run.
+_hits = threading.local()
 
 
 def _count_jax_cache_hits(event: str, **_) -> None:
-    global _jax_cache_hits
     if event == _JAX_CACHE_HIT:
-        _jax_cache_hits += 1
+        _hits.count = jax_cache_hits_here() + 1
+
+
+def jax_cache_hits_here() -> int:
+    """The compiles JAX's persistent cache has served in this thread so far."""
+    return getattr(_hits, "count", 0)
 
 
 jax.monitoring.register_event_listener(_count_jax_cache_hits)
@@ -179,8 +189,9 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
 
 
-def named_for_key(function, key: str | None):
-    """``function`` jitted under a name that carries ``key`` (None: left as it is).
+def named_for_key(function, key: str | None, suffix: str = ""):
+    """``function`` jitted under a name that carries ``key`` and ``suffix`` (``key`` None:
+    left as it is).
 
     The name is part of the program JAX's own persistent cache hashes, so whenever this
     cache's key changes (the traced code, a library's version), JAX's key changes with it:
@@ -192,13 +203,18 @@ def named_for_key(function, key: str | None):
     def program(*args, **kwargs):
         return function(*args, **kwargs)
 
-    program.__name__ = program.__qualname__ = f"program_{key.removesuffix('.pkl')[:16]}"
+    program.__name__ = program.__qualname__ = f"program_{key.removesuffix('.pkl')[:16]}{suffix}"
     return jax.jit(program)
 
 
-def load_or_compile(function, arguments, key: str | None):
+def load_or_compile(function, arguments, key: str | None, renamed=None):
     """The compiled ``function`` for ``arguments``: loaded from the cache where ``key`` is
-    there, else compiled (and stored when ``key`` is given)."""
+    there, else compiled (and stored when ``key`` is given).
+
+    ``renamed``, where given, is the same program under another name (``.lower`` as
+    ``function``'s): where JAX's cache serves ``function`` although this cache lacks it (a
+    process stopped between the two caches' writes, a full disk), it is compiled afresh under
+    that name, which JAX has not seen, and kept, instead of being traced again each run."""
     directory = cache_directory()
     path = directory / key if directory is not None and key is not None else None
     if path is not None and path.exists():
@@ -207,13 +223,21 @@ def load_or_compile(function, arguments, key: str | None):
             return serialize_executable.deserialize_and_load(*payload)
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
-    hits = _jax_cache_hits
-    compiled = function.lower(*arguments).compile()
+    compiled, served = _compiled(function, arguments)
+    if path is not None and served and renamed is not None:
+        compiled, served = _compiled(renamed, arguments)
     # An executable JAX loaded from its own cache serializes incompletely on the CPU (run
     # after loading, it failed with "Function ... not found"): only fresh ones are kept.
-    if path is not None and _jax_cache_hits == hits:
+    if path is not None and not served:
         _store(compiled, path)
     return compiled
+
+
+def _compiled(function, arguments):
+    """``function`` compiled for ``arguments``, and whether JAX's cache served it."""
+    hits = jax_cache_hits_here()
+    compiled = function.lower(*arguments).compile()
+    return compiled, jax_cache_hits_here() != hits
 
 
 def _store(compiled, path: Path) -> None:
