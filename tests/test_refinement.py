@@ -306,3 +306,63 @@ def test_the_smallest_box_of_each_state_is_the_one_by_one_painting(
     for paint_ns in (0, 10**9):
         monkeypatch.setattr(refinement_module, "_PAINT_NS_PER_STATE", paint_ns)
         np.testing.assert_array_equal(refinement._box_of_states(states), painted.flat[states])
+
+
+def _dilated(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one state along every axis of several points, diagonals
+    included: one shifted OR per axis and side."""
+    grown = mask.copy()
+    for axis in range(mask.ndim):
+        if mask.shape[axis] < 2:
+            continue
+        step = grown.copy()
+        ahead = [slice(None)] * mask.ndim
+        behind = [slice(None)] * mask.ndim
+        ahead[axis], behind[axis] = slice(1, None), slice(None, -1)
+        step[tuple(ahead)] |= grown[tuple(behind)]
+        step[tuple(behind)] |= grown[tuple(ahead)]
+        grown = step
+    return grown
+
+
+@pytest.mark.parametrize("shape", [(12, 1, 12, 1), (7, 3, 9, 4), (1, 1, 5, 1)])
+def test_the_neighbourhood_of_states_is_their_dilation(shape):
+    rng = np.random.default_rng(3)
+    mask = rng.random(shape) < 0.05
+    mask.flat[0] = mask.flat[-1] = True  # corners: the neighbourhood stops at the grid
+    found = refinement_module._neighbourhood(np.flatnonzero(mask), shape)
+    np.testing.assert_array_equal(found, np.flatnonzero(_dilated(mask)))
+
+
+@pytest.mark.parametrize("boundaries", ["outcome", "balance"])
+def test_the_checks_found_from_integrated_states_are_their_grid_definitions(boundaries):
+    """The errors and mirror checks look at the integrated states and the pairs first
+    painted off, not at the whole grid each round: after every round they ask for what
+    the definitions over the whole grid give."""
+    truth = disc((61, 1, 61, 1))
+    truth[30:33, 0, 5:50, 0] = 5  # a thin band the lattice misses in part
+    rng = np.random.default_rng(1)
+    flipped = rng.choice(truth.size, 40, replace=False)  # balance flipped: no mirror symmetry
+    truth.flat[flipped] = np.where(truth.flat[flipped] == 0, 3, 0)
+    settings = RefineSettings(coarse=8, boundaries=boundaries)
+    refinement = Refinement(truth.shape, settings, 7, RefineChecks(balanced=0, mirror=True))
+    asked, compared = refinement.first_round(), 0
+    while asked.size:
+        asked = refinement.next_round(truth.flat[asked])
+        if refinement._first is None:
+            continue
+        inferred = refinement.inferred()
+        key, outcome = refinement._key, refinement.outcome
+        integrated = outcome != UNKNOWN
+        wrong = (refinement._first != UNKNOWN) & (key(outcome) != key(refinement._first))
+        wrong = (wrong | refinement._conflict) & integrated
+        beside = np.flatnonzero(_dilated(wrong) & (inferred != UNKNOWN))
+        expected = refinement._unknown_in_boxes_of(beside) if wrong.any() else beside[:0]
+        np.testing.assert_array_equal(refinement._errors_wanted(inferred), expected)
+        final = key(np.where(integrated, outcome, inferred))
+        twin = final[::-1, :, ::-1, :]
+        off = (final != twin) & (final != UNKNOWN) & (twin != UNKNOWN) & (inferred != UNKNOWN)
+        expected = refinement._unknown_in_boxes_of(np.flatnonzero(off))
+        np.testing.assert_array_equal(refinement._mirror_wanted(inferred), expected)
+        compared += 1
+    assert compared >= 3 and refinement.checked["errors"] and refinement.checked["mirror"]

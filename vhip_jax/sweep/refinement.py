@@ -195,6 +195,9 @@ class Refinement:
         self._uniform_outcomes = []  # arrays (B,) of their outcomes
         self._first = self._conflict = None  # the painted boxes, once the splitting ends
         self._inferred = None  # ``_first`` less what is integrated or disputed
+        self._integrated = []  # the states integrated, one array per round (disjoint)
+        self._closed_form_checked = False
+        self._mirror_off_inferred = None  # mirror pairs off with both sides inferred
         self._inferred_before = np.empty(0, np.int8)  # of the audit sample
 
     @property
@@ -228,7 +231,9 @@ class Refinement:
         if self.phase == "audit":
             self._record_audit(outcomes)
         self.outcome.flat[self._asked] = outcomes
-        self._inferred = None
+        self._integrated.append(self._asked)
+        if self._inferred is not None:  # integrated now: no longer inferred
+            self._inferred.flat[self._asked] = UNKNOWN
         if self.phase in ("lattice", "refine"):
             wanted = self._split_until_unknown()
             if wanted.size:
@@ -391,7 +396,14 @@ class Refinement:
         checks pass. The closed-form check comes first; it finds nothing after its first
         round (inferred outcomes never change, only their number falls)."""
         inferred = self.inferred()
-        if self.checks.closed_form is not None and self.settings.closed_form_check:
+        # Inferred outcomes never change and their states only fall in number, so once the
+        # states of the first check are integrated, no inferred state disagrees any more.
+        if (
+            self.checks.closed_form is not None
+            and self.settings.closed_form_check
+            and not self._closed_form_checked
+        ):
+            self._closed_form_checked = True
             admitted = np.asarray(self.checks.closed_form, bool)
             known = inferred != UNKNOWN
             balanced = inferred == self.checks.balanced
@@ -412,23 +424,50 @@ class Refinement:
     def _errors_wanted(self, inferred: np.ndarray) -> np.ndarray:
         """Every state not integrated in the smallest uniform box of each inferred state
         beside a state found wrongly inferred."""
+        integrated = self._integrated_states()
+        first = self._first.flat[integrated]
         # A disputed state (on a face of boxes of two outcomes) is wrong for one of them.
-        differs = self._key(self.outcome) != self._key(self._first)
-        wrong = (self._first != UNKNOWN) & differs | self._conflict
-        wrong &= self.outcome != UNKNOWN
-        if not wrong.any():
+        differs = self._key(self.outcome.flat[integrated]) != self._key(first)
+        wrong = integrated[(first != UNKNOWN) & differs | self._conflict.flat[integrated]]
+        if not wrong.size:
             return np.empty(0, np.int64)
-        beside = _dilated(wrong) & (inferred != UNKNOWN)
-        return self._unknown_in_boxes_of(np.flatnonzero(beside))
+        beside = _neighbourhood(wrong, self.shape)
+        return self._unknown_in_boxes_of(beside[inferred.flat[beside] != UNKNOWN])
 
     def _mirror_wanted(self, inferred: np.ndarray) -> np.ndarray:
         """Every state not integrated in the smallest uniform box holding the inferred
-        side of each mirror pair whose outcomes differ."""
-        final = self._key(np.where(self.outcome != UNKNOWN, self.outcome, inferred))
-        twin = final[::-1, :, ::-1, :]
-        is_inferred = inferred != UNKNOWN
-        off = (final != twin) & (final != UNKNOWN) & (twin != UNKNOWN) & is_inferred
-        return self._unknown_in_boxes_of(np.flatnonzero(off))
+        side of each mirror pair whose outcomes differ.
+
+        A pair with both sides inferred is off where the painting says so: those pairs are
+        found once (a pass over the grid), then only those still inferred kept. A pair
+        with an integrated side is found from the integrated states."""
+        if self._mirror_off_inferred is None:
+            key = self._key(inferred)
+            twin = key[::-1, :, ::-1, :]
+            off = (key != twin) & (key != UNKNOWN) & (twin != UNKNOWN)
+            self._mirror_off_inferred = np.flatnonzero(off)
+        both = self._mirror_off_inferred
+        both = both[(inferred.flat[both] != UNKNOWN) & (inferred.flat[self._twin(both)] != UNKNOWN)]
+        self._mirror_off_inferred = both
+        integrated = self._integrated_states()
+        twin = self._twin(integrated)
+        painted = inferred.flat[twin]
+        outcome = self._key(self.outcome.flat[integrated])
+        one = twin[(painted != UNKNOWN) & (self._key(painted) != outcome)]
+        return self._unknown_in_boxes_of(np.union1d(both, one))
+
+    def _twin(self, indices: np.ndarray) -> np.ndarray:
+        """The flat index of the mirror state of each of ``indices``: ``(i, j, k, l)`` to
+        ``(n - 1 - i, j, m - 1 - k, l)``."""
+        i, j, k, m = np.unravel_index(indices, self.shape)
+        n, _, p, _ = self.shape
+        return np.ravel_multi_index((n - 1 - i, j, p - 1 - k, m), self.shape)
+
+    def _integrated_states(self) -> np.ndarray:
+        """Flat indices of every integrated state (in the order of the rounds)."""
+        if len(self._integrated) > 1:
+            self._integrated = [np.concatenate(self._integrated)]
+        return self._integrated[0] if self._integrated else np.empty(0, np.int64)
 
     def _unknown_in_boxes_of(self, indices: np.ndarray) -> np.ndarray:
         """The states not integrated in a smallest uniform box of each of the inferred
@@ -599,21 +638,23 @@ def _cumulative_sum(counts: np.ndarray, axis: int, last: bool) -> None:
         view[i] += view[i - 1]
 
 
-def _dilated(mask: np.ndarray) -> np.ndarray:
-    """``mask`` grown by one state along every axis, diagonals included (the ``3^d``
-    neighbourhood: one shifted OR per axis and side)."""
-    grown = mask.copy()
-    for axis in range(mask.ndim):
-        if mask.shape[axis] < 2:
-            continue
-        step = grown.copy()
-        front = [slice(None)] * mask.ndim
-        back = [slice(None)] * mask.ndim
-        front[axis], back[axis] = slice(1, None), slice(None, -1)
-        step[tuple(front)] |= grown[tuple(back)]
-        step[tuple(back)] |= grown[tuple(front)]
-        grown = step
-    return grown
+def _neighbourhood(indices: np.ndarray, shape) -> np.ndarray:
+    """The flat indices of every state within one step of one of ``indices`` along every
+    axis, diagonals included (the ``3^d`` neighbourhood, clipped to the grid), sorted."""
+    steps = [(-1, 0, 1) if n > 1 else (0,) for n in shape]
+    offsets = np.array(list(itertools.product(*steps)))
+    found = [np.empty(0, np.int64)]
+    # In blocks, so that the neighbours of many states (81 each in 4D) stay a few MB.
+    for start in range(0, indices.size, _NEIGHBOURHOOD_BLOCK):
+        points = np.stack(np.unravel_index(indices[start : start + _NEIGHBOURHOOD_BLOCK], shape), 1)
+        near = (points[:, None, :] + offsets[None]).reshape(-1, len(shape))
+        near = near[np.all((near >= 0) & (near < np.asarray(shape)), axis=1)]
+        found.append(np.unique(np.ravel_multi_index(near.T, shape)))
+    return np.unique(np.concatenate(found))
+
+
+#: States whose neighbours :func:`_neighbourhood` lists at a time.
+_NEIGHBOURHOOD_BLOCK = 16_384
 
 
 def _product(axes) -> np.ndarray:
