@@ -44,6 +44,9 @@ def _append(dataset, values) -> None:
 class RefinedStore(ResultStore):
     """The result file ``path`` and its journal for one boundary-adaptive sweep."""
 
+    #: The closed-form regions as :meth:`write_closed_forms` wrote them, by name.
+    _regions: dict | None = None
+
     def prepare(self, *, force: bool, resume: bool) -> bool:
         """Refuse, or start the journal; a resume keeps the journal and rebuilds the file
         (returns True whenever a file is to be created)."""
@@ -72,21 +75,44 @@ class RefinedStore(ResultStore):
         with self._io("writing the closed forms to"):
             f = self._file
             group = f[CLOSED_FORM_GROUP]
+            # The regions the checks compare with are kept as they are written: reading
+            # them back decompressed the file's chunks again (0.27 s on 4001^2, two laws).
+            regions = {paired: np.empty(grid.shape, bool) for paired in self._paired_regions()}
+
+            def values_of(box):
+                values = closed_form_block(grid, box, config.g, config.z_final, foot)
+                for paired, region in regions.items():
+                    region[box] = values[paired]  # the boxes are disjoint: one thread each
+                return values
+
             write_whole_chunks(
-                {form.name: group[form.name] for form in stored_closed_forms(foot)},
-                lambda box: closed_form_block(grid, box, config.g, config.z_final, foot),
+                {form.name: group[form.name] for form in stored_closed_forms(foot)}, values_of
             )
             f[PROGRESS_GROUP][CLOSED_FORM_GROUP][...] = 1
             f.flush()
+        self._regions = regions
+
+    def _paired_regions(self) -> set:
+        """The closed-form regions the controllers are compared with."""
+        return {p for p in (self._paired(name) for name in self.names) if p is not None}
+
+    def _paired(self, name: str) -> str | None:
+        """The name of the closed-form region controller ``name`` is compared with, or
+        None."""
+        with self._io("reading the closed forms of"):
+            paired = self._file[name].attrs.get("closed_form", "")
+        paired = paired.decode() if isinstance(paired, bytes) else str(paired)
+        return paired if paired and CLOSED_FORMS[paired].kind == REGION else None
 
     def paired_region(self, name: str) -> np.ndarray | None:
         """The closed-form region controller ``name`` is compared with, as written by
         :meth:`write_closed_forms` (bool, the grid's shape), or None (no region)."""
+        paired = self._paired(name)
+        if paired is None:
+            return None
+        if self._regions is not None and paired in self._regions:
+            return self._regions[paired]
         with self._io("reading the closed forms of"):
-            paired = self._file[name].attrs.get("closed_form", "")
-            paired = paired.decode() if isinstance(paired, bytes) else str(paired)
-            if not paired or CLOSED_FORMS[paired].kind != REGION:
-                return None
             return self._file[CLOSED_FORM_GROUP][paired][...].astype(bool)
 
     def journal_chunk(self, name: str, chunk, arrays: dict, seconds: float) -> None:
