@@ -33,6 +33,9 @@ os.environ["XLA_FLAGS"] = f"{_ONE_DEVICE} {os.environ.get('XLA_FLAGS', '')} {_FA
 # keep both cores busy, so the threads find no idle core and only add contention;
 # tests/test_program_preparation.py turns them on for itself.
 os.environ.setdefault("VHIP_JAX_COMPILE_THREADS", "0")
+# Nor figures drawn in a second process (vhip_jax.workflows.figure_worker), for the same
+# reason; tests/test_figure_worker.py turns it on for itself.
+os.environ.setdefault("VHIP_JAX_FIGURE_WORKER", "0")
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402

@@ -10,11 +10,12 @@ pipeline is written through h5py as usual.
 
 import collections
 import concurrent.futures
-import os
 import zlib
 
 import h5py
 import numpy as np
+
+from vhip_jax.solve.devices import cpu_cores
 
 #: Chunks submitted per worker before the oldest is written: a worker computes one chunk
 #: at a time, and the finished ones wait compressed (this bounds the memory held).
@@ -42,14 +43,6 @@ def _stored_chunk(values: np.ndarray, dataset_chunk: tuple, dtype, fill, level: 
     return zlib.compress(np.ascontiguousarray(raw).tobytes(), level)
 
 
-def _usable_cores() -> int:
-    """The cores this process may run on (its affinity where the system says, as under a
-    batch scheduler), else the machine's."""
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
-
-
 def write_whole_chunks(datasets: dict, values_of, workers: int | None = None) -> None:
     """Fill the ``datasets`` (name -> dataset, all of one shape and chunk shape) one chunk
     at a time, the chunks of all of them side by side.
@@ -64,7 +57,7 @@ def write_whole_chunks(datasets: dict, values_of, workers: int | None = None) ->
     first = next(iter(datasets.values()))
     levels = {name: _deflated_shuffle(dataset) for name, dataset in datasets.items()}
     fills = {name: dataset.fillvalue for name, dataset in datasets.items()}
-    workers = workers or min(_usable_cores(), MAX_WORKERS)
+    workers = workers or min(cpu_cores(), MAX_WORKERS)
 
     def stored(box):
         values = values_of(box)

@@ -1,0 +1,55 @@
+"""Figures drawn in a second process (``vhip_jax.workflows.figure_worker``): the same
+files as drawn in this one, errors brought back, bad settings refused."""
+
+import pytest
+
+import vhip_jax
+from helpers import small_config
+from vhip_jax.core.errors import UsageError
+from vhip_jax.solve.trajectory import simulate_runs
+from vhip_jax.plotting.trajectory_figures import plot_trajectories
+from vhip_jax.workflows import figure_worker
+from vhip_jax.workflows.figure_worker import FigureWorker, draw_result
+
+GRID = {"x0": (-0.4, 0.4, 7), "xd0": (-1.5, 1.5, 9)}
+
+
+@pytest.fixture(scope="module")
+def result_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("worker") / "small.h5"
+    return vhip_jax.run_sweep(small_config(["lip"], grid=GRID), path, progress=False)
+
+
+def test_figures_drawn_in_the_worker_are_the_files_drawn_here(result_path, tmp_path, monkeypatch):
+    runs = simulate_runs(((-0.3, 1.0, 0.8, 0.0),), ["lip"], 9.8, 1.0, allow_pulling=False)
+    drawn = {}
+    for worker in ("0", "1"):
+        monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", worker)
+        folder = tmp_path / f"worker{worker}"
+        with FigureWorker() as figures:
+            assert (figures._pool is not None) == (worker == "1")
+            figures.draw(draw_result, result_path, "fig6", folder / "fig6.png")
+            figures.draw(plot_trajectories, runs, folder / "runs.png")
+        drawn[worker] = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert set(drawn["1"]) == {"fig6.png", "runs.png"}
+    assert drawn["1"] == drawn["0"]
+
+
+def test_a_figure_s_error_in_the_worker_comes_back(result_path, tmp_path, monkeypatch):
+    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", "1")
+    with pytest.raises(UsageError, match="must end in .png or .pdf"):
+        with FigureWorker() as figures:
+            figures.draw(draw_result, result_path, "fig6", tmp_path / "fig6.svg")
+    assert not (tmp_path / "fig6.svg").exists()
+
+
+@pytest.mark.parametrize("setting, wanted", [("1", True), ("0", False)])
+def test_the_setting_chooses_the_worker(monkeypatch, setting, wanted):
+    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", setting)
+    assert figure_worker.worker_wanted() is wanted
+
+
+def test_a_bad_setting_is_refused_in_one_line(monkeypatch):
+    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", "yes")
+    with pytest.raises(UsageError, match=r"VHIP_JAX_FIGURE_WORKER='yes': give 1 .* or 0"):
+        figure_worker.worker_wanted()

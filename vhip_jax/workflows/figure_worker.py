@@ -1,0 +1,81 @@
+"""Figures drawn in a second process while this one goes on computing.
+
+Drawing is matplotlib on one core (``vhip-roa paper``: about 10 s of its 20 s warm, while
+the sweeps and claims around it leave a core idle or share two with the compiles). A
+:class:`FigureWorker` hands each figure to one spawned process, which imports the plotting
+layer (never JAX) and draws from the result files, in the order given; the figures are the
+same files as drawn here. A figure's error comes back when the worker is waited for. With
+one core, or ``VHIP_JAX_FIGURE_WORKER=0``, figures are drawn here, at once.
+"""
+
+import concurrent.futures
+import multiprocessing
+import os
+
+from vhip_jax.core.errors import UsageError
+from vhip_jax.plotting.roa_figures import plot_result
+from vhip_jax.solve.devices import cpu_cores
+from vhip_jax.sweep.result_reader import read_result_file
+
+
+def draw_result(path, figure: str, output, **options) -> None:
+    """:func:`~vhip_jax.plotting.roa_figures.plot_result` of the result file ``path``."""
+    plot_result(read_result_file(path), figure, output, **options)
+
+
+def worker_wanted() -> bool:
+    """Whether figures go to a second process: ``$VHIP_JAX_FIGURE_WORKER`` (1 or 0), else
+    where this process may use more than one core."""
+    text = os.environ.get("VHIP_JAX_FIGURE_WORKER", "").strip()
+    if text not in ("", "0", "1"):
+        raise UsageError(
+            f"VHIP_JAX_FIGURE_WORKER={text!r}: give 1 (figures drawn in a second process) "
+            "or 0 (drawn in this one)"
+        )
+    return text == "1" if text else cpu_cores() > 1
+
+
+def _draw_into_files() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+class FigureWorker:
+    """A context of figures drawn in a second process (:func:`worker_wanted`), in the order
+    given; leaving it waits for them and raises the first figure's error. Leaving it on an
+    error drops the figures not started."""
+
+    def __init__(self):
+        self._pool = None
+        if worker_wanted():
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                1, mp_context=multiprocessing.get_context("spawn"), initializer=_draw_into_files
+            )
+        self._pending = []
+
+    def draw(self, function, *args, **kwargs) -> None:
+        """Draw ``function(*args, **kwargs)`` (a module-level function and picklable
+        arguments: result file paths, not open files)."""
+        if self._pool is None:
+            function(*args, **kwargs)
+        else:
+            self._pending.append(self._pool.submit(function, *args, **kwargs))
+
+    def wait(self) -> None:
+        """Wait for every figure handed over so far; the first error is raised."""
+        pending, self._pending = self._pending, []
+        for future in pending:
+            future.result()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, traceback):
+        if self._pool is None:
+            return
+        try:
+            if kind is None:
+                self.wait()
+        finally:
+            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
