@@ -9,7 +9,7 @@ from vhip_jax.core.errors import UsageError
 from vhip_jax.solve.trajectory import simulate_runs
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.workflows import figure_worker
-from vhip_jax.workflows.figure_worker import FigureWorker, draw_result
+from vhip_jax.workflows.figure_worker import FigureWorker, ResultAt, draw_reading, draw_result
 
 GRID = {"x0": (-0.4, 0.4, 7), "xd0": (-1.5, 1.5, 9)}
 
@@ -53,3 +53,12 @@ def test_a_bad_setting_is_refused_in_one_line(monkeypatch):
     monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", "yes")
     with pytest.raises(UsageError, match=r"VHIP_JAX_FIGURE_WORKER='yes': give 1 .* or 0"):
         figure_worker.worker_wanted()
+
+
+def test_draw_reading_reads_each_result_file_given_once_wherever_it_is(result_path):
+    seen = []
+    at = ResultAt(result_path)
+    draw_reading(lambda *args, **kwargs: seen.append((args, kwargs)), [("ref", at)], at, n=3)
+    (labelled, result), options = seen[0]
+    assert labelled[0][0] == "ref" and labelled[0][1] is result
+    assert list(result.controllers) == ["lip"] and options == {"n": 3}

@@ -1,7 +1,8 @@
 """Figures drawn in a second process while this one goes on computing.
 
 Drawing is matplotlib on one core (``vhip-roa paper``: about 10 s of its 20 s warm, while
-the sweeps and claims around it leave a core idle or share two with the compiles). A
+the sweeps and claims around it leave a core idle or share two with the compiles; a
+report's figures, beside its tables). A
 :class:`FigureWorker` hands each figure to one spawned process, which imports the plotting
 layer (never JAX) and draws from the result files, in the order given; the figures are the
 same files as drawn here. A figure's error comes back when the worker is waited for. With
@@ -9,8 +10,10 @@ one core, or ``VHIP_JAX_FIGURE_WORKER=0``, figures are drawn here, at once.
 """
 
 import concurrent.futures
+import dataclasses
 import multiprocessing
 import os
+from pathlib import Path
 
 from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.roa_figures import plot_result
@@ -21,6 +24,30 @@ from vhip_jax.sweep.result_reader import read_result_file
 def draw_result(path, figure: str, output, **options) -> None:
     """:func:`~vhip_jax.plotting.roa_figures.plot_result` of the result file ``path``."""
     plot_result(read_result_file(path), figure, output, **options)
+
+
+@dataclasses.dataclass(frozen=True)
+class ResultAt:
+    """A result file given to :func:`draw_reading`, read where the figure is drawn."""
+
+    path: Path
+
+
+def draw_reading(function, *args, **kwargs) -> None:
+    """``function(*args, **kwargs)`` with every :class:`ResultAt` among the arguments (also
+    inside lists and tuples) replaced by its result file, read."""
+    read = {}
+
+    def resolved(value):
+        if isinstance(value, ResultAt):
+            if value.path not in read:
+                read[value.path] = read_result_file(value.path)
+            return read[value.path]
+        if isinstance(value, (list, tuple)):
+            return type(value)(resolved(item) for item in value)
+        return value
+
+    function(*resolved(args), **{key: resolved(value) for key, value in kwargs.items()})
 
 
 def worker_wanted() -> bool:

@@ -50,6 +50,7 @@ from vhip_jax.sweep.fingerprint_changes import (
 from vhip_jax.sweep.settings_table import BY_PATH
 from vhip_jax.sweep.result_reader import read_result_file
 from vhip_jax.sweep.local_executor import sweeps_prepared
+from vhip_jax.workflows.figure_worker import FigureWorker, ResultAt, draw_reading
 from vhip_jax.sweep.run import reusable, run_or_reuse
 
 #: Rays of the bisection [m], as in the claims (both sides of the foot).
@@ -567,84 +568,93 @@ def write_report(sources, output_dir, *, quiet: bool = False) -> Path:
         Member.against(name, result, reference, compare_result(result), str(source))
         for source, name, result in zip(sources, names, results)
     ]
-    figures = []
-    controllers = list(dict.fromkeys(n for m in members for n in m.result.controllers))
-    limit_family = len(members) > 1 and _is_limit_family(members)
-    for name in controllers:
-        present = [m for m in members if name in m.result.controllers]
-        if not present or name not in reference.controllers:
-            continue
-        if limit_family:
-            from vhip_jax.plotting.limits_figure import plot_limits
 
-            path = plot_limits(
-                [m.result for m in present], output_dir / f"limits_{name}.png", controller=name
-            )
-            caption = (
-                f"{name}: the nested balanced regions of the limit family and the "
-                "share of the closed-form region each keeps"
-            )
-        else:
-            labelled = [
-                ("reference: " + m.name if i == 0 else m.label or m.name, m.result)
-                for i, m in enumerate(present)
-            ]
-            path = plot_overlay(labelled, name, output_dir / f"overlay_{name}.png")
-            caption = (
-                f"{name}: every sweep's simulated boundary, each at its own slice "
-                "(z0 nearest z_final, zd0 nearest 0)"
-            )
-        figures.append({"file": path.name, "caption": caption, "kind": "overlay"})
-    if len(members) > 1 and _differ_only_in(members, "foot"):
-        from vhip_jax.plotting.foot_figure import plot_foot_family
+    def at(chosen):  # the members' result files, read where the figures are drawn
+        return [ResultAt(m.result.path) for m in chosen]
 
-        path = plot_foot_family([m.result for m in members], output_dir / "foot_family.png")
-        figures.append(
-            {
-                "file": path.name,
-                "caption": "the foot family: balanced share of the plane against foot length "
-                "(heel + toe) per controller, and what height variation adds to the LIP's "
-                "capture band and takes from it",
-                "kind": "overlay",
-            }
-        )
-    for member in members[1:]:
-        if member.result.grid.shape != reference.grid.shape:
-            continue
-        if any(
-            not np.array_equal(member.result.grid.axes[a], reference.grid.axes[a])
-            for a in AXIS_NAMES
-        ):
-            continue
-        path = plot_transitions(
-            reference,
-            member.result,
-            member.label or member.name,
-            output_dir / f"transitions_{member.name}.png",
-        )
-        figures.append(
-            {
-                "file": path.name,
-                "caption": transitions_caption(member),
-                "kind": "transitions",
-            }
-        )
-    for member in members:
-        for first, second in itertools.combinations(member.result.controllers, 2):
-            path = plot_controller_pair(
-                member.result,
-                first,
-                second,
-                member.name,
-                output_dir / f"pair_{member.name}_{first}_{second}.png",
-            )
+    # The figures are drawn in a second process while the tables are computed here.
+    with FigureWorker() as worker:
+        figures = []
+        controllers = list(dict.fromkeys(n for m in members for n in m.result.controllers))
+        limit_family = len(members) > 1 and _is_limit_family(members)
+        for name in controllers:
+            present = [m for m in members if name in m.result.controllers]
+            if not present or name not in reference.controllers:
+                continue
+            if limit_family:
+                from vhip_jax.plotting.limits_figure import plot_limits
+
+                path = output_dir / f"limits_{name}.png"
+                worker.draw(draw_reading, plot_limits, at(present), path, controller=name)
+                caption = (
+                    f"{name}: the nested balanced regions of the limit family and the "
+                    "share of the closed-form region each keeps"
+                )
+            else:
+                labels = [
+                    "reference: " + m.name if i == 0 else m.label or m.name
+                    for i, m in enumerate(present)
+                ]
+                path = output_dir / f"overlay_{name}.png"
+                worker.draw(draw_reading, plot_overlay, list(zip(labels, at(present))), name, path)
+                caption = (
+                    f"{name}: every sweep's simulated boundary, each at its own slice "
+                    "(z0 nearest z_final, zd0 nearest 0)"
+                )
+            figures.append({"file": path.name, "caption": caption, "kind": "overlay"})
+        if len(members) > 1 and _differ_only_in(members, "foot"):
+            from vhip_jax.plotting.foot_figure import plot_foot_family
+
+            path = output_dir / "foot_family.png"
+            worker.draw(draw_reading, plot_foot_family, at(members), path)
             figures.append(
                 {
                     "file": path.name,
-                    "caption": f"{member.name}: the states whose outcome under {first} differs "
-                    f"from that under {second}, by transition",
-                    "kind": "pair",
+                    "caption": "the foot family: balanced share of the plane against foot length "
+                    "(heel + toe) per controller, and what height variation adds to the LIP's "
+                    "capture band and takes from it",
+                    "kind": "overlay",
                 }
             )
-    with writing_to(output_dir / "index.md"):
-        return write_pages(output_dir, members, cross_rows(members), figures, pair_rows(members))
+        for member in members[1:]:
+            if member.result.grid.shape != reference.grid.shape:
+                continue
+            if any(
+                not np.array_equal(member.result.grid.axes[a], reference.grid.axes[a])
+                for a in AXIS_NAMES
+            ):
+                continue
+            path = output_dir / f"transitions_{member.name}.png"
+            label = member.label or member.name
+            worker.draw(draw_reading, plot_transitions, *at([members[0], member]), label, path)
+            figures.append(
+                {
+                    "file": path.name,
+                    "caption": transitions_caption(member),
+                    "kind": "transitions",
+                }
+            )
+        for member in members:
+            for first, second in itertools.combinations(member.result.controllers, 2):
+                path = output_dir / f"pair_{member.name}_{first}_{second}.png"
+                worker.draw(
+                    draw_reading,
+                    plot_controller_pair,
+                    *at([member]),
+                    first,
+                    second,
+                    member.name,
+                    path,
+                )
+                figures.append(
+                    {
+                        "file": path.name,
+                        "caption": f"{member.name}: the states whose outcome under {first} differs "
+                        f"from that under {second}, by transition",
+                        "kind": "pair",
+                    }
+                )
+        rows = cross_rows(members)
+        with writing_to(output_dir / "index.md"):
+            index = write_pages(output_dir, members, rows, figures, pair_rows(members))
+    return index
