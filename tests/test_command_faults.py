@@ -241,6 +241,7 @@ def test_paper_says_which_sweeps_it_reused(tmp_path, capsys, monkeypatch):
         raise Stop("stopped after the sweeps")
 
     monkeypatch.setattr(paper, "run_or_reuse", reuse)
+    monkeypatch.setattr(paper, "_figures_of", lambda name, path: {})  # no sweep's figures
     monkeypatch.setattr(paper, "read_result_file", stop)
     with pytest.raises(Stop):
         paper.reproduce_paper(tmp_path / "paper")
