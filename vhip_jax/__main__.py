@@ -1,5 +1,5 @@
 import sys
 
-from vhip_jax.cli import main
+from vhip_jax.cli import console_main
 
-sys.exit(main())
+sys.exit(console_main())

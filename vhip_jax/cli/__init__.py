@@ -5,6 +5,7 @@ functions it calls take parsed values and return data or figures.
 """
 
 import argparse
+import gc
 import os
 import sys
 from pathlib import Path
@@ -84,5 +85,14 @@ def main(argv=None) -> int:
         return 1
 
 
+def console_main() -> int:
+    """The ``vhip-roa`` command: :func:`main`, then the process ends. Every object left is
+    frozen first (``gc.freeze``): the interpreter's last collection at exit walked JAX's
+    and the sweep's objects for nothing, about 0.1 s of every command."""
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())
