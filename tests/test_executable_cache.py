@@ -269,3 +269,31 @@ def test_functions_above_the_traced_layers_have_no_identity():
     from vhip_jax.sweep.chunk_task import chunk_states
 
     assert executable_cache.function_identity(chunk_states) is None
+
+
+def test_the_traced_code_s_digest_is_kept_until_a_file_changes(tmp_path, monkeypatch):
+    layer = tmp_path / "layer"
+    layer.mkdir()
+    (layer / "law.py").write_text("def command(x):\n    return 2.0 * x\n")
+    memo = tmp_path / "memo" / "digest.json"
+    digest = executable_cache.memoized_code_digest([layer], memo)
+    assert digest == executable_cache.code_digest([layer]) and memo.exists()
+
+    def parse_again(roots):
+        raise AssertionError("parsed although no file changed")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(executable_cache, "code_digest", parse_again)
+        assert executable_cache.memoized_code_digest([layer], memo) == digest
+    (layer / "law.py").write_text("def command(x):\n    return 3.0 * x\n")
+    changed = executable_cache.memoized_code_digest([layer], memo)
+    assert changed == executable_cache.code_digest([layer]) != digest
+    (layer / "other.py").write_text("y = 1\n")  # a file added
+    assert executable_cache.memoized_code_digest([layer], memo) != changed
+    memo.write_text("{not json")  # unreadable: computed anew and replaced
+    assert executable_cache.memoized_code_digest([layer], memo) == executable_cache.code_digest(
+        [layer]
+    )
+    assert executable_cache.memoized_code_digest([layer], None) == executable_cache.code_digest(
+        [layer]
+    )

@@ -61,9 +61,33 @@ TRACED_ROOTS = tuple(PACKAGE_ROOT / name for name in TRACED_PACKAGES)
 TRACED_LIBRARIES = ("diffrax", "equinox", "lineax", "optimistix", "numpy")
 
 
-#: Taken when the solver is imported, so that an edit made later in a long-lived process
-#: (a notebook, a Dask worker) cannot file the old program under the new code.
-TRACED_CODE_DIGEST = code_digest(TRACED_ROOTS)
+def memoized_code_digest(roots, memo: Path | None) -> str:
+    """:func:`~vhip_jax.core.code_digest.code_digest` of ``roots``, kept in the JSON file
+    ``memo`` (None: none) under every file's path, size and modification time [ns]:
+    parsing the traced layers took 0.11 s of every process. Any file added, removed or
+    touched computes it anew; a memo that cannot be read or written only costs that."""
+    files = sorted(path for root in roots for path in Path(root).rglob("*.py"))
+    signature = []
+    for path in files:
+        stat = path.stat()
+        signature.append([str(path), stat.st_size, stat.st_mtime_ns])
+    if memo is not None:
+        try:
+            kept = json.loads(memo.read_text())
+            if kept["files"] == signature:
+                return str(kept["digest"])
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    digest = code_digest(roots)
+    if memo is not None:
+        _write_atomically(memo, json.dumps({"files": signature, "digest": digest}).encode())
+    return digest
+
+
+def _memo_path() -> Path | None:
+    directory = cache_directory()
+    return None if directory is None else directory / "traced-code-digest.json"
+
 
 #: Event JAX records when a compile is served from its persistent cache.
 _JAX_CACHE_HIT = "/jax/compilation_cache/cache_hits"
@@ -243,9 +267,18 @@ def _compiled(function, arguments):
 def _store(compiled, path: Path) -> None:
     """Write ``compiled`` to ``path`` atomically; any failure only costs the compile next
     time (a program serialization does not support, a full disk, ...)."""
-    tmp = None
     try:
         payload = pickle.dumps(serialize_executable.serialize(compiled))
+    except Exception:  # noqa: BLE001
+        return
+    _write_atomically(path, payload)
+
+
+def _write_atomically(path: Path, payload: bytes) -> None:
+    """``payload`` into ``path`` through a temporary file in its folder (created private);
+    a failure leaves nothing behind."""
+    tmp = None
+    try:
         path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as tmp:
             tmp.write(payload)
@@ -253,3 +286,8 @@ def _store(compiled, path: Path) -> None:
     except Exception:  # noqa: BLE001
         if tmp is not None:
             Path(tmp.name).unlink(missing_ok=True)
+
+
+#: Taken when the solver is imported, so that an edit made later in a long-lived process
+#: (a notebook, a Dask worker) cannot file the old program under the new code.
+TRACED_CODE_DIGEST = memoized_code_digest(TRACED_ROOTS, _memo_path())
