@@ -65,7 +65,8 @@ def memoized_code_digest(roots, memo: Path | None) -> str:
     """:func:`~vhip_jax.core.code_digest.code_digest` of ``roots``, kept in the JSON file
     ``memo`` (None: none) under every file's path, size and modification time [ns]:
     parsing the traced layers took 0.11 s of every process. Any file added, removed or
-    touched computes it anew; a memo that cannot be read or written only costs that."""
+    touched computes it anew (Python's own bytecode cache trusts the size and the time in
+    whole seconds); a memo that cannot be read or written only costs that."""
     files = sorted(path for root in roots for path in Path(root).rglob("*.py"))
     signature = []
     for path in files:
