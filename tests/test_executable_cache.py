@@ -297,3 +297,41 @@ def test_the_traced_code_s_digest_is_kept_until_a_file_changes(tmp_path, monkeyp
     assert executable_cache.memoized_code_digest([layer], None) == executable_cache.code_digest(
         [layer]
     )
+
+
+_SIMULATE_AND_SAY_WHETHER_TRACED = """
+import sys
+from vhip_jax.cli import check_errors_without_callbacks, main
+check_errors_without_callbacks()  # as main() does, before equinox is imported here
+from vhip_jax.solve import trajectory
+traced = []
+lower = trajectory._TrajectoryWhenLowered.lower
+trajectory._TrajectoryWhenLowered.lower = lambda self, *a: traced.append(1) or lower(self, *a)
+code = main(["simulate", "--x0", "-0.3", "--z0", "1", "--xd0", "0.8", "-c", "clipped"])
+print("traced" if traced else "loaded")
+sys.exit(code)
+"""
+
+
+def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path):
+    """``vhip-roa simulate`` keeps its trajectory program (equinox's checks give NaN, so the
+    program holds no host callback) and the next run loads it, with the same numbers."""
+    environment = {
+        key: value
+        for key, value in os.environ.items()
+        if not key.startswith(("JAX_", "VHIP_", "EQX_"))
+    }
+    environment["HOME"] = str(tmp_path / "home")
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", _SIMULATE_AND_SAY_WHETHER_TRACED],
+            env=environment,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.splitlines()
+        for _ in range(2)
+    ]
+    assert [run[-1] for run in runs] == ["traced", "loaded"]
+    assert runs[0][:-1] == runs[1][:-1]  # the same outcome and extrema
+    assert any((tmp_path / "home" / ".cache" / "vhip_jax" / "xla-executables").glob("*.pkl"))

@@ -50,6 +50,16 @@ def use_compilation_cache() -> None:
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 
 
+def check_errors_without_callbacks() -> None:
+    """Have equinox's runtime checks give NaN rather than raise (``EQX_ON_ERROR=nan``, unless
+    set): raising, each check is a host callback, and a program holding one cannot be kept
+    as an executable (a trajectory's ``diffeqsolve`` checks its first step's sign). The
+    programs never raise from inside (``throw=False``); a NaN there ends as SOLVER_FAILED.
+    Only before equinox is imported (it reads the variable then)."""
+    if "equinox" not in sys.modules:
+        os.environ.setdefault("EQX_ON_ERROR", "nan")
+
+
 def draw_into_files() -> None:
     """Select matplotlib's Agg backend, which draws into files only: every figure of the
     command line is a file, and none may open a window. Set through ``MPLBACKEND`` while
@@ -65,6 +75,7 @@ def draw_into_files() -> None:
 def main(argv=None) -> int:
     use_one_device_per_core()
     use_compilation_cache()
+    check_errors_without_callbacks()
     draw_into_files()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)

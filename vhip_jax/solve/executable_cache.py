@@ -189,8 +189,12 @@ def cache_directory() -> Path | None:
     return path.with_name(path.name + "-executables")
 
 
-def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, arguments):
-    """The file name of a program's executable, or None where it is not cached."""
+def cache_key(
+    controller, allow_pulling, settings, lanes_per_device, devices, arguments, program="lanes"
+):
+    """The file name of a program's executable, or None where it is not cached.
+    ``program``: ``"lanes"`` (a sweep's lane program) or ``"trajectory"`` (one trajectory,
+    its steps kept: a ``diffeqsolve``, whose runtime checks follow ``EQX_ON_ERROR``)."""
     identity = controller_identity(controller)
     if identity is None:
         return None
@@ -210,6 +214,9 @@ def cache_key(controller, allow_pulling, settings, lanes_per_device, devices, ar
         "arguments": [[list(a.shape), str(a.dtype)] for a in jax.tree.leaves(arguments)],
         "argument_tree": str(jax.tree.structure(arguments)),
     }
+    if program != "lanes":  # the lane programs' keys as they were
+        description["program"] = program
+        description["eqx_on_error"] = os.environ.get("EQX_ON_ERROR", "raise")
     text = json.dumps(description, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
 

@@ -24,7 +24,13 @@ from vhip_jax.solve.problem import (
     trajectory_args,
 )
 from vhip_jax.solve.in_step import scan_step
-from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
+from vhip_jax.solve.executable_cache import cache_key, load_or_compile, named_for_key
+from vhip_jax.solve.run_time_numbers import (
+    numbers_like,
+    program_structure,
+    run_time_numbers,
+    with_numbers,
+)
 from vhip_jax.solve.sampled_trajectory import sampled_points
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 from vhip_jax.solve.solver_adapter import pid_start
@@ -145,22 +151,62 @@ def simulate_trajectory(
     state0 = jnp.asarray(initial_state, dtype=float)
     # One program per structure (the step budget, the saved steps' buffer, stays in it).
     structure = dataclasses.replace(program_structure(settings), max_steps=max_points)
-    result = _trajectory_arrays(
+    program = _trajectory_program(controller, allow_pulling, structure, state0.dtype)
+    result = program(
         state0,
         jnp.asarray(g, float),
         jnp.asarray(z_final, float),
         run_time_numbers(settings, state0.dtype),
-        controller,
-        allow_pulling,
-        structure,
     )
     t, ys, u, leg, r, outcome = (jax.device_get(v) for v in result)
     keep = jnp.isfinite(t)
     return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)), r[keep])
 
 
-@functools.partial(jax.jit, static_argnums=(4, 5, 6))
-def _trajectory_arrays(state0, g, z_final, numbers, controller, allow_pulling, structure):
+#: Compiled trajectory programs kept in memory (per law and settings' structure).
+TRAJECTORY_PROGRAMS_KEPT = 8
+
+
+@functools.lru_cache(maxsize=TRAJECTORY_PROGRAMS_KEPT)
+def _trajectory_program(controller, allow_pulling, structure, dtype):
+    """The compiled :func:`_trajectory_arrays` of a law and a settings' ``structure``, for
+    ``(state0, g, z_final, numbers)``: loaded from the executable cache where it was kept
+    (neither traced nor compiled: about 1 s a law of every ``vhip-roa simulate`` and of the
+    paper's claims), else compiled. It is kept only where equinox's runtime checks give NaN
+    (``EQX_ON_ERROR=nan``, as the CLI sets): raising, they are host callbacks, which an
+    executable cannot hold."""
+    scalar = jax.ShapeDtypeStruct((), dtype)
+    numbers = jax.tree.map(
+        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
+    )
+    arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
+    devices = jax.local_devices()[:1]
+    key = cache_key(controller, allow_pulling, structure, None, devices, arguments, "trajectory")
+    spec = (controller, allow_pulling, structure, key)
+    renamed = _TrajectoryWhenLowered(spec, "_fresh")
+    return load_or_compile(_TrajectoryWhenLowered(spec), arguments, key, renamed=renamed)
+
+
+class _TrajectoryWhenLowered:
+    """:func:`_trajectory_arrays` of ``spec`` jitted under its cache key's name (with
+    ``suffix``), built when lowered."""
+
+    def __init__(self, spec: tuple, suffix: str = ""):
+        self.spec, self.suffix = spec, suffix
+
+    def lower(self, *arguments):
+        controller, allow_pulling, structure, key = self.spec
+        function = functools.partial(
+            _trajectory_arrays,
+            controller=controller,
+            allow_pulling=allow_pulling,
+            structure=structure,
+        )
+        program = jax.jit(function) if key is None else named_for_key(function, key, self.suffix)
+        return program.lower(*arguments)
+
+
+def _trajectory_arrays(state0, g, z_final, numbers, *, controller, allow_pulling, structure):
     settings = dataclasses.replace(with_numbers(structure, numbers), max_steps=structure.max_steps)
     problem = problem_functions(controller, allow_pulling, settings)
     vector_field, _, decide, sample_code, observe = problem
