@@ -13,7 +13,7 @@ from helpers import LANES, G, Z_FINAL
 from vhip_jax.core.result_fields import SOLVER_FIELDS
 from vhip_jax.solve.lane_queue import integrate_queue
 from vhip_jax.solve.problem import augmented_state, problem_functions, trajectory_args
-from vhip_jax.solve.trajectory import solve_outcome, solve_trajectory
+from vhip_jax.solve.trajectory_program import solve_outcome, solve_trajectory
 
 SETTINGS = vhip_jax.SolverSettings()
 # LANES, the tests' lane count, is fewer than the states of every sample: lanes are refilled.
