@@ -1,12 +1,11 @@
 """Figures drawn in a second process while this one goes on computing.
 
 Drawing is matplotlib on one core (``vhip-roa paper``: about 10 s of its 20 s warm, while
-the sweeps and claims around it leave a core idle or share two with the compiles; a
-report's figures, beside its tables). A
-:class:`FigureWorker` hands each figure to one spawned process, which imports the plotting
-layer (never JAX) and draws from the result files, in the order given; the figures are the
-same files as drawn here. A figure's error comes back when the worker is waited for. With
-one core, or ``VHIP_JAX_FIGURE_WORKER=0``, figures are drawn here, at once.
+the sweeps and claims around it leave a core idle; a report's figures, beside its tables).
+A :class:`FigureWorker` hands each figure to one spawned process, which imports the
+plotting layer (never JAX) and draws from the result files, in the order given; the figures
+are the same files as drawn here. A figure's error comes back when the worker is waited
+for. With one core, or ``VHIP_JAX_FIGURE_WORKER=0``, figures are drawn here, at once.
 """
 
 import concurrent.futures
