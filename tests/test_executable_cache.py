@@ -303,19 +303,22 @@ _SIMULATE_AND_SAY_WHETHER_TRACED = """
 import sys
 from vhip_jax.cli import check_errors_without_callbacks, main
 check_errors_without_callbacks()  # as main() does, before equinox is imported here
-from vhip_jax.solve import trajectory
+from vhip_jax.solve import executable_cache
 traced = []
-lower = trajectory._TrajectoryWhenLowered.lower
-trajectory._TrajectoryWhenLowered.lower = lambda self, *a: traced.append(1) or lower(self, *a)
-code = main(["simulate", "--x0", "-0.3", "--z0", "1", "--xd0", "0.8", "-c", "clipped"])
+lower = executable_cache._JittedWhenLowered.lower
+executable_cache._JittedWhenLowered.lower = lambda self, *a: traced.append(1) or lower(self, *a)
+state = ["--x0", "-0.3", "--z0", "1", "--xd0", "0.8"]
+code = main(["simulate", *state, "-c", "clipped", *sys.argv[1:]])
 print("traced" if traced else "loaded")
 sys.exit(code)
 """
 
 
-def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path):
+@pytest.mark.parametrize("sampled", [[], ["--rate", "200"]], ids=["continuous", "sampled"])
+def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path, sampled):
     """``vhip-roa simulate`` keeps its trajectory program (equinox's checks give NaN, so the
-    program holds no host callback) and the next run loads it, with the same numbers."""
+    program holds no host callback) and the next run loads it, with the same numbers; at a
+    control rate too."""
     environment = {
         key: value
         for key, value in os.environ.items()
@@ -324,7 +327,7 @@ def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path):
     environment["HOME"] = str(tmp_path / "home")
     runs = [
         subprocess.run(
-            [sys.executable, "-c", _SIMULATE_AND_SAY_WHETHER_TRACED],
+            [sys.executable, "-c", _SIMULATE_AND_SAY_WHETHER_TRACED, *sampled],
             env=environment,
             check=True,
             capture_output=True,

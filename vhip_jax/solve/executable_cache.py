@@ -265,6 +265,29 @@ def load_or_compile(function, arguments, key: str | None, renamed=None):
     return compiled
 
 
+def load_or_compile_jitted(build, arguments, key: str | None):
+    """:func:`load_or_compile` of ``jax.jit(build())`` named after ``key``
+    (:func:`named_for_key`; a program JAX serves although this cache lacks it is compiled
+    again under another name). ``build() -> function`` is called only to trace the program,
+    so that what it imports (the traced modules, diffrax) is not loaded with a kept one."""
+    return load_or_compile(
+        _JittedWhenLowered(build, key), arguments, key, _JittedWhenLowered(build, key, "_fresh")
+    )
+
+
+class _JittedWhenLowered:
+    """``build()`` jitted under ``key``'s name (with ``suffix``), made when lowered."""
+
+    def __init__(self, build, key: str | None, suffix: str = ""):
+        self.build, self.key, self.suffix = build, key, suffix
+
+    def lower(self, *arguments):
+        function = self.build()
+        if self.key is None:
+            return jax.jit(function).lower(*arguments)
+        return named_for_key(function, self.key, self.suffix).lower(*arguments)
+
+
 def _compiled(function, arguments):
     """``function`` compiled for ``arguments``, and whether JAX's cache served it."""
     hits = jax_cache_hits_here()

@@ -40,7 +40,13 @@ from vhip_jax.core.model import lever_state, normalized_leg_force
 from vhip_jax.core.outcomes import UNDECIDED
 from vhip_jax.solve.held_flow import held_flow
 from vhip_jax.solve.problem import DTYPES
-from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers, with_numbers
+from vhip_jax.solve.executable_cache import cache_key, load_or_compile_jitted
+from vhip_jax.solve.run_time_numbers import (
+    numbers_like,
+    program_structure,
+    run_time_numbers,
+    with_numbers,
+)
 from vhip_jax.solve.sampled_lanes import (
     held_command,
     initial_sampled_result,
@@ -108,15 +114,14 @@ def sampled_points(
         raise ValueError(f"max_points = {max_points}: a sampled trajectory keeps >= {MIN_POINTS}")
     dtype = DTYPES[settings.precision]
     state0 = jnp.asarray(initial_state, dtype=dtype)
-    out = _sampled_arrays(
+    program = _sampled_program(
+        controller, allow_pulling, program_structure(settings), int(max_points), state0.dtype
+    )
+    out = program(
         state0,
         jnp.asarray(g, dtype),
         jnp.asarray(z_final, dtype),
         run_time_numbers(settings, dtype),
-        controller,
-        allow_pulling,
-        program_structure(settings),
-        int(max_points),
     )
     out = jax.tree.map(np.asarray, jax.device_get(out))
     return _assembled(out)
@@ -166,8 +171,37 @@ class _Carry(NamedTuple):
     r: jnp.ndarray
 
 
-@functools.partial(jax.jit, static_argnums=(4, 5, 6, 7))
-def _sampled_arrays(state0, g, z_final, numbers, controller, allow_pulling, structure, max_points):
+#: Compiled sampled trajectory programs kept in memory.
+SAMPLED_PROGRAMS_KEPT = 8
+
+
+@functools.lru_cache(maxsize=SAMPLED_PROGRAMS_KEPT)
+def _sampled_program(controller, allow_pulling, structure, max_points: int, dtype):
+    """The compiled :func:`_sampled_arrays` of a law, a settings' ``structure`` and
+    ``max_points``, for ``(state0, g, z_final, numbers)``: loaded from the executable cache
+    where it was kept (neither traced nor compiled), else compiled."""
+    scalar = jax.ShapeDtypeStruct((), dtype)
+    numbers = jax.tree.map(
+        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
+    )
+    arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
+    devices = jax.local_devices()[:1]
+    kind = f"sampled trajectory of {max_points} points"
+    key = cache_key(controller, allow_pulling, structure, None, devices, arguments, kind)
+    build = functools.partial(
+        functools.partial,
+        _sampled_arrays,
+        controller=controller,
+        allow_pulling=allow_pulling,
+        structure=structure,
+        max_points=max_points,
+    )
+    return load_or_compile_jitted(build, arguments, key)
+
+
+def _sampled_arrays(
+    state0, g, z_final, numbers, *, controller, allow_pulling, structure, max_points
+):
     settings = with_numbers(structure, numbers)
     law = sampled_law(controller, settings, allow_pulling)
     initial = initial_sampled_result(state0, g, z_final, controller, allow_pulling, settings)

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 
 from vhip_jax.controllers.plugins import as_controller
 from vhip_jax.core.outcomes import Outcome
-from vhip_jax.solve.executable_cache import cache_key, load_or_compile, named_for_key
+from vhip_jax.solve.executable_cache import cache_key, load_or_compile_jitted
 from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 
@@ -122,30 +122,18 @@ def _trajectory_program(controller, allow_pulling, structure, dtype):
     arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
     devices = jax.local_devices()[:1]
     key = cache_key(controller, allow_pulling, structure, None, devices, arguments, "trajectory")
-    spec = (controller, allow_pulling, structure, key)
-    renamed = _TrajectoryWhenLowered(spec, "_fresh")
-    return load_or_compile(_TrajectoryWhenLowered(spec), arguments, key, renamed=renamed)
 
-
-class _TrajectoryWhenLowered:
-    """:func:`~vhip_jax.solve.trajectory_program.trajectory_arrays` of ``spec``, jitted
-    under its cache key's name (with ``suffix``) when lowered."""
-
-    def __init__(self, spec: tuple, suffix: str = ""):
-        self.spec, self.suffix = spec, suffix
-
-    def lower(self, *arguments):
+    def build():
         from vhip_jax.solve.trajectory_program import trajectory_arrays
 
-        controller, allow_pulling, structure, key = self.spec
-        function = functools.partial(
+        return functools.partial(
             trajectory_arrays,
             controller=controller,
             allow_pulling=allow_pulling,
             structure=structure,
         )
-        program = jax.jit(function) if key is None else named_for_key(function, key, self.suffix)
-        return program.lower(*arguments)
+
+    return load_or_compile_jitted(build, arguments, key)
 
 
 @dataclasses.dataclass(frozen=True)
