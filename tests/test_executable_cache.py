@@ -325,6 +325,10 @@ def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path, sampled):
         if not key.startswith(("JAX_", "VHIP_", "EQX_"))
     }
     environment["HOME"] = str(tmp_path / "home")
+    # Two devices, as the command has on two cores: a loaded one-device program must still
+    # run on one (loaded onto every device, it asked for a shard per device).
+    flags = environment.get("XLA_FLAGS", "").replace("device_count=1", "device_count=2")
+    environment["XLA_FLAGS"] = flags
     runs = [
         subprocess.run(
             [sys.executable, "-c", _SIMULATE_AND_SAY_WHETHER_TRACED, *sampled],

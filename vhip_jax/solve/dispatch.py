@@ -95,7 +95,7 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     spec = (controller, allow_pulling, structure, lanes_per_device, num_devices, key)
     renamed = _TracedWhenLowered(spec, suffix="_fresh")
-    return load_or_compile(_TracedWhenLowered(spec), arguments, key, renamed=renamed)
+    return load_or_compile(_TracedWhenLowered(spec), arguments, key, renamed, devices)
 
 
 class _TracedWhenLowered:

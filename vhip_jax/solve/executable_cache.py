@@ -239,9 +239,11 @@ def named_for_key(function, key: str | None, suffix: str = ""):
     return jax.jit(program)
 
 
-def load_or_compile(function, arguments, key: str | None, renamed=None):
+def load_or_compile(function, arguments, key: str | None, renamed=None, devices=None):
     """The compiled ``function`` for ``arguments``: loaded from the cache where ``key`` is
-    there, else compiled (and stored when ``key`` is given).
+    there, else compiled (and stored when ``key`` is given). ``devices``: those the program
+    runs on, as compiled (a loaded executable is otherwise given every device of the
+    process: a one-device program then asked for a shard per device).
 
     ``renamed``, where given, is the same program under another name (``.lower`` as
     ``function``'s): where JAX's cache serves ``function`` although this cache lacks it (a
@@ -252,7 +254,7 @@ def load_or_compile(function, arguments, key: str | None, renamed=None):
     if path is not None and path.exists():
         try:
             payload = pickle.loads(path.read_bytes())
-            return serialize_executable.deserialize_and_load(*payload)
+            return serialize_executable.deserialize_and_load(*payload, execution_devices=devices)
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
     compiled, served = _compiled(function, arguments)
@@ -265,14 +267,15 @@ def load_or_compile(function, arguments, key: str | None, renamed=None):
     return compiled
 
 
-def load_or_compile_jitted(build, arguments, key: str | None):
+def load_or_compile_jitted(build, arguments, key: str | None, devices=None):
     """:func:`load_or_compile` of ``jax.jit(build())`` named after ``key``
     (:func:`named_for_key`; a program JAX serves although this cache lacks it is compiled
     again under another name). ``build() -> function`` is called only to trace the program,
-    so that what it imports (the traced modules, diffrax) is not loaded with a kept one."""
-    return load_or_compile(
-        _JittedWhenLowered(build, key), arguments, key, _JittedWhenLowered(build, key, "_fresh")
-    )
+    so that what it imports (the traced modules, diffrax) is not loaded with a kept one.
+    ``devices``: those it runs on, as for :func:`load_or_compile` (give them: None loads it
+    onto every device of the process)."""
+    renamed = _JittedWhenLowered(build, key, "_fresh")
+    return load_or_compile(_JittedWhenLowered(build, key), arguments, key, renamed, devices)
 
 
 class _JittedWhenLowered:

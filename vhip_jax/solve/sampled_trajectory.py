@@ -196,7 +196,7 @@ def _sampled_program(controller, allow_pulling, structure, max_points: int, dtyp
         structure=structure,
         max_points=max_points,
     )
-    return load_or_compile_jitted(build, arguments, key)
+    return load_or_compile_jitted(build, arguments, key, devices)
 
 
 def _sampled_arrays(

@@ -133,7 +133,7 @@ def _trajectory_program(controller, allow_pulling, structure, dtype):
             structure=structure,
         )
 
-    return load_or_compile_jitted(build, arguments, key)
+    return load_or_compile_jitted(build, arguments, key, devices)
 
 
 @dataclasses.dataclass(frozen=True)
