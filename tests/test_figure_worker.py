@@ -5,6 +5,7 @@ import pytest
 
 import vhip_jax
 from helpers import small_config
+from vhip_jax import cli
 from vhip_jax.core.errors import UsageError
 from vhip_jax.solve.trajectory import simulate_runs
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
@@ -43,10 +44,28 @@ def test_a_figure_s_error_in_the_worker_comes_back(result_path, tmp_path, monkey
     assert not (tmp_path / "fig6.svg").exists()
 
 
-@pytest.mark.parametrize("setting, wanted", [("1", True), ("0", False)])
+@pytest.mark.parametrize("setting, wanted", [("1", True), ("0", False), (None, False)])
 def test_the_setting_chooses_the_worker(monkeypatch, setting, wanted):
-    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", setting)
+    """Unset (a library caller, whose script a spawned process would import again): none."""
+    if setting is None:
+        monkeypatch.delenv("VHIP_JAX_FIGURE_WORKER", raising=False)
+    else:
+        monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", setting)
     assert figure_worker.worker_wanted() is wanted
+
+
+def test_the_command_turns_the_worker_on_unless_told_otherwise(monkeypatch):
+    monkeypatch.delenv("VHIP_JAX_FIGURE_WORKER", raising=False)
+    monkeypatch.setattr(cli, "cpu_cores", lambda: 2)
+    cli.use_figure_worker()
+    assert figure_worker.worker_wanted()
+    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", "0")
+    cli.use_figure_worker()
+    assert not figure_worker.worker_wanted()
+    monkeypatch.delenv("VHIP_JAX_FIGURE_WORKER")
+    monkeypatch.setattr(cli, "cpu_cores", lambda: 1)
+    cli.use_figure_worker()
+    assert not figure_worker.worker_wanted()
 
 
 def test_a_bad_setting_is_refused_in_one_line(monkeypatch):

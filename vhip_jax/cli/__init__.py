@@ -13,7 +13,7 @@ from pathlib import Path
 from vhip_jax.cli import analysis_commands, plot_commands, sweep_commands
 from vhip_jax.core.errors import ResultFileBroken, VhipError
 from vhip_jax.core.version import package_version
-from vhip_jax.solve.devices import use_one_device_per_core
+from vhip_jax.solve.devices import cpu_cores, use_one_device_per_core
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +60,15 @@ def check_errors_without_callbacks() -> None:
         os.environ.setdefault("EQX_ON_ERROR", "nan")
 
 
+def use_figure_worker() -> None:
+    """Draw the figures of ``paper`` and ``report`` in a second process
+    (:mod:`vhip_jax.workflows.figure_worker`) unless ``VHIP_JAX_FIGURE_WORKER`` says otherwise,
+    where this process may use more than one core. Only for an entry point whose main module
+    a spawned process may import again (the ``vhip-roa`` command, ``python -m vhip_jax``)."""
+    if cpu_cores() > 1:
+        os.environ.setdefault("VHIP_JAX_FIGURE_WORKER", "1")
+
+
 def draw_into_files() -> None:
     """Select matplotlib's Agg backend, which draws into files only: every figure of the
     command line is a file, and none may open a window. Set through ``MPLBACKEND`` while
@@ -97,9 +106,12 @@ def main(argv=None) -> int:
 
 
 def console_main() -> int:
-    """The ``vhip-roa`` command: :func:`main`, then the process ends. Every object left is
-    frozen first (``gc.freeze``): the interpreter's last collection at exit walked JAX's
-    and the sweep's objects for nothing, about 0.1 s of every command."""
+    """The ``vhip-roa`` command: :func:`main`, then the process ends. Figures of ``paper``
+    and ``report`` are drawn in a second process (:func:`use_figure_worker`: this entry
+    point's main module is safe to import again). Every object left is frozen at the end
+    (``gc.freeze``): the interpreter's last collection at exit walked JAX's and the sweep's
+    objects for nothing, about 0.1 s of every command."""
+    use_figure_worker()
     code = main()
     gc.freeze()
     return code

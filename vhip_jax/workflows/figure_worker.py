@@ -5,7 +5,11 @@ the sweeps and claims around it leave a core idle; a report's figures, beside it
 A :class:`FigureWorker` hands each figure to one spawned process, which imports the
 plotting layer (never JAX) and draws from the result files, in the order given; the figures
 are the same files as drawn here. A figure's error comes back when the worker is waited
-for. With one core, or ``VHIP_JAX_FIGURE_WORKER=0``, figures are drawn here, at once.
+for. ``VHIP_JAX_FIGURE_WORKER=1`` turns it on; the ``vhip-roa`` command does where it has
+more than one core (:func:`vhip_jax.cli.use_figure_worker`). Elsewhere, as in a script that
+calls the library, figures are drawn in the calling process, at once: a spawned process
+imports the caller's main script again, which a script without an
+``if __name__ == "__main__":`` guard would run a second time.
 """
 
 import concurrent.futures
@@ -16,7 +20,6 @@ from pathlib import Path
 
 from vhip_jax.core.errors import UsageError
 from vhip_jax.plotting.roa_figures import plot_result
-from vhip_jax.solve.devices import cpu_cores
 from vhip_jax.sweep.result_reader import read_result_file
 
 
@@ -50,15 +53,15 @@ def draw_reading(function, *args, **kwargs) -> None:
 
 
 def worker_wanted() -> bool:
-    """Whether figures go to a second process: ``$VHIP_JAX_FIGURE_WORKER`` (1 or 0), else
-    where this process may use more than one core."""
+    """Whether figures go to a second process: ``$VHIP_JAX_FIGURE_WORKER`` is 1 (0 or
+    unset: drawn in this one)."""
     text = os.environ.get("VHIP_JAX_FIGURE_WORKER", "").strip()
     if text not in ("", "0", "1"):
         raise UsageError(
             f"VHIP_JAX_FIGURE_WORKER={text!r}: give 1 (figures drawn in a second process) "
             "or 0 (drawn in this one)"
         )
-    return text == "1" if text else cpu_cores() > 1
+    return text == "1"
 
 
 def _draw_into_files() -> None:
