@@ -342,3 +342,27 @@ def test_a_trajectory_program_is_loaded_by_the_next_simulate(tmp_path, sampled):
     assert [run[-1] for run in runs] == ["traced", "loaded"]
     assert runs[0][:-1] == runs[1][:-1]  # the same outcome and extrema
     assert any((tmp_path / "home" / ".cache" / "vhip_jax" / "xla-executables").glob("*.pkl"))
+
+
+def test_a_program_jax_serves_is_compiled_again_under_the_folder_s_name(cache_dir, monkeypatch):
+    """This cache lacks the program and JAX's cache serves it: it is compiled once more
+    under a name carrying the cache folder's inode (a folder deleted again, a new name JAX
+    cannot serve), and that fresh executable is kept."""
+    real = executable_cache._compiled
+    calls = []
+
+    def first_served(function, arguments):
+        compiled, served = real(function, arguments)
+        calls.append(function)
+        return compiled, served or len(calls) == 1
+
+    monkeypatch.setattr(executable_cache, "_compiled", first_served)
+    suffixes = []
+
+    def rename(suffix):
+        suffixes.append(suffix)
+        return _program()
+
+    load_or_compile(_program(), ARGUMENTS, "entry.pkl", rename)
+    assert suffixes == [f"_fresh{cache_dir.stat().st_ino}"] and len(calls) == 2
+    assert (cache_dir / "entry.pkl").exists()

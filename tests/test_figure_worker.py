@@ -6,7 +6,7 @@ import pytest
 import vhip_jax
 from helpers import small_config
 from vhip_jax import cli
-from vhip_jax.core.errors import UsageError
+from vhip_jax.core.errors import OutputPathError, UsageError
 from vhip_jax.solve.trajectory import simulate_runs
 from vhip_jax.plotting.trajectory_figures import plot_trajectories
 from vhip_jax.workflows import figure_worker
@@ -81,3 +81,17 @@ def test_draw_reading_reads_each_result_file_given_once_wherever_it_is(result_pa
     (labelled, result), options = seen[0]
     assert labelled[0][0] == "ref" and labelled[0][1] is result
     assert list(result.controllers) == ["lip"] and options == {"n": 3}
+
+
+def _fail_to_write(output):
+    raise OutputPathError(output, "No space left on device")
+
+
+def test_an_error_of_the_package_raised_in_the_worker_comes_back_as_itself(tmp_path, monkeypatch):
+    """An error whose ``__init__`` takes other arguments than its message pickles whole:
+    the command still says it in one line (not as a broken process pool)."""
+    monkeypatch.setenv("VHIP_JAX_FIGURE_WORKER", "1")
+    with pytest.raises(OutputPathError, match="No space left on device") as raised:
+        with FigureWorker() as figures:
+            figures.draw(_fail_to_write, tmp_path / "fig.png")
+    assert raised.value.path == str(tmp_path / "fig.png")

@@ -84,7 +84,6 @@ def draw_into_files() -> None:
 def main(argv=None) -> int:
     use_one_device_per_core()
     use_compilation_cache()
-    check_errors_without_callbacks()
     draw_into_files()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
@@ -108,10 +107,13 @@ def main(argv=None) -> int:
 def console_main() -> int:
     """The ``vhip-roa`` command: :func:`main`, then the process ends. Figures of ``paper``
     and ``report`` are drawn in a second process (:func:`use_figure_worker`: this entry
-    point's main module is safe to import again). Every object left is frozen at the end
-    (``gc.freeze``): the interpreter's last collection at exit walked JAX's and the sweep's
-    objects for nothing, about 0.1 s of every command."""
+    point's main module is safe to import again), and equinox's checks give NaN
+    (:func:`check_errors_without_callbacks`: for the command's own equinox, not a caller's).
+    Every object left is frozen at the end (``gc.freeze``): the interpreter's last
+    collection at exit walked JAX's and the sweep's objects for nothing, about 0.1 s of every
+    command."""
     use_figure_worker()
+    check_errors_without_callbacks()
     code = main()
     gc.freeze()
     return code

@@ -2,7 +2,22 @@
 
 
 class VhipError(Exception):
-    """Base class of every error vhip_jax raises on purpose."""
+    """Base class of every error vhip_jax raises on purpose.
+
+    Errors pickle whole (a figure drawn in another process raises its own): rebuilt without
+    calling ``__init__``, whose arguments are not the message the error was raised with."""
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, self.__dict__)
+
+
+def _rebuilt(kind, args, state):
+    """The :class:`VhipError` ``kind`` with the message arguments ``args`` and the
+    attributes ``state``."""
+    error = Exception.__new__(kind)
+    error.args = args
+    error.__dict__.update(state)
+    return error
 
 
 class ConfigError(VhipError):

@@ -94,8 +94,11 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     spec = (controller, allow_pulling, structure, lanes_per_device, num_devices, key)
-    renamed = _TracedWhenLowered(spec, suffix="_fresh")
-    return load_or_compile(_TracedWhenLowered(spec), arguments, key, renamed, devices)
+
+    def rename(suffix):
+        return _TracedWhenLowered(spec, suffix)
+
+    return load_or_compile(_TracedWhenLowered(spec), arguments, key, rename, devices)
 
 
 class _TracedWhenLowered:

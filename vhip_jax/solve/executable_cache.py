@@ -36,6 +36,7 @@ import json
 import os
 import pickle
 import platform
+import sys
 import tempfile
 import threading
 import types
@@ -189,6 +190,14 @@ def cache_directory() -> Path | None:
     return path.with_name(path.name + "-executables")
 
 
+def equinox_error_mode() -> str:
+    """What equinox's runtime checks do in this process (``EQX_ON_ERROR``): the value
+    equinox read when it was imported, else the one it will read."""
+    config = sys.modules.get("equinox._config")
+    mode = getattr(config, "EQX_ON_ERROR", None)
+    return str(mode) if mode else os.environ.get("EQX_ON_ERROR", "raise")
+
+
 def cache_key(
     controller, allow_pulling, settings, lanes_per_device, devices, arguments, program="lanes"
 ):
@@ -216,7 +225,7 @@ def cache_key(
     }
     if program != "lanes":  # the lane programs' keys as they were
         description["program"] = program
-        description["eqx_on_error"] = os.environ.get("EQX_ON_ERROR", "raise")
+        description["eqx_on_error"] = equinox_error_mode()
     text = json.dumps(description, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest() + ".pkl"
 
@@ -239,16 +248,18 @@ def named_for_key(function, key: str | None, suffix: str = ""):
     return jax.jit(program)
 
 
-def load_or_compile(function, arguments, key: str | None, renamed=None, devices=None):
+def load_or_compile(function, arguments, key: str | None, rename=None, devices=None):
     """The compiled ``function`` for ``arguments``: loaded from the cache where ``key`` is
     there, else compiled (and stored when ``key`` is given). ``devices``: those the program
     runs on, as compiled (a loaded executable is otherwise given every device of the
     process: a one-device program then asked for a shard per device).
 
-    ``renamed``, where given, is the same program under another name (``.lower`` as
-    ``function``'s): where JAX's cache serves ``function`` although this cache lacks it (a
-    process stopped between the two caches' writes, a full disk), it is compiled afresh under
-    that name, which JAX has not seen, and kept, instead of being traced again each run."""
+    ``rename``, where given, makes the same program under another name: ``rename(suffix)``,
+    lowered as ``function`` is. Where JAX's cache serves ``function`` although this cache
+    lacks it (this cache's folder deleted alone, a process stopped between the two caches'
+    writes), it is compiled afresh under a name JAX has not seen and kept, instead of being
+    traced again each run. The name follows this cache's folder (its inode): a folder
+    deleted again gets a new one, which JAX cannot serve either."""
     directory = cache_directory()
     path = directory / key if directory is not None and key is not None else None
     if path is not None and path.exists():
@@ -258,13 +269,25 @@ def load_or_compile(function, arguments, key: str | None, renamed=None, devices=
         except Exception:  # noqa: BLE001  (any unreadable entry is compiled anew)
             pass
     compiled, served = _compiled(function, arguments)
-    if path is not None and served and renamed is not None:
-        compiled, served = _compiled(renamed, arguments)
+    if path is not None and served and rename is not None:
+        suffix = _folder_suffix(directory)
+        if suffix is not None:
+            compiled, served = _compiled(rename(suffix), arguments)
     # An executable JAX loaded from its own cache serializes incompletely on the CPU (run
     # after loading, it failed with "Function ... not found"): only fresh ones are kept.
     if path is not None and not served:
         _store(compiled, path)
     return compiled
+
+
+def _folder_suffix(directory: Path) -> str | None:
+    """A name suffix of this cache's folder (created private if need be), or None where it
+    cannot be made (then nothing can be kept either)."""
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+        return f"_fresh{directory.stat().st_ino}"
+    except OSError:
+        return None
 
 
 def load_or_compile_jitted(build, arguments, key: str | None, devices=None):
@@ -274,8 +297,11 @@ def load_or_compile_jitted(build, arguments, key: str | None, devices=None):
     so that what it imports (the traced modules, diffrax) is not loaded with a kept one.
     ``devices``: those it runs on, as for :func:`load_or_compile` (give them: None loads it
     onto every device of the process)."""
-    renamed = _JittedWhenLowered(build, key, "_fresh")
-    return load_or_compile(_JittedWhenLowered(build, key), arguments, key, renamed, devices)
+
+    def rename(suffix):
+        return _JittedWhenLowered(build, key, suffix)
+
+    return load_or_compile(_JittedWhenLowered(build, key), arguments, key, rename, devices)
 
 
 class _JittedWhenLowered:

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 
 from vhip_jax.controllers.plugins import as_controller
 from vhip_jax.core.outcomes import Outcome
-from vhip_jax.solve.executable_cache import cache_key, load_or_compile_jitted
+from vhip_jax.solve.executable_cache import cache_key, equinox_error_mode, load_or_compile_jitted
 from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 
@@ -121,7 +121,11 @@ def _trajectory_program(controller, allow_pulling, structure, dtype):
     )
     arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
     devices = jax.local_devices()[:1]
-    key = cache_key(controller, allow_pulling, structure, None, devices, arguments, "trajectory")
+    key = None
+    if equinox_error_mode() != "raise":  # raising, its checks are host callbacks: not kept
+        key = cache_key(
+            controller, allow_pulling, structure, None, devices, arguments, "trajectory"
+        )
 
     def build():
         from vhip_jax.solve.trajectory_program import trajectory_arrays

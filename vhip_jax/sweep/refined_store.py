@@ -106,7 +106,8 @@ class RefinedStore(ResultStore):
 
     def paired_region(self, name: str) -> np.ndarray | None:
         """The closed-form region controller ``name`` is compared with, as written by
-        :meth:`write_closed_forms` (bool, the grid's shape), or None (no region)."""
+        :meth:`write_closed_forms` (bool, the grid's shape; the array kept then, shared by the
+        controllers compared with it: read it, do not change it), or None (no region)."""
         paired = self._paired(name)
         if paired is None:
             return None

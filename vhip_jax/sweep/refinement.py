@@ -644,7 +644,7 @@ def _neighbourhood(indices: np.ndarray, shape) -> np.ndarray:
     steps = [(-1, 0, 1) if n > 1 else (0,) for n in shape]
     offsets = np.array(list(itertools.product(*steps)))
     found = [np.empty(0, np.int64)]
-    # In blocks, so that the neighbours of many states (81 each in 4D) stay a few MB.
+    # In blocks, so that the neighbours of many states (81 each in 4D) stay tens of MB.
     for start in range(0, indices.size, _NEIGHBOURHOOD_BLOCK):
         points = np.stack(np.unravel_index(indices[start : start + _NEIGHBOURHOOD_BLOCK], shape), 1)
         near = (points[:, None, :] + offsets[None]).reshape(-1, len(shape))

@@ -3,7 +3,8 @@
 Drawing is matplotlib on one core (``vhip-roa paper``: about 10 s of its 20 s warm, while
 the sweeps and claims around it leave a core idle; a report's figures, beside its tables).
 A :class:`FigureWorker` hands each figure to one spawned process, which imports the
-plotting layer (never JAX) and draws from the result files, in the order given; the figures
+plotting layer (JAX only to take trajectories) and draws from the result files, in the order
+given; the figures
 are the same files as drawn here. A figure's error comes back when the worker is waited
 for. ``VHIP_JAX_FIGURE_WORKER=1`` turns it on; the ``vhip-roa`` command does where it has
 more than one core (:func:`vhip_jax.cli.use_figure_worker`). Elsewhere, as in a script that
@@ -103,8 +104,12 @@ class FigureWorker:
     def __exit__(self, kind, error, traceback):
         if self._pool is None:
             return
+        failed = kind is not None
         try:
-            if kind is None:
+            if not failed:
                 self.wait()
+        except BaseException:  # a figure's error, Ctrl-C while waiting: draw no more
+            failed = True
+            raise
         finally:
-            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
+            self._pool.shutdown(wait=not failed, cancel_futures=failed)
