@@ -15,8 +15,9 @@ from helpers import config_text
 from vhip_jax.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-GRID = {"x0": (-0.5, 0.5, 101), "xd0": (-1.5, 1.5, 101)}
-# Tiny chunks: the sweep takes several seconds of host work, a window to read in.
+GRID = {"x0": (-0.5, 0.5, 145), "xd0": (-1.5, 1.5, 145)}
+# Tiny chunks: the sweep takes several seconds of host work, a window to read in (on
+# 101 x 101 a faster start left too little: the sweep once ended while being read).
 SLOW = {"chunk_size": 48, "lanes_per_device": 8}
 
 

@@ -7,8 +7,8 @@ Here the compiled executable itself is serialized (``jax.experimental.serialize_
 beside JAX's cache, under a key of what is traced into the program: the code of the layers a
 lane program is built from (``core``, ``closed_forms``, ``controllers``, ``solve``: the
 import-linter layers allow it nothing above them) with docstrings, comments and layout left
-out, the versions of JAX, jaxlib and the traced libraries, the platform, the devices and the
-host CPU (an executable is compiled for the host's instruction set), ``XLA_FLAGS``, the
+out, the versions of Python, JAX, jaxlib and the traced libraries, the platform, the devices
+and the host CPU (an executable is compiled for the host's instruction set), ``XLA_FLAGS``, the
 controller, the settings, the lane count, the device count and the queue shape. Editing a
 docstring, or any module of the upper layers, keeps every stored program.
 
@@ -209,6 +209,7 @@ def cache_key(
         return None
     description = {
         "traced_code": TRACED_CODE_DIGEST,
+        "python": platform.python_version(),  # the memoized digest no longer tells them apart
         "jax": jax.__version__,
         "jaxlib": jaxlib.__version__,
         "libraries": {name: importlib.metadata.version(name) for name in TRACED_LIBRARIES},
