@@ -305,8 +305,8 @@ from vhip_jax.cli import check_errors_without_callbacks, main
 check_errors_without_callbacks()  # as main() does, before equinox is imported here
 from vhip_jax.solve import executable_cache
 traced = []
-lower = executable_cache._JittedWhenLowered.lower
-executable_cache._JittedWhenLowered.lower = lambda self, *a: traced.append(1) or lower(self, *a)
+lower = executable_cache._MadeWhenLowered.lower
+executable_cache._MadeWhenLowered.lower = lambda self, *a: traced.append(1) or lower(self, *a)
 state = ["--x0", "-0.3", "--z0", "1", "--xd0", "0.8"]
 code = main(["simulate", *state, "-c", "clipped", *sys.argv[1:]])
 print("traced" if traced else "loaded")

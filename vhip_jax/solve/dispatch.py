@@ -27,7 +27,12 @@ import numpy as np
 
 from vhip_jax.core.defaults import LANES_PER_DEVICE
 from vhip_jax.core.errors import UsageError
-from vhip_jax.solve.executable_cache import cache_key, load_or_compile, named_for_key
+from vhip_jax.solve.executable_cache import (
+    abstract,
+    cache_key,
+    load_or_compile_built,
+    named_for_key,
+)
 from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import SolverSettings
 from vhip_jax.controllers.plugins import as_controller
@@ -81,36 +86,21 @@ def _queue_program(controller, allow_pulling, structure, lanes_per_device, num_d
     compile), else compiled. The settings' numbers are its last argument."""
     dtype = np.dtype(structure.precision)
     capacity = QUEUE_DEPTH * lanes_per_device
-    numbers = jax.tree.map(
-        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
-    )
     arguments = (
         jax.ShapeDtypeStruct((num_devices, capacity, 4), dtype),
         jax.ShapeDtypeStruct((num_devices,), jnp.int32),
         jax.ShapeDtypeStruct((), dtype),
         jax.ShapeDtypeStruct((), dtype),
-        numbers,
+        abstract(numbers_like(structure, dtype)),
     )
     devices = jax.local_devices()[:num_devices]
     key = cache_key(controller, allow_pulling, structure, lanes_per_device, devices, arguments)
     spec = (controller, allow_pulling, structure, lanes_per_device, num_devices, key)
 
-    def rename(suffix):
-        return _TracedWhenLowered(spec, suffix)
+    def make(suffix):
+        return _queue_runner(*spec, suffix=suffix)
 
-    return load_or_compile(_TracedWhenLowered(spec), arguments, key, rename, devices)
-
-
-class _TracedWhenLowered:
-    """The :func:`_queue_runner` of ``spec`` (named with ``suffix``), built only when
-    lowered (to be compiled)."""
-
-    def __init__(self, spec: tuple, suffix: str = ""):
-        self.spec = spec
-        self.suffix = suffix
-
-    def lower(self, *arguments):
-        return _queue_runner(*self.spec, suffix=self.suffix).lower(*arguments)
+    return load_or_compile_built(make, arguments, key, devices)
 
 
 #: One lock per program: a dispatch waits for a compile of its program already under way

@@ -291,31 +291,44 @@ def _folder_suffix(directory: Path) -> str | None:
         return None
 
 
-def load_or_compile_jitted(build, arguments, key: str | None, devices=None):
-    """:func:`load_or_compile` of ``jax.jit(build())`` named after ``key``
-    (:func:`named_for_key`; a program JAX serves although this cache lacks it is compiled
-    again under another name). ``build() -> function`` is called only to trace the program,
-    so that what it imports (the traced modules, diffrax) is not loaded with a kept one.
-    ``devices``: those it runs on, as for :func:`load_or_compile` (give them: None loads it
-    onto every device of the process)."""
+def abstract(tree):
+    """``tree``'s arrays as the shapes and dtypes a program is lowered for."""
+    return jax.tree.map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), tree)
+
+
+def load_or_compile_built(make, arguments, key: str | None, devices=None):
+    """:func:`load_or_compile` of ``make("")``, where ``make(suffix)`` makes the jitted (or
+    pmapped) program named after ``key`` with ``suffix`` (:func:`named_for_key`), so that
+    a program JAX serves although this cache lacks it is compiled again under another name.
+    ``make`` is called only to lower the program, so that what it imports (the traced
+    modules, diffrax) is not loaded with a kept one. ``devices``: those it runs on, as for
+    :func:`load_or_compile` (give them: None loads it onto every device of the process)."""
 
     def rename(suffix):
-        return _JittedWhenLowered(build, key, suffix)
+        return _MadeWhenLowered(make, suffix)
 
-    return load_or_compile(_JittedWhenLowered(build, key), arguments, key, rename, devices)
+    return load_or_compile(_MadeWhenLowered(make, ""), arguments, key, rename, devices)
 
 
-class _JittedWhenLowered:
-    """``build()`` jitted under ``key``'s name (with ``suffix``), made when lowered."""
+def load_or_compile_jitted(build, arguments, key: str | None, devices=None):
+    """:func:`load_or_compile_built` of ``jax.jit(build())`` named after ``key``;
+    ``build() -> function`` is called only to lower it."""
 
-    def __init__(self, build, key: str | None, suffix: str = ""):
-        self.build, self.key, self.suffix = build, key, suffix
+    def make(suffix):
+        function = build()
+        return jax.jit(function) if key is None else named_for_key(function, key, suffix)
+
+    return load_or_compile_built(make, arguments, key, devices)
+
+
+class _MadeWhenLowered:
+    """``make(suffix)``, made when lowered."""
+
+    def __init__(self, make, suffix: str):
+        self.make, self.suffix = make, suffix
 
     def lower(self, *arguments):
-        function = self.build()
-        if self.key is None:
-            return jax.jit(function).lower(*arguments)
-        return named_for_key(function, self.key, self.suffix).lower(*arguments)
+        return self.make(self.suffix).lower(*arguments)
 
 
 def _compiled(function, arguments):

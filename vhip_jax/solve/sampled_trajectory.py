@@ -37,8 +37,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from vhip_jax.solve.executable_cache import cache_key, load_or_compile_jitted
-from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
+from vhip_jax.solve.run_time_numbers import program_structure, run_time_numbers
 from vhip_jax.solve.settings import SolverSettings
+from vhip_jax.solve.trajectory import one_state_arguments
 
 #: Points drawn per control interval where ``max_points`` allows: the sample and 7 interior
 #: points of the exact flow, at ``t_k + j T / 8``.
@@ -146,11 +147,7 @@ def _sampled_program(controller, allow_pulling, structure, max_points: int, dtyp
     law, a settings' ``structure`` and ``max_points``, for ``(state0, g, z_final,
     numbers)``: loaded from the executable cache where it was kept (neither traced nor
     compiled, nor the lane program's modules and diffrax imported), else compiled."""
-    scalar = jax.ShapeDtypeStruct((), dtype)
-    numbers = jax.tree.map(
-        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
-    )
-    arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
+    arguments = one_state_arguments(structure, dtype)
     devices = jax.local_devices()[:1]
     kind = f"sampled trajectory of {max_points} points"
     key = cache_key(controller, allow_pulling, structure, None, devices, arguments, kind)

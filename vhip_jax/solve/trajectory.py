@@ -14,7 +14,12 @@ import jax.numpy as jnp
 
 from vhip_jax.controllers.plugins import as_controller
 from vhip_jax.core.outcomes import Outcome
-from vhip_jax.solve.executable_cache import cache_key, equinox_error_mode, load_or_compile_jitted
+from vhip_jax.solve.executable_cache import (
+    abstract,
+    cache_key,
+    equinox_error_mode,
+    load_or_compile_jitted,
+)
 from vhip_jax.solve.run_time_numbers import numbers_like, program_structure, run_time_numbers
 from vhip_jax.solve.settings import TRAJECTORY_SETTINGS, SolverSettings
 
@@ -103,6 +108,14 @@ def simulate_trajectory(
     return Trajectory(t[keep], ys[keep, :4], u[keep], leg[keep], Outcome(int(outcome)), r[keep])
 
 
+def one_state_arguments(structure, dtype) -> tuple:
+    """What a program of one trajectory is lowered for: ``(state0, g, z_final, numbers)``,
+    the numbers of the settings' ``structure`` (:mod:`.run_time_numbers`)."""
+    scalar = jax.ShapeDtypeStruct((), dtype)
+    numbers = abstract(numbers_like(structure, dtype))
+    return jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers
+
+
 #: Compiled trajectory programs kept in memory (per law and settings' structure).
 TRAJECTORY_PROGRAMS_KEPT = 8
 
@@ -115,11 +128,7 @@ def _trajectory_program(controller, allow_pulling, structure, dtype):
     about 1.5 s a law of every ``vhip-roa simulate`` and of the paper's claims), else
     compiled. It is kept only where equinox's runtime checks give NaN (``EQX_ON_ERROR=nan``,
     as the CLI sets): raising, they are host callbacks, which an executable cannot hold."""
-    scalar = jax.ShapeDtypeStruct((), dtype)
-    numbers = jax.tree.map(
-        lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), numbers_like(structure, dtype)
-    )
-    arguments = (jax.ShapeDtypeStruct((4,), dtype), scalar, scalar, numbers)
+    arguments = one_state_arguments(structure, dtype)
     devices = jax.local_devices()[:1]
     key = None
     if equinox_error_mode() != "raise":  # raising, its checks are host callbacks: not kept

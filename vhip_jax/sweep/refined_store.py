@@ -77,7 +77,8 @@ class RefinedStore(ResultStore):
             group = f[CLOSED_FORM_GROUP]
             # The regions the checks compare with are kept as they are written: reading
             # them back decompressed the file's chunks again (0.27 s on 4001^2, two laws).
-            regions = {paired: np.empty(grid.shape, bool) for paired in self._paired_regions()}
+            wanted = self._paired_regions() if config.refine.closed_form_check else ()
+            regions = {paired: np.empty(grid.shape, bool) for paired in wanted}
 
             def values_of(box):
                 values = closed_form_block(grid, box, config.g, config.z_final, foot)
